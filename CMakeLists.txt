@@ -1,0 +1,52 @@
+cmake_minimum_required(VERSION 3.25)
+project(mwd_probe VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(MWD_WERROR "Treat warnings in the project's own code as errors" OFF)
+option(MWD_BUILD_TESTS "Build the unit and system tests" ON)
+option(MWD_BUILD_HOST_TOOLS "Build mwd-sim, mwd-bench and the surface tools" ON)
+option(MWD_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+# Every executable of a preset lands in build/<preset>/bin.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+# Warnings for the project's own code (third-party headers are included as SYSTEM).
+add_library(mwd_warnings INTERFACE)
+target_compile_options(mwd_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wconversion -Wsign-conversion -Wdouble-promotion -Wshadow
+  $<$<BOOL:${MWD_WERROR}>:-Werror>)
+
+if(MWD_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+set(MWD_BOARD host CACHE STRING "Target board: a folder under boards/")
+if(NOT EXISTS ${CMAKE_SOURCE_DIR}/boards/${MWD_BOARD}/board.cmake)
+  message(FATAL_ERROR "MWD_BOARD=${MWD_BOARD}: no boards/${MWD_BOARD}/board.cmake")
+endif()
+include(boards/${MWD_BOARD}/board.cmake)
+
+add_subdirectory(algo)
+add_subdirectory(hal)
+add_subdirectory(firmware)
+
+if(MWD_BUILD_HOST_TOOLS)
+  find_package(CLI11 REQUIRED)
+  find_package(nlohmann_json 3.10 REQUIRED)
+  add_subdirectory(host_sim)
+  add_subdirectory(surface)
+  add_subdirectory(bench)
+endif()
+
+if(MWD_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

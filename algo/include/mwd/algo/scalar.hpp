@@ -1,0 +1,95 @@
+// Scalar helpers shared by every algorithm in algo/.
+//
+// The algorithms are templates on the scalar type T (double, float, and the fixed-point Q type of
+// S4). They never call std:: math directly: they call the unqualified functions below, which reach
+// the std:: overloads for built-in types and, by argument-dependent lookup, the overloads a custom
+// scalar type defines in its own namespace. No #if on the scalar type anywhere in algo/.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#include <Eigen/Core>
+
+namespace mwd::algo {
+
+template <class T>
+using Vec3 = Eigen::Matrix<T, 3, 1>;
+template <class T>
+using Mat3 = Eigen::Matrix<T, 3, 3>;
+
+/// A constant of type T from a double literal (exact for double, rounded for float/fixed).
+template <class T>
+constexpr T k(double v) {
+  return static_cast<T>(v);
+}
+
+namespace detail {
+using std::abs;
+using std::atan2;
+using std::cos;
+using std::isfinite;
+using std::sin;
+using std::sqrt;
+template <class T>
+T do_sqrt(T v) { return sqrt(v); }
+template <class T>
+T do_atan2(T y, T x) { return atan2(y, x); }
+template <class T>
+T do_sin(T v) { return sin(v); }
+template <class T>
+T do_cos(T v) { return cos(v); }
+template <class T>
+T do_abs(T v) { return abs(v); }
+template <class T>
+bool do_isfinite(T v) { return isfinite(v); }
+}  // namespace detail
+
+template <class T>
+T sqrt_(T v) { return detail::do_sqrt(v); }
+template <class T>
+T atan2_(T y, T x) { return detail::do_atan2(y, x); }
+template <class T>
+T sin_(T v) { return detail::do_sin(v); }
+template <class T>
+T cos_(T v) { return detail::do_cos(v); }
+template <class T>
+T abs_(T v) { return detail::do_abs(v); }
+template <class T>
+bool isfinite_(T v) { return detail::do_isfinite(v); }
+
+template <class T>
+bool all_finite(const Vec3<T>& v) {
+  return isfinite_(v.x()) && isfinite_(v.y()) && isfinite_(v.z());
+}
+
+template <class T>
+constexpr T pi() { return k<T>(3.14159265358979323846); }
+template <class T>
+constexpr T two_pi() { return k<T>(6.28318530717958647693); }
+
+/// Wraps an angle in radians to [0, 2π).
+template <class T>
+T wrap_2pi(T a) {
+  const T tp = two_pi<T>();
+  // atan2 results lie in [-π, π]; one conditional add is enough for them, the loops cover the rest.
+  int guard = 0;
+  while (a < T(0) && guard++ < 64) a += tp;
+  while (!(a < tp) && guard++ < 128) a -= tp;
+  if (!(a < tp) || a < T(0)) a = T(0);  // non-finite or pathologically large input
+  return a;
+}
+
+/// Wraps an angle in radians to [-π, π).
+template <class T>
+T wrap_pi(T a) {
+  return wrap_2pi<T>(a + pi<T>()) - pi<T>();
+}
+
+template <class T>
+T deg2rad(T deg) { return deg * k<T>(0.017453292519943295769); }
+template <class T>
+T rad2deg(T rad) { return rad * k<T>(57.295779513082320876798); }
+
+}  // namespace mwd::algo

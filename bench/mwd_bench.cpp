@@ -1,0 +1,46 @@
+// mwd-bench: measured speed of the algorithm core. `mwd-bench` runs the Google Benchmark suite
+// (all Google Benchmark flags apply, e.g. --benchmark_filter=Static).
+#include <benchmark/benchmark.h>
+
+#include <array>
+#include <random>
+
+#include "mwd/algo/static_solution.hpp"
+
+namespace {
+
+template <class T>
+struct Inputs {
+  static constexpr std::size_t kN = 1024;
+  std::array<mwd::algo::Vec3<T>, kN> g, m;
+  Inputs() {
+    std::mt19937_64 rng(42);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (std::size_t i = 0; i < kN; ++i) {
+      mwd::algo::Vec3<double> gd, md;
+      mwd::algo::forward_model<double>(0.05 + 3.0 * u(rng), 6.28 * u(rng), 6.28 * u(rng), -1.2 + 2.4 * u(rng), gd, md);
+      g[i] = gd.cast<T>();
+      m[i] = md.cast<T>();
+    }
+  }
+};
+
+template <class T>
+void BM_StaticSolve(benchmark::State& state) {
+  static const Inputs<T> in;
+  const mwd::algo::SolverConfig<T> cfg;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    auto s = mwd::algo::solve_static<T>(in.g[i], in.m[i], cfg);
+    benchmark::DoNotOptimize(s);
+    i = (i + 1) & (Inputs<T>::kN - 1);
+  }
+  state.counters["solves_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+
+}  // namespace
+
+BENCHMARK(BM_StaticSolve<double>)->Name("StaticSolve/double");
+BENCHMARK(BM_StaticSolve<float>)->Name("StaticSolve/float");
+
+BENCHMARK_MAIN();

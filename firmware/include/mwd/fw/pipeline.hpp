@@ -1,0 +1,164 @@
+// The frame pipeline after calibration: physical samples → dynamic correction → solution → QC →
+// one FrameResult in engineering units for telemetry and logs.
+//
+// The same object runs in the probe's sampling loop (fed by calibration) and in `mwd-sim replay`
+// (fed by a sample log), so both produce identical frames from identical samples.
+#pragma once
+
+#include <cstdint>
+#include <string_view>
+
+#include "mwd/algo/channels.hpp"
+#include "mwd/algo/static_solution.hpp"
+
+namespace mwd::fw {
+
+using algo::Channel;
+
+/// Dynamic-error correction methods. `none`: the static solution on the raw samples; the angles
+/// refer to the gx conversion instant.
+enum class Method : std::uint8_t { kNone = 0 };
+
+inline constexpr struct {
+  Method m;
+  std::string_view name;
+} kMethodNames[] = {{Method::kNone, "none"}};
+
+constexpr bool method_from_name(std::string_view s, Method& out) {
+  for (const auto& e : kMethodNames) {
+    if (e.name == s) {
+      out = e.m;
+      return true;
+    }
+  }
+  return false;
+}
+
+constexpr std::string_view to_string(Method m) {
+  for (const auto& e : kMethodNames) {
+    if (e.m == m) return e.name;
+  }
+  return "?";
+}
+
+/// The survey reference: what the local field should be (from a geomagnetic model at the well).
+struct ReferenceField {
+  double gtotal_g = 1.0;
+  double btotal_nT = 50000.0;
+  double dip_deg = 60.0;
+};
+
+struct PipelineConfig {
+  Method method = Method::kNone;
+  ReferenceField ref{};
+  double gtotal_tol_g = 0.003;
+  double btotal_tol_nT = 300.0;
+  double dip_tol_deg = 0.25;
+  double mtf_threshold_deg = 5.0;
+};
+
+/// One output frame, in engineering units (what the frames CSV and the CAN survey carry).
+struct FrameResult {
+  double t_s = 0;  ///< the instant the angles refer to
+  double inc_deg = 0, azi_deg = 0, tf_deg = 0;
+  double gtotal_g = 0, btotal_nT = 0, dip_deg = 0;
+  algo::ToolfaceType tf_type = algo::ToolfaceType::kGravity;
+  std::uint32_t flags = 0;
+  std::uint32_t seq = 0;
+};
+
+template <class T>
+algo::SolverConfig<T> make_solver_config(const PipelineConfig& c) {
+  algo::SolverConfig<T> s;
+  s.mtf_threshold_rad = static_cast<T>(c.mtf_threshold_deg * 0.017453292519943295769);
+  s.gtotal_ref_g = static_cast<T>(c.ref.gtotal_g);
+  s.dip_ref_rad = static_cast<T>(c.ref.dip_deg * 0.017453292519943295769);
+  s.gtotal_tol_g = static_cast<T>(c.gtotal_tol_g);
+  s.btotal_tol_rel = static_cast<T>(c.btotal_tol_nT / c.ref.btotal_nT);
+  s.dip_tol_rad = static_cast<T>(c.dip_tol_deg * 0.017453292519943295769);
+  return s;
+}
+
+/// Checks a configuration; returns nullptr if it is usable, else what is wrong.
+inline const char* validate(const PipelineConfig& c) {
+  auto finite = [](double v) { return v == v && v - v == 0.0; };
+  if (!finite(c.ref.gtotal_g) || c.ref.gtotal_g < 0.5 || c.ref.gtotal_g > 1.5)
+    return "reference G-total must be within 0.5..1.5 g";
+  if (!finite(c.ref.btotal_nT) || c.ref.btotal_nT < 1000.0 || c.ref.btotal_nT > 100000.0)
+    return "reference B-total must be within 1000..100000 nT";
+  if (!finite(c.ref.dip_deg) || c.ref.dip_deg < -90.0 || c.ref.dip_deg > 90.0)
+    return "reference dip must be within -90..90 deg";
+  if (!finite(c.gtotal_tol_g) || c.gtotal_tol_g <= 0) return "G-total tolerance must be > 0";
+  if (!finite(c.btotal_tol_nT) || c.btotal_tol_nT <= 0) return "B-total tolerance must be > 0";
+  if (!finite(c.dip_tol_deg) || c.dip_tol_deg <= 0) return "dip tolerance must be > 0";
+  if (!finite(c.mtf_threshold_deg) || c.mtf_threshold_deg < 0 || c.mtf_threshold_deg > 90)
+    return "MTF threshold must be within 0..90 deg";
+  return nullptr;
+}
+
+template <class T>
+class Pipeline {
+ public:
+  explicit Pipeline(const PipelineConfig& cfg)
+      : cfg_(cfg), solver_(make_solver_config<T>(cfg)), inv_b_ref_(static_cast<T>(1.0 / cfg.ref.btotal_nT)) {}
+
+  const PipelineConfig& config() const { return cfg_; }
+
+  FrameResult process(const algo::FrameSamples<T>& f) {
+    std::uint32_t in_flags = f.flags;
+    if ((f.present & algo::kSensorMask) != algo::kSensorMask) in_flags |= algo::kFlagMissing;
+    const algo::Vec3<T> g = triad(f, Channel::gx);
+    const algo::Vec3<T> m = triad(f, Channel::mx) * inv_b_ref_;
+    const algo::Solution<T> s = algo::solve_static<T>(g, m, solver_, in_flags);
+    FrameResult r = to_result(s);
+    r.t_s = 1e-9 * static_cast<double>(f.has(Channel::gx) ? f.t(Channel::gx) : first_instant(f));
+    r.seq = f.seq;
+    return r;
+  }
+
+ private:
+  /// A triad from three consecutive channels; a missing component makes it the zero vector
+  /// (invalid, flagged by the solver).
+  static algo::Vec3<T> triad(const algo::FrameSamples<T>& f, Channel first) {
+    const int i0 = algo::index(first);
+    const std::uint8_t mask = static_cast<std::uint8_t>(0x7u << i0);
+    if ((f.present & mask) != mask) return algo::Vec3<T>::Zero();
+    const auto i = static_cast<std::size_t>(i0);
+    return algo::Vec3<T>(f.value[i], f.value[i + 1], f.value[i + 2]);
+  }
+
+  static std::int64_t first_instant(const algo::FrameSamples<T>& f) {
+    std::int64_t t = 0;
+    bool any = false;
+    for (int i = 0; i < algo::kNumChannels; ++i) {
+      if ((f.present & (1u << i)) && (!any || f.t_ns[static_cast<std::size_t>(i)] < t)) {
+        t = f.t_ns[static_cast<std::size_t>(i)];
+        any = true;
+      }
+    }
+    return t;
+  }
+
+  FrameResult to_result(const algo::Solution<T>& s) const {
+    constexpr double r2d = 57.295779513082320876798;
+    FrameResult r;
+    r.inc_deg = static_cast<double>(s.inc_rad) * r2d;
+    r.azi_deg = static_cast<double>(s.azi_rad) * r2d;
+    r.tf_deg = static_cast<double>(s.tf_rad) * r2d;
+    // Rounding of a value just below 2π can print as 360.000000; keep the documented range.
+    if (r.azi_deg >= 360.0) r.azi_deg -= 360.0;
+    if (r.tf_deg >= 360.0) r.tf_deg -= 360.0;
+    r.gtotal_g = static_cast<double>(s.gtotal_g);
+    r.btotal_nT = static_cast<double>(s.btotal_rel) * cfg_.ref.btotal_nT;
+    r.dip_deg = static_cast<double>(s.dip_rad) * r2d;
+    r.tf_type = s.tf_type;
+    r.flags = s.flags;
+    return r;
+  }
+
+  PipelineConfig cfg_;
+  algo::SolverConfig<T> solver_;
+  T inv_b_ref_;
+};
+
+}  // namespace mwd::fw

@@ -1,0 +1,24 @@
+// `mwd-sim replay`: a sample log through the firmware pipeline to a frames CSV.
+#pragma once
+
+#include <cstdio>
+#include <string>
+
+#include "mwd/fw/pipeline.hpp"
+
+namespace mwd::sim {
+
+struct ReplayOptions {
+  fw::PipelineConfig pipeline{};
+  bool table = false;  ///< a readable table instead of CSV
+  std::string input_name = "-";
+};
+
+/// Exit codes: 0 all rows good; 3 finished, but some rows were bad (their frames are flagged);
+/// 2 fatal (bad configuration, not a sample log): nothing written but possibly the header.
+int run_replay(const ReplayOptions& opt, std::FILE* in, std::FILE* out, std::FILE* err);
+
+void write_table_header(std::FILE* out);
+void write_table_row(std::FILE* out, const fw::FrameResult& r);
+
+}  // namespace mwd::sim

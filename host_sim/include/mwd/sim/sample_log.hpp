@@ -1,0 +1,95 @@
+// Sample logs (one row per ADC conversion) and frames CSV files: reading, frame assembly, writing.
+//
+// Sample log: header `t_s,channel,value` (extra columns may follow and are ignored); one row per
+// conversion in time order; `#` lines are comments; channels gx gy gz (g), mx my mz (nT), vsup (V),
+// temp (°C). The poll order is inferred from the first frame (the rows up to the first repeated
+// channel).
+//
+// What bad input gets (see docs/input-handling.md):
+//   fatal (one-line error naming the line, exit 2): missing/wrong header, no rows, binary garbage
+//     before the header, a first frame that lacks one of gx..mz.
+//   the row's frame flagged, the rest processed (warning naming the line on stderr, exit 3):
+//     non-numeric or NaN/inf fields, unknown channel, too few fields, absurd magnitude, line over
+//     4096 bytes or holding control bytes, a timestamp going backwards (TIME_ORDER), a truncated last
+//     line; a frame missing a channel of the poll order is flagged MISSING.
+#pragma once
+
+#include <cstdint>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "mwd/algo/channels.hpp"
+#include "mwd/fw/pipeline.hpp"
+
+namespace mwd::sim {
+
+/// Reads one line of at most kMaxLine bytes; longer lines are consumed and reported as too long.
+class LineReader {
+ public:
+  static constexpr std::size_t kMaxLine = 4096;
+  explicit LineReader(std::FILE* f) : f_(f) {}
+  /// false at end of file. `too_long` / `had_newline` describe the line returned.
+  bool next(std::string& line, bool& too_long, bool& had_newline);
+  std::size_t line_no() const { return line_no_; }
+
+ private:
+  std::FILE* f_;
+  std::size_t line_no_ = 0;
+};
+
+struct LogIssue {
+  std::size_t line;
+  std::string what;
+};
+
+/// Builds frames from a sample log, one frame at a time.
+class FrameAssembler {
+ public:
+  explicit FrameAssembler(std::FILE* in) : reader_(in) {}
+
+  /// Reads the header and the first frame; on failure `fatal_error()` says why.
+  bool start();
+  /// Next frame; false at end of input.
+  bool next(algo::FrameSamples<double>& out);
+
+  const std::string& fatal_error() const { return fatal_; }
+  const std::vector<algo::Channel>& poll_order() const { return order_; }
+  /// Row-level problems met so far (frames flagged); drained by the caller.
+  std::vector<LogIssue>& issues() { return issues_; }
+  std::size_t bad_rows() const { return bad_rows_; }
+
+ private:
+  struct Row {
+    bool ok = false;
+    bool has_channel = false;
+    algo::Channel ch = algo::Channel::gx;
+    double t_s = 0, value = 0;
+    std::size_t line = 0;
+    std::string what;  ///< why the row is bad
+  };
+  bool read_row(Row& r);  // false at EOF
+  void add(algo::FrameSamples<double>& f, const Row& r);
+  void issue(std::size_t line, std::string what);
+
+  LineReader reader_;
+  std::vector<algo::Channel> order_;
+  std::vector<Row> pending_;  // rows read ahead (first frame, or the row that starts the next frame)
+  std::vector<LogIssue> issues_;
+  std::string fatal_;
+  std::size_t bad_rows_ = 0;
+  std::uint32_t seq_ = 0;
+  double last_t_ = -1e300;
+  bool eof_ = false;
+};
+
+/// Frames CSV: the header and one row per frame.
+void write_frames_header(std::FILE* out);
+void write_frame_row(std::FILE* out, const fw::FrameResult& r);
+std::string flag_names(std::uint32_t flags);
+
+/// Sample log: header and rows (values with 17 significant digits, so a replay is exact).
+void write_samples_header(std::FILE* out);
+void write_sample_row(std::FILE* out, double t_s, algo::Channel ch, double value);
+
+}  // namespace mwd::sim

@@ -1,0 +1,66 @@
+#include "mwd/sim/replay.hpp"
+
+#include <cstdio>
+
+#include "mwd/sim/sample_log.hpp"
+
+namespace mwd::sim {
+
+void write_table_header(std::FILE* out) {
+  std::fprintf(out, "%6s %12s %9s %9s %9s %4s %9s %10s %8s  %s\n", "seq", "t_s", "inc_deg", "azi_deg", "tf_deg",
+               "type", "gtotal_g", "btotal_nT", "dip_deg", "flags");
+}
+
+void write_table_row(std::FILE* out, const fw::FrameResult& r) {
+  const std::string names = flag_names(r.flags);
+  std::fprintf(out, "%6u %12.6f %9.3f %9.3f %9.3f %4s %9.5f %10.1f %8.3f  %s\n", static_cast<unsigned>(r.seq), r.t_s,
+               r.inc_deg, r.azi_deg, r.tf_deg, algo::to_string(r.tf_type), r.gtotal_g, r.btotal_nT, r.dip_deg,
+               names.empty() ? "-" : names.c_str());
+}
+
+int run_replay(const ReplayOptions& opt, std::FILE* in, std::FILE* out, std::FILE* err) {
+  if (const char* why = fw::validate(opt.pipeline)) {
+    std::fprintf(err, "mwd-sim replay: %s\n", why);
+    return 2;
+  }
+  FrameAssembler fa(in);
+  if (!fa.start()) {
+    std::fprintf(err, "mwd-sim replay: %s: %s\n", opt.input_name.c_str(), fa.fatal_error().c_str());
+    return 2;
+  }
+  fw::Pipeline<double> pipe(opt.pipeline);
+  if (opt.table) {
+    write_table_header(out);
+  } else {
+    write_frames_header(out);
+  }
+  algo::FrameSamples<double> f;
+  std::size_t warned = 0, frames = 0;
+  constexpr std::size_t kMaxWarnings = 20;
+  while (fa.next(f)) {
+    const fw::FrameResult r = pipe.process(f);
+    if (opt.table) {
+      write_table_row(out, r);
+    } else {
+      write_frame_row(out, r);
+    }
+    ++frames;
+    for (const auto& is : fa.issues()) {
+      if (warned++ < kMaxWarnings)
+        std::fprintf(err, "mwd-sim replay: %s: line %zu: %s (frame %u flagged)\n", opt.input_name.c_str(), is.line,
+                     is.what.c_str(), static_cast<unsigned>(r.seq));
+    }
+    fa.issues().clear();
+  }
+  if (warned > kMaxWarnings)
+    std::fprintf(err, "mwd-sim replay: ... %zu more bad lines not shown\n", warned - kMaxWarnings);
+  std::fflush(out);
+  if (fa.bad_rows() > 0) {
+    std::fprintf(err, "mwd-sim replay: %zu frames written; %zu bad lines, their frames flagged\n", frames,
+                 fa.bad_rows());
+    return 3;
+  }
+  return 0;
+}
+
+}  // namespace mwd::sim

@@ -1,0 +1,282 @@
+#include "mwd/sim/sample_log.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+
+namespace mwd::sim {
+
+bool LineReader::next(std::string& line, bool& too_long, bool& had_newline) {
+  line.clear();
+  too_long = false;
+  had_newline = false;
+  int c;
+  bool any = false;
+  while ((c = std::fgetc(f_)) != EOF) {
+    any = true;
+    if (c == '\n') {
+      had_newline = true;
+      break;
+    }
+    if (line.size() < kMaxLine) {
+      line.push_back(static_cast<char>(c));
+    } else {
+      too_long = true;
+    }
+  }
+  if (!any) return false;
+  ++line_no_;
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  return true;
+}
+
+namespace {
+
+bool has_control_bytes(const std::string& s) {
+  for (char ch : s) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c < 0x20 && c != '\t') return true;
+    if (c == 0x7F) return true;
+  }
+  return false;
+}
+
+/// Splits on commas into at most `n` fields (the rest ignored); trims spaces.
+std::size_t split(const std::string& s, std::string_view* fields, std::size_t n) {
+  std::size_t count = 0, start = 0;
+  while (count < n) {
+    std::size_t end = s.find(',', start);
+    std::string_view f(s.data() + start, (end == std::string::npos ? s.size() : end) - start);
+    while (!f.empty() && (f.front() == ' ' || f.front() == '\t')) f.remove_prefix(1);
+    while (!f.empty() && (f.back() == ' ' || f.back() == '\t')) f.remove_suffix(1);
+    fields[count++] = f;
+    if (end == std::string::npos) break;
+    start = end + 1;
+  }
+  return count;
+}
+
+bool parse_double(std::string_view f, double& out) {
+  if (f.empty() || f.size() > 64) return false;
+  char buf[72];
+  std::memcpy(buf, f.data(), f.size());
+  buf[f.size()] = '\0';
+  char* end = nullptr;
+  errno = 0;
+  out = std::strtod(buf, &end);
+  if (end != buf + f.size()) return false;
+  if (errno == ERANGE && std::fabs(out) > 1.0) return false;  // overflow
+  return std::isfinite(out);
+}
+
+/// Physically possible magnitudes; beyond them a row is garbage, not a measurement.
+bool plausible(algo::Channel c, double v) {
+  switch (c) {
+    case algo::Channel::gx:
+    case algo::Channel::gy:
+    case algo::Channel::gz: return std::fabs(v) <= 50.0;        // g
+    case algo::Channel::mx:
+    case algo::Channel::my:
+    case algo::Channel::mz: return std::fabs(v) <= 1.0e6;       // nT
+    case algo::Channel::vsup: return std::fabs(v) <= 1000.0;    // V
+    case algo::Channel::temp: return v >= -273.15 && v <= 1000.0;  // °C
+  }
+  return false;
+}
+
+}  // namespace
+
+void FrameAssembler::issue(std::size_t line, std::string what) {
+  ++bad_rows_;
+  issues_.push_back({line, std::move(what)});
+}
+
+bool FrameAssembler::read_row(Row& r) {
+  std::string line;
+  bool too_long, had_nl;
+  while (reader_.next(line, too_long, had_nl)) {
+    r = Row{};
+    r.line = reader_.line_no();
+    if (too_long) {
+      r.what = ("line longer than 4096 bytes");
+      return true;
+    }
+    if (line.empty() || line[0] == '#') continue;
+    if (has_control_bytes(line)) {
+      r.what = ("control or binary bytes in the line");
+      return true;
+    }
+    std::string_view fields[3];
+    const std::size_t n = split(line, fields, 3);
+    if (n < 3) {
+      r.what = (had_nl ? "expected 3 fields t_s,channel,value" : "truncated last line");
+      return true;
+    }
+    if (!parse_double(fields[0], r.t_s)) {
+      r.what = ("t_s is not a finite number: '" + std::string(fields[0].substr(0, 32)) + "'");
+      return true;
+    }
+    if (!algo::channel_from_name(fields[1], r.ch)) {
+      r.what = ("unknown channel '" + std::string(fields[1].substr(0, 32)) +
+                        "' (expected gx gy gz mx my mz vsup temp)");
+      return true;
+    }
+    r.has_channel = true;
+    if (!parse_double(fields[2], r.value)) {
+      r.what = (std::string(had_nl ? "" : "truncated last line: ") + "value is not a finite number: '" +
+                        std::string(fields[2].substr(0, 32)) + "'");
+      return true;
+    }
+    if (!plausible(r.ch, r.value)) {
+      r.what = ("absurd magnitude for " + std::string(fields[1]) + ": " + std::string(fields[2].substr(0, 32)));
+      return true;
+    }
+    r.ok = true;
+    return true;
+  }
+  eof_ = true;
+  return false;
+}
+
+bool FrameAssembler::start() {
+  std::string line;
+  bool too_long, had_nl;
+  bool got_header = false;
+  while (reader_.next(line, too_long, had_nl)) {
+    if (too_long) {
+      fatal_ = "line " + std::to_string(reader_.line_no()) + ": expected header 't_s,channel,value', got an overlong line";
+      return false;
+    }
+    if (reader_.line_no() == 1 && line.size() >= 3 && static_cast<unsigned char>(line[0]) == 0xEF &&
+        static_cast<unsigned char>(line[1]) == 0xBB && static_cast<unsigned char>(line[2]) == 0xBF)
+      line.erase(0, 3);  // UTF-8 byte order mark
+    if (line.empty() || line[0] == '#') continue;
+    std::string_view f[3];
+    const std::size_t n = split(line, f, 3);
+    if (has_control_bytes(line) || n < 3 || f[0] != "t_s" || f[1] != "channel" || f[2] != "value") {
+      std::string shown = has_control_bytes(line) ? std::string("binary data") : "'" + line.substr(0, 40) + "'";
+      fatal_ = "line " + std::to_string(reader_.line_no()) +
+               ": expected header 't_s,channel,value', got " + shown + " (is this a sample log?)";
+      return false;
+    }
+    got_header = true;
+    break;
+  }
+  if (!got_header) {
+    fatal_ = "line " + std::to_string(reader_.line_no()) + ": no header 't_s,channel,value' (empty input?)";
+    return false;
+  }
+  // First frame: rows until a channel repeats. Bad rows inside it are kept for next().
+  std::uint8_t seen = 0;
+  Row r;
+  while (read_row(r)) {
+    pending_.push_back(r);
+    if (!r.ok || !r.has_channel) continue;
+    if (seen & algo::bit(r.ch)) break;
+    seen = static_cast<std::uint8_t>(seen | algo::bit(r.ch));
+    order_.push_back(r.ch);
+  }
+  if (order_.empty()) {
+    fatal_ = "line " + std::to_string(reader_.line_no()) + ": no valid sample rows after the header";
+    return false;
+  }
+  for (int i = 0; i < 6; ++i) {
+    const auto c = static_cast<algo::Channel>(i);
+    if (!(seen & algo::bit(c))) {
+      fatal_ = "line " + std::to_string(pending_.empty() ? reader_.line_no() : pending_.back().line) +
+               ": the first frame (poll order inferred from it) lacks channel " +
+               std::string(algo::kChannelNames[static_cast<std::size_t>(i)]) + "; need all of gx gy gz mx my mz";
+      return false;
+    }
+  }
+  return true;
+}
+
+void FrameAssembler::add(algo::FrameSamples<double>& f, const Row& r) {
+  if (!r.ok) {
+    f.flags |= algo::kFlagBadInput;
+    issue(r.line, r.what);
+    return;
+  }
+  if (r.t_s < last_t_) {
+    f.flags |= algo::kFlagTimeOrder;
+    issue(r.line, "timestamp goes backwards");
+  } else {
+    last_t_ = r.t_s;
+  }
+  f[r.ch] = r.value;
+  f.t(r.ch) = std::llround(r.t_s * 1e9);
+  f.present = static_cast<std::uint8_t>(f.present | algo::bit(r.ch));
+}
+
+bool FrameAssembler::next(algo::FrameSamples<double>& out) {
+  out = algo::FrameSamples<double>{};
+  bool any = false;
+  std::size_t pi = 0;
+  Row r;
+  std::vector<Row> carry;
+  std::uint8_t want = 0;
+  for (auto c : order_) want = static_cast<std::uint8_t>(want | algo::bit(c));
+  for (;;) {
+    bool have;
+    if (pi < pending_.size()) {
+      r = pending_[pi++];
+      have = true;
+    } else {
+      have = !eof_ && read_row(r);
+    }
+    if (!have) break;
+    if (r.ok && r.has_channel) {
+      // A row starts the next frame if its channel is the first of the poll order or already here.
+      const bool starts_next = any && ((r.ch == order_.front()) || out.has(r.ch));
+      if (starts_next) {
+        carry.push_back(r);
+        break;
+      }
+    } else if (any && (out.present & want) == want) {
+      // A bad row after a complete frame belongs to the next one: the good frame stays clean.
+      carry.push_back(r);
+      break;
+    }
+    add(out, r);
+    any = true;
+  }
+  // Keep unconsumed read-ahead rows for the next call.
+  for (; pi < pending_.size(); ++pi) carry.push_back(pending_[pi]);
+  pending_.swap(carry);
+  if (!any) return false;
+  if ((out.present & want) != want) out.flags |= algo::kFlagMissing;
+  out.seq = seq_++;
+  return true;
+}
+
+std::string flag_names(std::uint32_t flags) {
+  std::string s;
+  for (const auto& fn : algo::kFlagNames) {
+    if (flags & fn.bit) {
+      if (!s.empty()) s += '|';
+      s += fn.name;
+    }
+  }
+  return s;
+}
+
+void write_frames_header(std::FILE* out) {
+  std::fputs("t_s,inc_deg,azi_deg,tf_deg,gtotal_g,btotal_nT,dip_deg,tf_type,flags,seq,flag_names\n", out);
+}
+
+void write_frame_row(std::FILE* out, const fw::FrameResult& r) {
+  std::fprintf(out, "%.9f,%.6f,%.6f,%.6f,%.7f,%.3f,%.6f,%s,%u,%u,%s\n", r.t_s, r.inc_deg, r.azi_deg, r.tf_deg,
+               r.gtotal_g, r.btotal_nT, r.dip_deg, algo::to_string(r.tf_type), static_cast<unsigned>(r.flags),
+               static_cast<unsigned>(r.seq), flag_names(r.flags).c_str());
+}
+
+void write_samples_header(std::FILE* out) { std::fputs("t_s,channel,value\n", out); }
+
+void write_sample_row(std::FILE* out, double t_s, algo::Channel ch, double value) {
+  std::fprintf(out, "%.9f,%s,%.17g\n", t_s, algo::kChannelNames[static_cast<std::size_t>(algo::index(ch))].data(),
+               value);
+}
+
+}  // namespace mwd::sim

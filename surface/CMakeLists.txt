@@ -1,0 +1,1 @@
+# surface decoder: S5

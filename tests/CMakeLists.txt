@@ -1,0 +1,12 @@
+include(GoogleTest)
+
+add_executable(mwd_unit_tests unit/test_static_solution.cpp unit/test_sample_log.cpp)
+target_link_libraries(mwd_unit_tests PRIVATE mwd_hostsim GTest::gtest_main mwd_warnings)
+gtest_discover_tests(mwd_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+add_executable(mwd_system_tests system/test_replay.cpp)
+target_link_libraries(mwd_system_tests PRIVATE mwd_hostsim GTest::gtest_main mwd_warnings)
+target_compile_definitions(mwd_system_tests PRIVATE
+  MWD_SIM_EXE="$<TARGET_FILE:mwd-sim>" MWD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(mwd_system_tests mwd-sim)
+gtest_discover_tests(mwd_system_tests PROPERTIES LABELS system DISCOVERY_TIMEOUT 60)

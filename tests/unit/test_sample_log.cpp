@@ -1,0 +1,169 @@
+// Sample-log parsing and frame assembly: the poll order, frame boundaries, and every bad row.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <string>
+
+#include "mwd/sim/sample_log.hpp"
+
+using mwd::algo::Channel;
+using mwd::algo::FrameSamples;
+using namespace mwd::algo;
+
+namespace {
+
+struct Mem {
+  std::string text;
+  std::FILE* f;
+  explicit Mem(std::string t) : text(std::move(t)) {
+    f = fmemopen(text.data(), text.size(), "r");
+  }
+  ~Mem() { std::fclose(f); }
+};
+
+std::string frame_rows(double t0, const char* order = "gx gy gz mx my mz vsup temp") {
+  std::string s;
+  double t = t0;
+  std::string o(order);
+  std::size_t pos = 0;
+  while (pos < o.size()) {
+    std::size_t e = o.find(' ', pos);
+    if (e == std::string::npos) e = o.size();
+    const std::string ch = o.substr(pos, e - pos);
+    const char* v = ch == "gz" ? "0.8" : ch[0] == 'g' ? "0.4" : ch == "mz" ? "40000" : ch[0] == 'm' ? "10000"
+                    : ch == "vsup" ? "24.0" : "85.0";
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "%.6f,%s,%s\n", t, ch.c_str(), v);
+    s += buf;
+    t += 0.001;
+    pos = e + 1;
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST(FrameAssembler, InfersPollOrderAndGroupsFrames) {
+  Mem m("# a comment\nt_s,channel,value\n" + frame_rows(0.0, "gx mx gy my gz mz") +
+        frame_rows(0.006, "gx mx gy my gz mz") + frame_rows(0.012, "gx mx gy my gz mz"));
+  mwd::sim::FrameAssembler fa(m.f);
+  ASSERT_TRUE(fa.start()) << fa.fatal_error();
+  const std::vector<Channel> want = {Channel::gx, Channel::mx, Channel::gy, Channel::my, Channel::gz, Channel::mz};
+  EXPECT_EQ(fa.poll_order(), want);
+  FrameSamples<double> f;
+  int n = 0;
+  while (fa.next(f)) {
+    EXPECT_EQ(f.flags, 0u);
+    EXPECT_EQ(f.present, kSensorMask);
+    EXPECT_EQ(f.seq, static_cast<std::uint32_t>(n));
+    EXPECT_EQ(f.t(Channel::gx), n * 6000000);
+    EXPECT_EQ(f.t(Channel::mz), n * 6000000 + 5000000);
+    EXPECT_DOUBLE_EQ(f[Channel::mz], 40000.0);
+    ++n;
+  }
+  EXPECT_EQ(n, 3);
+  EXPECT_EQ(fa.bad_rows(), 0u);
+}
+
+TEST(FrameAssembler, HeaderMayCarryExtraColumnsAndCrlf) {
+  Mem m("t_s,channel,value,code\r\n0.0,gx,0.1,123\r\n0.001,gy,0.1,5\r\n0.002,gz,0.9,5\r\n0.003,mx,1,5\r\n"
+        "0.004,my,1,5\r\n0.005,mz,1,5\r\n");
+  mwd::sim::FrameAssembler fa(m.f);
+  ASSERT_TRUE(fa.start()) << fa.fatal_error();
+  FrameSamples<double> f;
+  ASSERT_TRUE(fa.next(f));
+  EXPECT_EQ(f.flags, 0u);
+  EXPECT_EQ(f.present, kSensorMask);
+  EXPECT_FALSE(fa.next(f));
+}
+
+TEST(FrameAssembler, FatalCases) {
+  struct Case {
+    const char* name;
+    std::string text;
+    const char* must_contain;
+  } cases[] = {
+      {"empty", "", "no header"},
+      {"only comments", "# x\n# y\n", "no header"},
+      {"wrong header", "time,chan,val\n0,gx,1\n", "line 1: expected header"},
+      {"binary", std::string("\x7f" "ELF\x02\x01\x01\0\0\0", 10), "binary data"},
+      {"header only", "t_s,channel,value\n", "no valid sample rows"},
+      {"lacks mz", "t_s,channel,value\n0,gx,0\n0.1,gy,0\n0.2,gz,1\n0.3,mx,1\n0.4,my,1\n0.5,gx,0\n", "lacks channel mz"},
+  };
+  for (auto& c : cases) {
+    Mem m(c.text);
+    mwd::sim::FrameAssembler fa(m.f);
+    EXPECT_FALSE(fa.start()) << c.name;
+    EXPECT_NE(fa.fatal_error().find(c.must_contain), std::string::npos) << c.name << ": " << fa.fatal_error();
+  }
+}
+
+TEST(FrameAssembler, BadRowsFlagTheirFrameOnly) {
+  struct Case {
+    const char* name;
+    std::string bad_line;
+    std::uint32_t flag;
+  } cases[] = {
+      {"non-numeric value", "0.0085,gy,abc\n", kFlagBadInput},
+      {"nan value", "0.0085,gy,nan\n", kFlagBadInput},
+      {"inf value", "0.0085,gy,-inf\n", kFlagBadInput},
+      {"nan time", "nan,gy,0.4\n", kFlagBadInput},
+      {"overflow", "0.0085,gy,1e999\n", kFlagBadInput},
+      {"unknown channel", "0.0085,gw,0.4\n", kFlagBadInput},
+      {"too few fields", "0.0085,gy\n", kFlagBadInput},
+      {"absurd magnitude", "0.0085,gy,1e30\n", kFlagBadInput},
+      {"control bytes", std::string("0.0085,gy,0.4\x01\n"), kFlagBadInput},
+      {"overlong line", std::string(10000, '9') + "\n", kFlagBadInput},
+      {"time backwards", "0.0001,gy,0.4\n", kFlagTimeOrder},
+  };
+  for (auto& c : cases) {
+    // Frame 1 (t = 0.008..) gets the bad row; frames 0 and 2 must stay clean.
+    Mem m("t_s,channel,value\n" + frame_rows(0.0) + "0.008,gx,0.4\n" + c.bad_line +
+          frame_rows(0.009, "gz mx my mz vsup temp") + frame_rows(0.02));
+    mwd::sim::FrameAssembler fa(m.f);
+    ASSERT_TRUE(fa.start()) << c.name << fa.fatal_error();
+    FrameSamples<double> f;
+    std::vector<std::uint32_t> flags;
+    while (fa.next(f)) flags.push_back(f.flags);
+    ASSERT_EQ(flags.size(), 3u) << c.name;
+    EXPECT_EQ(flags[0], 0u) << c.name;
+    EXPECT_TRUE(flags[1] & c.flag) << c.name;
+    EXPECT_EQ(flags[2], 0u) << c.name;
+    EXPECT_GE(fa.bad_rows(), 1u) << c.name;
+    ASSERT_FALSE(fa.issues().empty()) << c.name;
+    EXPECT_EQ(fa.issues().front().line, 11u) << c.name;
+  }
+}
+
+TEST(FrameAssembler, MissingChannelAndTruncatedLastLine) {
+  std::string two = frame_rows(0.0) + frame_rows(0.008);
+  // Drop "my" from the second frame and cut the last line mid-number.
+  const std::string my_row = "0.012000,my,10000\n";
+  two.erase(two.find(my_row), my_row.size());
+  two += "0.016,gx,0.4";  // truncated third frame: gx only, no newline: valid row, frame MISSING
+  Mem m("t_s,channel,value\n" + two);
+  mwd::sim::FrameAssembler fa(m.f);
+  ASSERT_TRUE(fa.start());
+  FrameSamples<double> f;
+  std::vector<FrameSamples<double>> frames;
+  while (fa.next(f)) frames.push_back(f);
+  ASSERT_EQ(frames.size(), 3u);
+  EXPECT_EQ(frames[0].flags, 0u);
+  EXPECT_TRUE(frames[1].flags & kFlagMissing);
+  EXPECT_FALSE(frames[1].has(Channel::my));
+  EXPECT_TRUE(frames[2].flags & kFlagMissing);
+
+  Mem t("t_s,channel,value\n" + frame_rows(0.0) + "0.008,gx,0.4\n0.009,g");
+  mwd::sim::FrameAssembler fb(t.f);
+  ASSERT_TRUE(fb.start());
+  frames.clear();
+  while (fb.next(f)) frames.push_back(f);
+  ASSERT_EQ(frames.size(), 2u);
+  EXPECT_TRUE(frames[1].flags & kFlagBadInput);
+  EXPECT_NE(fb.issues().front().what.find("truncated"), std::string::npos) << fb.issues().front().what;
+}
+
+TEST(FrameAssembler, FlagNamesAreStable) {
+  EXPECT_EQ(mwd::sim::flag_names(0), "");
+  EXPECT_EQ(mwd::sim::flag_names(kFlagGTotal | kFlagMissing), "G_TOTAL|MISSING");
+}
