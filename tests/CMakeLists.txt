@@ -1,7 +1,8 @@
 include(GoogleTest)
 
-add_executable(mwd_unit_tests unit/test_static_solution.cpp unit/test_sample_log.cpp)
+add_executable(mwd_unit_tests unit/test_static_solution.cpp unit/test_sample_log.cpp unit/test_calibration.cpp)
 target_link_libraries(mwd_unit_tests PRIVATE mwd_hostsim GTest::gtest_main mwd_warnings)
+target_compile_definitions(mwd_unit_tests PRIVATE MWD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(mwd_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 add_executable(mwd_system_tests system/test_replay.cpp)

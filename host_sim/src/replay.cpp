@@ -28,7 +28,10 @@ int run_replay(const ReplayOptions& opt, std::FILE* in, std::FILE* out, std::FIL
     std::fprintf(err, "mwd-sim replay: %s: %s\n", opt.input_name.c_str(), fa.fatal_error().c_str());
     return 2;
   }
-  fw::Pipeline<double> pipe(opt.pipeline);
+  fw::PipelineConfig pc = opt.pipeline;
+  pc.expected_mask = 0;
+  for (auto c : fa.poll_order()) pc.expected_mask = static_cast<std::uint8_t>(pc.expected_mask | algo::bit(c));
+  fw::Pipeline<double> pipe(pc);
   if (opt.table) {
     write_table_header(out);
   } else {
@@ -37,21 +40,24 @@ int run_replay(const ReplayOptions& opt, std::FILE* in, std::FILE* out, std::FIL
   algo::FrameSamples<double> f;
   std::size_t warned = 0, frames = 0;
   constexpr std::size_t kMaxWarnings = 20;
-  while (fa.next(f)) {
-    const fw::FrameResult r = pipe.process(f);
+  auto emit = [&](const fw::FrameResult& r) {
     if (opt.table) {
       write_table_row(out, r);
     } else {
       write_frame_row(out, r);
     }
     ++frames;
+  };
+  while (fa.next(f)) {
     for (const auto& is : fa.issues()) {
       if (warned++ < kMaxWarnings)
         std::fprintf(err, "mwd-sim replay: %s: line %zu: %s (frame %u flagged)\n", opt.input_name.c_str(), is.line,
-                     is.what.c_str(), static_cast<unsigned>(r.seq));
+                     is.what.c_str(), static_cast<unsigned>(f.seq));
     }
     fa.issues().clear();
+    pipe.push(f, emit);
   }
+  pipe.finish(emit);
   if (warned > kMaxWarnings)
     std::fprintf(err, "mwd-sim replay: ... %zu more bad lines not shown\n", warned - kMaxWarnings);
   std::fflush(out);

@@ -70,6 +70,18 @@ bool parse_double(std::string_view f, double& out) {
   return std::isfinite(out);
 }
 
+bool parse_flags(std::string_view f, std::uint32_t& out) {
+  if (f.empty() || f.size() > 10) return false;
+  std::uint64_t v = 0;
+  for (char c : f) {
+    if (c < '0' || c > '9') return false;
+    v = v * 10 + static_cast<std::uint64_t>(c - '0');
+  }
+  if (v > 0xFFFFFFFFull) return false;
+  out = static_cast<std::uint32_t>(v);
+  return true;
+}
+
 /// Physically possible magnitudes; beyond them a row is garbage, not a measurement.
 bool plausible(algo::Channel c, double v) {
   switch (c) {
@@ -107,8 +119,8 @@ bool FrameAssembler::read_row(Row& r) {
       r.what = ("control or binary bytes in the line");
       return true;
     }
-    std::string_view fields[3];
-    const std::size_t n = split(line, fields, 3);
+    std::string_view fields[4];
+    const std::size_t n = split(line, fields, 4);
     if (n < 3) {
       r.what = (had_nl ? "expected 3 fields t_s,channel,value" : "truncated last line");
       return true;
@@ -132,6 +144,12 @@ bool FrameAssembler::read_row(Row& r) {
       r.what = ("absurd magnitude for " + std::string(fields[1]) + ": " + std::string(fields[2].substr(0, 32)));
       return true;
     }
+    if (flags_col_) {
+      if (n < 4 || !parse_flags(fields[3], r.flags)) {
+        r.what = "flags column is not an unsigned integer";
+        return true;
+      }
+    }
     r.ok = true;
     return true;
   }
@@ -152,8 +170,8 @@ bool FrameAssembler::start() {
         static_cast<unsigned char>(line[1]) == 0xBB && static_cast<unsigned char>(line[2]) == 0xBF)
       line.erase(0, 3);  // UTF-8 byte order mark
     if (line.empty() || line[0] == '#') continue;
-    std::string_view f[3];
-    const std::size_t n = split(line, f, 3);
+    std::string_view f[4];
+    const std::size_t n = split(line, f, 4);
     if (has_control_bytes(line) || n < 3 || f[0] != "t_s" || f[1] != "channel" || f[2] != "value") {
       std::string shown = has_control_bytes(line) ? std::string("binary data") : "'" + line.substr(0, 40) + "'";
       fatal_ = "line " + std::to_string(reader_.line_no()) +
@@ -161,6 +179,7 @@ bool FrameAssembler::start() {
       return false;
     }
     got_header = true;
+    flags_col_ = n >= 4 && f[3] == "flags";
     break;
   }
   if (!got_header) {
@@ -205,6 +224,7 @@ void FrameAssembler::add(algo::FrameSamples<double>& f, const Row& r) {
   } else {
     last_t_ = r.t_s;
   }
+  f.flags |= r.flags;
   f[r.ch] = r.value;
   f.t(r.ch) = std::llround(r.t_s * 1e9);
   f.present = static_cast<std::uint8_t>(f.present | algo::bit(r.ch));
@@ -272,11 +292,16 @@ void write_frame_row(std::FILE* out, const fw::FrameResult& r) {
                static_cast<unsigned>(r.seq), flag_names(r.flags).c_str());
 }
 
-void write_samples_header(std::FILE* out) { std::fputs("t_s,channel,value\n", out); }
+void write_samples_header(std::FILE* out) { std::fputs("t_s,channel,value,flags\n", out); }
 
-void write_sample_row(std::FILE* out, double t_s, algo::Channel ch, double value) {
-  std::fprintf(out, "%.9f,%s,%.17g\n", t_s, algo::kChannelNames[static_cast<std::size_t>(algo::index(ch))].data(),
-               value);
+void write_sample_row(std::FILE* out, std::int64_t t_ns, algo::Channel ch, double value, std::uint32_t flags) {
+  // t_s with 9 decimals is the nanosecond timestamp exactly; 17 significant digits round-trip a double.
+  const long long ns = t_ns;
+  const long long sec = ns >= 0 ? ns / 1000000000LL : -((-ns + 999999999LL) / 1000000000LL);
+  const long long frac = ns - sec * 1000000000LL;
+  std::fprintf(out, "%lld.%09lld,%s,%.17g,%u\n", sec, frac,
+               algo::kChannelNames[static_cast<std::size_t>(algo::index(ch))].data(), value,
+               static_cast<unsigned>(flags));
 }
 
 }  // namespace mwd::sim

@@ -55,6 +55,8 @@ struct PipelineConfig {
   double btotal_tol_nT = 300.0;
   double dip_tol_deg = 0.25;
   double mtf_threshold_deg = 5.0;
+  double vsup_min_v = 18.0;         ///< supply below this: BROWNOUT
+  std::uint8_t expected_mask = 0xFF;  ///< channels of the poll sequence; one absent: MISSING
 };
 
 /// One output frame, in engineering units (what the frames CSV and the CAN survey carry).
@@ -91,6 +93,8 @@ inline const char* validate(const PipelineConfig& c) {
   if (!finite(c.gtotal_tol_g) || c.gtotal_tol_g <= 0) return "G-total tolerance must be > 0";
   if (!finite(c.btotal_tol_nT) || c.btotal_tol_nT <= 0) return "B-total tolerance must be > 0";
   if (!finite(c.dip_tol_deg) || c.dip_tol_deg <= 0) return "dip tolerance must be > 0";
+  if (!finite(c.vsup_min_v) || c.vsup_min_v < 0) return "minimum supply must be >= 0 V";
+  if ((c.expected_mask & algo::kSensorMask) != algo::kSensorMask) return "the poll sequence lacks a sensor channel";
   if (!finite(c.mtf_threshold_deg) || c.mtf_threshold_deg < 0 || c.mtf_threshold_deg > 90)
     return "MTF threshold must be within 0..90 deg";
   return nullptr;
@@ -100,13 +104,29 @@ template <class T>
 class Pipeline {
  public:
   explicit Pipeline(const PipelineConfig& cfg)
-      : cfg_(cfg), solver_(make_solver_config<T>(cfg)), inv_b_ref_(static_cast<T>(1.0 / cfg.ref.btotal_nT)) {}
+      : cfg_(cfg),
+        solver_(make_solver_config<T>(cfg)),
+        inv_b_ref_(static_cast<T>(1.0 / cfg.ref.btotal_nT)),
+        vsup_min_(static_cast<T>(cfg.vsup_min_v)) {}
 
   const PipelineConfig& config() const { return cfg_; }
 
+  /// Feeds one frame; `emit(const FrameResult&)` is called for every frame that is ready (for
+  /// methods with a fixed lag, an earlier frame). Frames come out in order, one per frame in.
+  template <class Emit>
+  void push(const algo::FrameSamples<T>& f, Emit&& emit) {
+    emit(process(f));
+  }
+
+  /// End of input: emits the frames still held back.
+  template <class Emit>
+  void finish(Emit&& /*emit*/) {}
+
+  /// The static solution of one frame (method `none`).
   FrameResult process(const algo::FrameSamples<T>& f) {
     std::uint32_t in_flags = f.flags;
-    if ((f.present & algo::kSensorMask) != algo::kSensorMask) in_flags |= algo::kFlagMissing;
+    if ((f.present & cfg_.expected_mask) != cfg_.expected_mask) in_flags |= algo::kFlagMissing;
+    if (f.has(Channel::vsup) && f[Channel::vsup] < vsup_min_) in_flags |= algo::kFlagBrownout;
     const algo::Vec3<T> g = triad(f, Channel::gx);
     const algo::Vec3<T> m = triad(f, Channel::mx) * inv_b_ref_;
     const algo::Solution<T> s = algo::solve_static<T>(g, m, solver_, in_flags);
@@ -159,6 +179,7 @@ class Pipeline {
   PipelineConfig cfg_;
   algo::SolverConfig<T> solver_;
   T inv_b_ref_;
+  T vsup_min_;
 };
 
 }  // namespace mwd::fw

@@ -3,7 +3,7 @@
 // Sample log: header `t_s,channel,value` (extra columns may follow and are ignored); one row per
 // conversion in time order; `#` lines are comments; channels gx gy gz (g), mx my mz (nT), vsup (V),
 // temp (°C). The poll order is inferred from the first frame (the rows up to the first repeated
-// channel).
+// channel). An optional 4th column `flags` (decimal) is OR-ed into the row's frame.
 //
 // What bad input gets (see docs/input-handling.md):
 //   fatal (one-line error naming the line, exit 2): missing/wrong header, no rows, binary garbage
@@ -67,6 +67,7 @@ class FrameAssembler {
     double t_s = 0, value = 0;
     std::size_t line = 0;
     std::string what;  ///< why the row is bad
+    std::uint32_t flags = 0;  ///< optional 4th column `flags` (what the probe flagged at conversion)
   };
   bool read_row(Row& r);  // false at EOF
   void add(algo::FrameSamples<double>& f, const Row& r);
@@ -81,6 +82,7 @@ class FrameAssembler {
   std::uint32_t seq_ = 0;
   double last_t_ = -1e300;
   bool eof_ = false;
+  bool flags_col_ = false;
 };
 
 /// Frames CSV: the header and one row per frame.
@@ -88,8 +90,9 @@ void write_frames_header(std::FILE* out);
 void write_frame_row(std::FILE* out, const fw::FrameResult& r);
 std::string flag_names(std::uint32_t flags);
 
-/// Sample log: header and rows (values with 17 significant digits, so a replay is exact).
+/// Sample log as the probe writes it: `t_s,channel,value,flags` (flags: what the front end raised
+/// for that conversion, so a replay reproduces the frames), values with 17 significant digits.
 void write_samples_header(std::FILE* out);
-void write_sample_row(std::FILE* out, double t_s, algo::Channel ch, double value);
+void write_sample_row(std::FILE* out, std::int64_t t_ns, algo::Channel ch, double value, std::uint32_t flags);
 
 }  // namespace mwd::sim

@@ -1,0 +1,258 @@
+// Sensor calibration: the per-triad model, raw readings → calibrated readings, its exact inverse (for
+// the simulator), and the value checks a calibration must pass before the probe uses it.
+//
+// Model, per triad (accelerometer in g, magnetometer in nT), see docs/calibration.md:
+//   dt = clamp(temp, temp_min, temp_max) − temp_ref            (0 if the temperature is not valid)
+//   u_i = (raw_i − bias_i(dt)) · scale_i(dt)                   i = x, y, z
+//   calibrated = misalignment · u
+// with bias_i and scale_i cubic polynomials in dt. Before that, if the calibration is ratiometric,
+// both triads are rescaled by vsup_nominal / vsup: the sensors' outputs are proportional to their
+// supply, so a reading taken at a low supply reads low by the same factor.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "mwd/algo/flags.hpp"
+#include "mwd/algo/scalar.hpp"
+
+namespace mwd::algo {
+
+/// A cubic in the temperature offset dt = temp − temp_ref: c0 + c1·dt + c2·dt² + c3·dt³.
+template <class T>
+struct TempPoly {
+  std::array<T, 4> c{};
+
+  /// Evaluates the polynomial at dt (Horner).
+  T eval(T dt) const { return ((c[3] * dt + c[2]) * dt + c[1]) * dt + c[0]; }
+
+  /// The constant polynomial c0.
+  static TempPoly constant(T c0) { return TempPoly{{c0, T(0), T(0), T(0)}}; }
+};
+
+namespace detail {
+template <class T>
+std::array<TempPoly<T>, 3> unit_polys() {
+  const TempPoly<T> one = TempPoly<T>::constant(k<T>(1.0));
+  return {one, one, one};
+}
+}  // namespace detail
+
+/// One triad's calibration: calibrated = misalignment · ((raw − bias(dt)) ∘ scale(dt)).
+/// bias in the triad's unit (g or nT); scale and misalignment dimensionless.
+/// Default-constructed: the identity (zero bias, unit scale, identity misalignment).
+template <class T>
+struct TriadCal {
+  std::array<TempPoly<T>, 3> bias{};
+  std::array<TempPoly<T>, 3> scale = detail::unit_polys<T>();
+  Mat3<T> misalignment = Mat3<T>::Identity();
+};
+
+namespace detail {
+template <class U, class T>
+TempPoly<U> cast_poly(const TempPoly<T>& p) {
+  return TempPoly<U>{{static_cast<U>(p.c[0]), static_cast<U>(p.c[1]), static_cast<U>(p.c[2]), static_cast<U>(p.c[3])}};
+}
+
+template <class U, class T>
+TriadCal<U> cast_triad(const TriadCal<T>& t) {
+  TriadCal<U> r;
+  for (std::size_t i = 0; i < 3; ++i) {
+    r.bias[i] = cast_poly<U>(t.bias[i]);
+    r.scale[i] = cast_poly<U>(t.scale[i]);
+  }
+  r.misalignment = t.misalignment.template cast<U>();
+  return r;
+}
+}  // namespace detail
+
+/// The probe's calibration (what the flash blob and the JSON file hold).
+/// Default-constructed: the identity calibration.
+template <class T>
+struct Calibration {
+  TriadCal<T> accel;       ///< bias in g
+  TriadCal<T> mag;         ///< bias in nT
+  T temp_ref_c = T(25);    ///< temperature the polynomials are referred to
+  T temp_min_c = T(-20);   ///< calibrated range: outside it the polynomials are held at the end
+  T temp_max_c = T(175);
+  bool ratiometric = true;  ///< rescale both triads by vsup_nominal / vsup
+  T vsup_nominal_v = T(24);
+  std::uint32_t serial = 0;  ///< probe serial number the calibration belongs to
+
+  static Calibration identity() { return Calibration{}; }
+
+  template <class U>
+  Calibration<U> cast() const {
+    Calibration<U> r;
+    r.accel = detail::cast_triad<U>(accel);
+    r.mag = detail::cast_triad<U>(mag);
+    r.temp_ref_c = static_cast<U>(temp_ref_c);
+    r.temp_min_c = static_cast<U>(temp_min_c);
+    r.temp_max_c = static_cast<U>(temp_max_c);
+    r.ratiometric = ratiometric;
+    r.vsup_nominal_v = static_cast<U>(vsup_nominal_v);
+    r.serial = serial;
+    return r;
+  }
+};
+
+/// Determinant of a 3×3 matrix.
+template <class T>
+T det3(const Mat3<T>& a) {
+  return a(0, 0) * (a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1)) - a(0, 1) * (a(1, 0) * a(2, 2) - a(1, 2) * a(2, 0)) +
+         a(0, 2) * (a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0));
+}
+
+namespace detail {
+/// Applies one triad's model at dt; a non-finite result becomes the zero vector (flagged invalid by
+/// the solver), so that finite readings never turn into NaN.
+template <class T>
+void apply_triad(const TriadCal<T>& c, T dt, Vec3<T>& v) {
+  Vec3<T> u;
+  for (int i = 0; i < 3; ++i) {
+    const auto a = static_cast<std::size_t>(i);
+    u(i) = (v(i) - c.bias[a].eval(dt)) * c.scale[a].eval(dt);
+  }
+  v = c.misalignment * u;
+  if (!all_finite(v)) v = Vec3<T>::Zero();
+}
+}  // namespace detail
+
+/// Raw readings → calibrated readings, in place. g in g, m in nT, temp_c in °C, vsup_v in V.
+///
+/// 1. Ratiometric: if cal.ratiometric, vsup_valid, and vsup_v > 0.25 · vsup_nominal_v (> 0), both
+///    triads are multiplied by vsup_nominal_v / vsup_v. Otherwise no supply correction.
+/// 2. Bias and scale at the temperature: the polynomials are evaluated at dt = temp_c − temp_ref_c;
+///    if !temp_valid, at dt = 0 (temp_ref_c). A temperature outside [temp_min_c, temp_max_c] is
+///    clamped to that range and kFlagTempRange is returned; a non-finite temperature claimed valid
+///    is evaluated at temp_ref_c and also returns kFlagTempRange.
+/// 3. Misalignment.
+/// Returns 0 or kFlagTempRange. A triad whose result is not finite comes out as the zero vector.
+template <class T>
+std::uint32_t apply_calibration(const Calibration<T>& cal, Vec3<T>& g, Vec3<T>& m, T temp_c, bool temp_valid,
+                                T vsup_v, bool vsup_valid) {
+  std::uint32_t flags = 0;
+
+  if (cal.ratiometric && vsup_valid && isfinite_(vsup_v) && cal.vsup_nominal_v > T(0) &&
+      vsup_v > k<T>(0.25) * cal.vsup_nominal_v) {
+    const T r = cal.vsup_nominal_v / vsup_v;
+    g *= r;
+    m *= r;
+  }
+
+  T dt = T(0);
+  if (temp_valid) {
+    if (!isfinite_(temp_c)) {
+      flags |= kFlagTempRange;
+    } else {
+      T t = temp_c;
+      if (t < cal.temp_min_c) {
+        t = cal.temp_min_c;
+        flags |= kFlagTempRange;
+      } else if (t > cal.temp_max_c) {
+        t = cal.temp_max_c;
+        flags |= kFlagTempRange;
+      }
+      dt = t - cal.temp_ref_c;
+    }
+  }
+
+  detail::apply_triad(cal.accel, dt, g);
+  detail::apply_triad(cal.mag, dt, m);
+  return flags;
+}
+
+/// The exact inverse of one triad's model at the temperature offset dt: the raw reading that
+/// calibrates to `calibrated` (no supply scaling: a simulator multiplies the result by
+/// vsup / vsup_nominal itself for a ratiometric probe). The misalignment must be invertible and the
+/// scales non-zero (true of every calibration that passes check_calibration); otherwise `raw` is the
+/// zero vector.
+template <class T>
+void raw_from_true(const TriadCal<T>& c, const Vec3<T>& calibrated, T dt, Vec3<T>& raw) {
+  const Mat3<T>& a = c.misalignment;
+  const T det = det3(a);
+  raw = Vec3<T>::Zero();
+  if (!(det != T(0)) || !isfinite_(det)) return;
+  // Adjugate (transposed cofactors) / det.
+  Mat3<T> inv;
+  inv(0, 0) = a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1);
+  inv(0, 1) = a(0, 2) * a(2, 1) - a(0, 1) * a(2, 2);
+  inv(0, 2) = a(0, 1) * a(1, 2) - a(0, 2) * a(1, 1);
+  inv(1, 0) = a(1, 2) * a(2, 0) - a(1, 0) * a(2, 2);
+  inv(1, 1) = a(0, 0) * a(2, 2) - a(0, 2) * a(2, 0);
+  inv(1, 2) = a(0, 2) * a(1, 0) - a(0, 0) * a(1, 2);
+  inv(2, 0) = a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0);
+  inv(2, 1) = a(0, 1) * a(2, 0) - a(0, 0) * a(2, 1);
+  inv(2, 2) = a(0, 0) * a(1, 1) - a(0, 1) * a(1, 0);
+  const Vec3<T> u = (inv * calibrated) / det;
+  Vec3<T> r;
+  for (int i = 0; i < 3; ++i) {
+    const auto ax = static_cast<std::size_t>(i);
+    const T s = c.scale[ax].eval(dt);
+    if (!(s != T(0))) return;
+    r(i) = u(i) / s + c.bias[ax].eval(dt);
+  }
+  raw = r;
+}
+
+/// What check_calibration found wrong: the JSON key path of the offending field (`key`, then
+/// `[row]` and `[col]` when they are ≥ 0) and a description. ok() when nothing is wrong.
+struct CalibrationIssue {
+  const char* key = nullptr;
+  int row = -1;
+  int col = -1;
+  const char* what = nullptr;
+  bool ok() const { return key == nullptr; }
+};
+
+namespace detail {
+template <class T>
+CalibrationIssue check_triad_finite(const TriadCal<T>& t, const char* bias_key, const char* scale_key,
+                                    const char* mis_key) {
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 4; ++j) {
+      const auto a = static_cast<std::size_t>(i), b = static_cast<std::size_t>(j);
+      if (!isfinite_(t.bias[a].c[b])) return {bias_key, i, j, "not a finite number"};
+      if (!isfinite_(t.scale[a].c[b])) return {scale_key, i, j, "not a finite number"};
+    }
+    for (int j = 0; j < 3; ++j) {
+      if (!isfinite_(t.misalignment(i, j))) return {mis_key, i, j, "not a finite number"};
+    }
+  }
+  return {};
+}
+
+template <class T>
+CalibrationIssue check_triad_values(const TriadCal<T>& t, const char* scale_key, const char* mis_key) {
+  for (int i = 0; i < 3; ++i) {
+    const T c0 = t.scale[static_cast<std::size_t>(i)].c[0];
+    if (!(c0 >= k<T>(0.5) && c0 <= k<T>(2.0))) return {scale_key, i, 0, "scale must be within [0.5, 2]"};
+  }
+  const T d = abs_(det3(t.misalignment));
+  if (!(d >= k<T>(0.8) && d <= k<T>(1.25))) return {mis_key, -1, -1, "|determinant| must be within [0.8, 1.25]"};
+  return {};
+}
+}  // namespace detail
+
+/// The checks a calibration must pass before the probe uses it (a blob failing them is kBadValue):
+/// every number finite; every scale c0 within [0.5, 2]; |det(misalignment)| within [0.8, 1.25];
+/// temp_min_c < temp_max_c; vsup_nominal_v > 0.
+template <class T>
+CalibrationIssue check_calibration(const Calibration<T>& c) {
+  constexpr const char* kNotFinite = "not a finite number";
+  if (!isfinite_(c.temp_ref_c)) return {"temp_ref_c", -1, -1, kNotFinite};
+  if (!isfinite_(c.temp_min_c)) return {"temp_min_c", -1, -1, kNotFinite};
+  if (!isfinite_(c.temp_max_c)) return {"temp_max_c", -1, -1, kNotFinite};
+  if (!isfinite_(c.vsup_nominal_v)) return {"vsup_nominal_v", -1, -1, kNotFinite};
+  CalibrationIssue r = detail::check_triad_finite(c.accel, "accel.bias_g", "accel.scale", "accel.misalignment");
+  if (!r.ok()) return r;
+  r = detail::check_triad_finite(c.mag, "mag.bias_nT", "mag.scale", "mag.misalignment");
+  if (!r.ok()) return r;
+  if (!(c.temp_min_c < c.temp_max_c)) return {"temp_max_c", -1, -1, "must be greater than temp_min_c"};
+  if (!(c.vsup_nominal_v > T(0))) return {"vsup_nominal_v", -1, -1, "must be > 0"};
+  r = detail::check_triad_values(c.accel, "accel.scale", "accel.misalignment");
+  if (!r.ok()) return r;
+  return detail::check_triad_values(c.mag, "mag.scale", "mag.misalignment");
+}
+
+}  // namespace mwd::algo

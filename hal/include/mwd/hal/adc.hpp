@@ -1,0 +1,23 @@
+// A multiplexed ADC: one converter behind an analogue multiplexer.
+//
+// Contract: select() switches the mux; the input then needs the board's settling time before a
+// conversion is valid (the sampler schedules that). convert() samples the selected input at the
+// instant of the call (sample-and-hold), converts it and returns the code; it may take the
+// board's conversion time. Codes are unipolar, 0 .. code_max(); 0 and code_max() are the rails.
+#pragma once
+
+#include <cstdint>
+
+#include "mwd/hal/status.hpp"
+
+namespace mwd::hal {
+
+class Adc {
+ public:
+  virtual ~Adc() = default;
+  virtual Status select(std::uint8_t mux_address) = 0;
+  virtual Status convert(std::int32_t& code) = 0;
+  virtual std::int32_t code_max() const = 0;
+};
+
+}  // namespace mwd::hal

@@ -1,0 +1,62 @@
+// Command-line pieces shared by the mwd-sim subcommands (host only).
+#pragma once
+
+#include <cstdio>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "mwd/fw/pipeline.hpp"
+#include "mwd/sim/run.hpp"
+
+namespace mwd::sim {
+
+/// An input or output stream by name ("-" = stdin/stdout), closed when it goes out of scope.
+struct FileHandle {
+  std::FILE* f = nullptr;
+  bool owned = false;
+  FileHandle() = default;
+  FileHandle(const FileHandle&) = delete;
+  FileHandle& operator=(const FileHandle&) = delete;
+  ~FileHandle() {
+    if (owned && f) std::fclose(f);
+  }
+  bool open_in(const std::string& name);
+  bool open_out(const std::string& name);
+};
+
+void add_reference_options(CLI::App* app, fw::PipelineConfig& pc);
+CLI::Option* add_method_option(CLI::App* app, std::string& method);
+
+struct RunCli {
+  RunConfig cfg;
+  int variant = 1;
+  std::string order, method = "none", scalar = "double", profile = "sine", scenario_file;
+  std::string samples, frames_out, truth, calib_blob, write_calib_blob, format = "summary";
+  std::vector<std::string> faults;
+  CLI::App* app = nullptr;
+};
+CLI::App* add_run_subcommand(CLI::App& app, RunCli& rc);
+int run_main(RunCli& rc);
+
+struct SweepCli {
+  std::string out_dir = "sweep_out";
+  std::vector<double> freqs_hz = {0.5, 1, 2, 5};
+  std::vector<double> amps_deg = {30};
+  std::vector<double> slots_s = {0.001};
+  std::vector<int> variants = {1, 2, 3, 4};
+  std::vector<double> incs_deg = {45};
+  std::vector<double> phases_deg = {0};
+  std::vector<std::string> methods = {"none"};
+  std::string profile = "sine";
+  double azi_deg = 120, dip_deg = 60, btotal_nT = 50000, rps = 1;
+  std::uint64_t frames = 500;
+  bool ideal = false, plots = true, progress = true;
+  std::uint64_t seed = 1;
+  int jobs = 1;
+  std::string shard = "1/1";
+};
+CLI::App* add_sweep_subcommand(CLI::App& app, SweepCli& sc);
+int sweep_main(SweepCli& sc);
+
+}  // namespace mwd::sim

@@ -1,0 +1,82 @@
+// `mwd-sim run`: the real firmware loop (sampler → front end → pipeline) on the simulated board,
+// and the error statistics against the truth. Used by the CLI, the sweep and the benchmarks.
+#pragma once
+
+#include <cstdint>
+#include <cstdio>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "mwd/fw/pipeline.hpp"
+#include "mwd/fw/poll_sequence.hpp"
+#include "mwd/fw/sampler.hpp"
+#include "mwd/sim/probe_model.hpp"
+#include "mwd/sim/scenario.hpp"
+
+namespace mwd::sim {
+
+enum class ScalarType : std::uint8_t { kDouble, kFloat };
+
+struct RunConfig {
+  Scenario sc{};
+  fw::PollSequence seq = fw::kTable1[0];
+  double slot_s = 0.001;
+  std::uint64_t frames = 1000;
+  fw::PipelineConfig pipe{};  ///< method, QC; the reference field is taken from the scenario
+  ScalarType scalar = ScalarType::kDouble;
+  bool simultaneous = false;  ///< a simultaneous-sampling ADC (zero skew): the physical limit
+  /// Calibration the probe boots with: empty = the lab calibration of the simulated sensor (through
+  /// the flash blob path); else the bytes of a blob (e.g. read from --calib-blob), which may be bad.
+  std::vector<std::uint8_t> calib_blob;
+  bool use_calib_blob = false;
+  std::FILE* samples_out = nullptr;  ///< sample log (t_s,channel,value,flags)
+  std::FILE* frames_out = nullptr;   ///< frames CSV
+};
+
+/// Frames excluded from error statistics: the solution is undefined or the data is known bad.
+inline constexpr std::uint32_t kExcludeFromStats =
+    algo::kFlagGInvalid | algo::kFlagMInvalid | algo::kFlagTfUndefined | algo::kFlagAziUndefined |
+    algo::kFlagWarmup | algo::kFlagMissing | algo::kFlagSaturated | algo::kFlagSpike | algo::kFlagStuck |
+    algo::kFlagBadInput;
+
+struct AngleStats {
+  std::uint64_t n = 0;
+  double sum_sq = 0, max_abs = 0;
+  void add(double e) {
+    ++n;
+    sum_sq += e * e;
+    if (std::fabs(e) > max_abs) max_abs = std::fabs(e);
+  }
+  double rms() const { return n ? std::sqrt(sum_sq / static_cast<double>(n)) : 0.0; }
+};
+
+struct ErrorStats {
+  AngleStats inc, azi, tf;  ///< degrees
+  std::uint64_t frames = 0, excluded = 0, non_finite = 0;
+  std::uint32_t flags_seen = 0;  ///< OR of every frame's flags
+  void merge(const ErrorStats& o);
+};
+
+struct RunResult {
+  ErrorStats err;
+  fw::SamplerCounters counters;
+  std::string calib_status = "lab";  ///< "lab", "blob ok", or why the blob was refused
+  bool calibrated = true;
+};
+
+/// Per-frame observer: the frame and the truth at its instant.
+using FrameObserver = std::function<void(const fw::FrameResult&, const Truth&)>;
+
+/// Runs the scenario. Returns nullptr and fills `out`, or the reason the config is unusable.
+const char* run_scenario(const RunConfig& cfg, RunResult& out, const FrameObserver& observe = {});
+
+/// Signed angle errors (degrees) of a frame against the truth; tf against GTF or MTF per tf_type.
+double inc_error_deg(const fw::FrameResult& r, const Truth& t);
+double azi_error_deg(const fw::FrameResult& r, const Truth& t);
+double tf_error_deg(const fw::FrameResult& r, const Truth& t);
+
+/// Writes the truth file (JSON): the scenario and what evaluates φ(t) at any t.
+void write_truth_json(std::FILE* out, const RunConfig& cfg, const SensorModel& sensors);
+
+}  // namespace mwd::sim

@@ -1,0 +1,317 @@
+#include "mwd/sim/cli.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "mwd/fw/calib_blob.hpp"
+#include "mwd/sim/calib_json.hpp"
+#include "mwd/sim/replay.hpp"
+#include "mwd/sim/sample_log.hpp"
+
+namespace mwd::sim {
+
+bool FileHandle::open_in(const std::string& name) {
+  if (name == "-") {
+    f = stdin;
+    return true;
+  }
+  f = std::fopen(name.c_str(), "rb");
+  owned = f != nullptr;
+  return f != nullptr;
+}
+
+bool FileHandle::open_out(const std::string& name) {
+  if (name == "-") {
+    f = stdout;
+    return true;
+  }
+  f = std::fopen(name.c_str(), "wb");
+  owned = f != nullptr;
+  return f != nullptr;
+}
+
+void add_reference_options(CLI::App* app, fw::PipelineConfig& pc) {
+  app->add_option("--gtotal-g", pc.ref.gtotal_g, "Reference G-total (g)")->capture_default_str();
+  app->add_option("--btotal-nT", pc.ref.btotal_nT, "Reference B-total (nT)")->capture_default_str();
+  app->add_option("--dip-deg", pc.ref.dip_deg, "Reference magnetic dip (deg, + below horizontal)")
+      ->capture_default_str();
+  app->add_option("--gtotal-tol-g", pc.gtotal_tol_g, "QC tolerance on G-total (g)")->capture_default_str();
+  app->add_option("--btotal-tol-nT", pc.btotal_tol_nT, "QC tolerance on B-total (nT)")->capture_default_str();
+  app->add_option("--dip-tol-deg", pc.dip_tol_deg, "QC tolerance on dip (deg)")->capture_default_str();
+  app->add_option("--mtf-threshold-deg", pc.mtf_threshold_deg,
+                  "Below this inclination the toolface is magnetic (MTF), above it gravity (GTF)")
+      ->capture_default_str();
+}
+
+CLI::Option* add_method_option(CLI::App* app, std::string& method) {
+  std::string names;
+  for (const auto& e : fw::kMethodNames) names += (names.empty() ? "" : "|") + std::string(e.name);
+  return app->add_option("--method", method, "Dynamic-error correction: " + names)->capture_default_str();
+}
+
+namespace {
+
+/// Scenario numbers settable by flag and by scenario file (key = flag without "--", '-' → '_').
+struct NumField {
+  const char* flag;
+  double Scenario::*field;
+  const char* help;
+};
+const NumField kNumFields[] = {
+    {"--phi0-deg", &Scenario::phi0_deg, "Toolface at t = 0 (deg)"},
+    {"--amp-deg", &Scenario::amp_deg, "sine/two_sine: amplitude (deg)"},
+    {"--freq-hz", &Scenario::freq_hz, "sine/two_sine: frequency; stick_slip: stick-slip frequency (Hz)"},
+    {"--amp2-deg", &Scenario::amp2_deg, "two_sine: second amplitude (deg)"},
+    {"--freq2-hz", &Scenario::freq2_hz, "two_sine: second frequency (Hz)"},
+    {"--rps", &Scenario::rps, "rotate: rev/s; stick_slip: mean rev/s (peaks at 8/3 of it)"},
+    {"--inc-deg", &Scenario::inc_deg, "True inclination (deg)"},
+    {"--azi-deg", &Scenario::azi_deg, "True magnetic azimuth (deg)"},
+    {"--inc-rate-deg-s", &Scenario::inc_rate_deg_s, "Inclination change rate (deg/s)"},
+    {"--azi-rate-deg-s", &Scenario::azi_rate_deg_s, "Azimuth change rate (deg/s)"},
+    {"--dip-deg", &Scenario::dip_deg, "Earth field dip (deg); also the QC reference"},
+    {"--btotal-nT", &Scenario::btotal_nT, "Earth field B-total (nT); also the QC reference"},
+    {"--temp-c", &Scenario::temp_c, "Sensor temperature at t = 0 (C)"},
+    {"--temp-rate-c-s", &Scenario::temp_rate_c_s, "Temperature drift (C/s)"},
+    {"--vsup-V", &Scenario::vsup_v, "Supply voltage (V)"},
+    {"--noise-g", &Scenario::noise_g, "Accelerometer white noise per conversion, 1 sigma (g)"},
+    {"--noise-nT", &Scenario::noise_nT, "Magnetometer white noise per conversion, 1 sigma (nT)"},
+};
+
+std::string json_key(const char* flag) {
+  std::string k(flag + 2);
+  for (char& c : k)
+    if (c == '-') c = '_';
+  return k;
+}
+
+bool read_bytes(const std::string& path, std::vector<std::uint8_t>& out) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) return false;
+  out.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  if (out.size() > (1u << 20)) out.resize(1u << 20);
+  return true;
+}
+
+/// Applies a scenario JSON file over `sc`. nullptr or the error.
+std::string load_scenario_file(const std::string& path, RunCli& rc) {
+  std::ifstream f(path);
+  if (!f) return "cannot open scenario file '" + path + "'";
+  std::stringstream ss;
+  ss << f.rdbuf();
+  const nlohmann::json j = nlohmann::json::parse(ss.str(), nullptr, false);
+  if (j.is_discarded() || !j.is_object()) return path + ": not a JSON object";
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const std::string& key = it.key();
+    bool known = false;
+    for (const NumField& nf : kNumFields) {
+      if (json_key(nf.flag) == key) {
+        if (!it->is_number()) return path + ": " + key + ": expected a number";
+        rc.cfg.sc.*(nf.field) = it->get<double>();
+        known = true;
+      }
+    }
+    if (known) continue;
+    if (key == "profile" && it->is_string()) {
+      rc.profile = it->get<std::string>();
+    } else if (key == "variant" && it->is_number_integer()) {
+      rc.variant = it->get<int>();
+    } else if (key == "order" && it->is_string()) {
+      rc.order = it->get<std::string>();
+    } else if (key == "slot_s" && it->is_number()) {
+      rc.cfg.slot_s = it->get<double>();
+    } else if (key == "frames" && it->is_number_unsigned()) {
+      rc.cfg.frames = it->get<std::uint64_t>();
+    } else if (key == "seed" && it->is_number_unsigned()) {
+      rc.cfg.sc.seed = it->get<std::uint64_t>();
+    } else if (key == "ideal" && it->is_boolean()) {
+      rc.cfg.sc.ideal = it->get<bool>();
+    } else if (key == "method" && it->is_string()) {
+      rc.method = it->get<std::string>();
+    } else if (key == "faults" && it->is_array()) {
+      for (const auto& fj : *it) {
+        if (!fj.is_string()) return path + ": faults: expected strings like \"stuck:gy:0.5:1\"";
+        rc.faults.push_back(fj.get<std::string>());
+      }
+    } else {
+      return path + ": unknown or mistyped key '" + key + "'";
+    }
+  }
+  return "";
+}
+
+void print_summary(std::FILE* out, const RunCli& rc, const RunResult& r) {
+  const ErrorStats& e = r.err;
+  std::fprintf(out, "scenario: profile %s, inc %.2f deg, azi %.2f deg, slot %.3f ms, %s, method %s, %s\n",
+               to_string(rc.cfg.sc.profile), rc.cfg.sc.inc_deg, rc.cfg.sc.azi_deg, rc.cfg.slot_s * 1e3,
+               rc.order.empty() ? ("variant " + std::to_string(rc.variant)).c_str() : ("order " + rc.order).c_str(),
+               rc.method.c_str(), rc.cfg.sc.ideal ? "ideal sensors" : "ISCWSA-size sensor errors and noise");
+  std::fprintf(out, "calibration: %s\n", r.calib_status.c_str());
+  std::fprintf(out, "\n| angle | RMS error (deg) | max error (deg) |\n|---|---:|---:|\n");
+  std::fprintf(out, "| inclination | %.4f | %.4f |\n", e.inc.rms(), e.inc.max_abs);
+  std::fprintf(out, "| azimuth | %.4f | %.4f |\n", e.azi.rms(), e.azi.max_abs);
+  std::fprintf(out, "| toolface | %.4f | %.4f |\n\n", e.tf.rms(), e.tf.max_abs);
+  std::fprintf(out, "frames %llu (in statistics %llu, excluded %llu), flags seen: %s\n",
+               static_cast<unsigned long long>(e.frames), static_cast<unsigned long long>(e.inc.n),
+               static_cast<unsigned long long>(e.excluded),
+               e.flags_seen ? flag_names(e.flags_seen).c_str() : "none");
+  const fw::SamplerCounters& c = r.counters;
+  std::fprintf(out, "sampler: conversions %llu, late %llu, dropped %llu, saturated %llu, overruns %llu\n",
+               static_cast<unsigned long long>(c.conversions), static_cast<unsigned long long>(c.late),
+               static_cast<unsigned long long>(c.dropped), static_cast<unsigned long long>(c.saturated),
+               static_cast<unsigned long long>(c.overruns));
+}
+
+}  // namespace
+
+CLI::App* add_run_subcommand(CLI::App& app, RunCli& rc) {
+  CLI::App* run = app.add_subcommand("run", "Run the firmware on the simulated probe");
+  rc.app = run;
+  run->add_option("--scenario", rc.scenario_file, "JSON scenario file (keys as the flags, e.g. freq_hz); flags override it");
+  run->add_option("--variant", rc.variant, "Poll sequence: Table 1 variant 1..4")->check(CLI::Range(1, 4))->capture_default_str();
+  run->add_option("--order", rc.order, "Custom poll order, e.g. gx,mx,gy,my,gz,mz (overrides --variant)");
+  run->add_option("--slot-s", rc.cfg.slot_s, "Slot time = settle + conversion (s)")->capture_default_str();
+  run->add_option("--frames", rc.cfg.frames, "Frames to run")->capture_default_str();
+  run->add_option("--profile", rc.profile, "Toolface motion: static|sine|two_sine|rotate|stick_slip")
+      ->check(CLI::IsMember({"static", "sine", "two_sine", "rotate", "stick_slip"}))
+      ->capture_default_str();
+  for (const NumField& nf : kNumFields) run->add_option(nf.flag, rc.cfg.sc.*(nf.field), nf.help)->capture_default_str();
+  run->add_option("--seed", rc.cfg.sc.seed, "Random seed (sensor errors, noise)")->capture_default_str();
+  run->add_flag("--ideal", rc.cfg.sc.ideal, "Perfect sensors: no bias, scale, misalignment, noise; 31-bit ADC");
+  run->add_flag("--simultaneous", rc.cfg.simultaneous, "Simultaneous-sampling ADC: all channels at one instant");
+  add_method_option(run, rc.method);
+  run->add_option("--scalar", rc.scalar, "Arithmetic of the pipeline: double|float")
+      ->check(CLI::IsMember({"double", "float"}))
+      ->capture_default_str();
+  run->add_option("--fault", rc.faults,
+                  "Inject a fault kind:channel[:t0_s[:t1_s]]; kinds stuck drop saturate spike late brownout (repeatable)");
+  run->add_option("--samples", rc.samples, "Write the sample log (t_s,channel,value,flags) here (- = stdout)");
+  run->add_option("--frames-out", rc.frames_out, "Write the frames CSV here (- = stdout)");
+  run->add_option("--truth", rc.truth, "Write the truth (JSON: scenario, phi(t), sensors) here");
+  run->add_option("--calib-blob", rc.calib_blob, "Boot with this calibration blob instead of the lab calibration");
+  run->add_option("--write-calib-blob", rc.write_calib_blob, "Write the simulated sensor's lab calibration blob here");
+  run->add_option("--format", rc.format, "What to print on stdout: summary|table|none")
+      ->check(CLI::IsMember({"summary", "table", "none"}))
+      ->capture_default_str();
+  run->add_option("--gtotal-tol-g", rc.cfg.pipe.gtotal_tol_g, "QC tolerance on G-total (g)")->capture_default_str();
+  run->add_option("--btotal-tol-nT", rc.cfg.pipe.btotal_tol_nT, "QC tolerance on B-total (nT)")->capture_default_str();
+  run->add_option("--dip-tol-deg", rc.cfg.pipe.dip_tol_deg, "QC tolerance on dip (deg)")->capture_default_str();
+  run->footer("Time t = 0 is the first conversion; slot k of frame n is sampled at n*T_frame + k*slot_s.\n"
+              "Exit status: 0 ok, 2 usage error.");
+  return run;
+}
+
+int run_main(RunCli& rc) {
+  const char* me = "mwd-sim run";
+  if (!rc.scenario_file.empty()) {
+    // The file is applied first; flags given explicitly win. CLI11 already stored the flags, so
+    // remember them, apply the file, then put the explicit ones back.
+    const RunCli given = rc;
+    const std::string err = load_scenario_file(rc.scenario_file, rc);
+    if (!err.empty()) {
+      std::fprintf(stderr, "%s: %s\n", me, err.c_str());
+      return 2;
+    }
+    auto explicit_flag = [&](const char* name) { return rc.app && rc.app->get_option(name)->count() > 0; };
+    for (const NumField& nf : kNumFields)
+      if (explicit_flag(nf.flag)) rc.cfg.sc.*(nf.field) = given.cfg.sc.*(nf.field);
+    if (explicit_flag("--profile")) rc.profile = given.profile;
+    if (explicit_flag("--variant")) rc.variant = given.variant;
+    if (explicit_flag("--order")) rc.order = given.order;
+    if (explicit_flag("--slot-s")) rc.cfg.slot_s = given.cfg.slot_s;
+    if (explicit_flag("--frames")) rc.cfg.frames = given.cfg.frames;
+    if (explicit_flag("--seed")) rc.cfg.sc.seed = given.cfg.sc.seed;
+    if (explicit_flag("--method")) rc.method = given.method;
+    if (explicit_flag("--ideal")) rc.cfg.sc.ideal = given.cfg.sc.ideal;
+  }
+  if (!profile_from_name(rc.profile, rc.cfg.sc.profile)) {
+    std::fprintf(stderr, "%s: unknown --profile '%s'\n", me, rc.profile.c_str());
+    return 2;
+  }
+  if (!fw::method_from_name(rc.method, rc.cfg.pipe.method)) {
+    std::fprintf(stderr, "%s: unknown --method '%s' (see --help)\n", me, rc.method.c_str());
+    return 2;
+  }
+  rc.cfg.scalar = rc.scalar == "float" ? ScalarType::kFloat : ScalarType::kDouble;
+  if (!rc.order.empty()) {
+    if (const char* why = fw::parse_poll_order(rc.order, rc.cfg.seq)) {
+      std::fprintf(stderr, "%s: --order '%s': %s\n", me, rc.order.c_str(), why);
+      return 2;
+    }
+  } else if (rc.variant >= 1 && rc.variant <= 4) {
+    rc.cfg.seq = fw::kTable1[rc.variant - 1];
+  } else {
+    std::fprintf(stderr, "%s: --variant must be 1..4\n", me);
+    return 2;
+  }
+  for (const std::string& fs : rc.faults) {
+    Fault f;
+    if (const char* why = parse_fault(fs, f)) {
+      std::fprintf(stderr, "%s: --fault '%s': %s\n", me, fs.c_str(), why);
+      return 2;
+    }
+    rc.cfg.sc.faults.push_back(f);
+  }
+  if (rc.cfg.frames > 100000000ull) {
+    std::fprintf(stderr, "%s: --frames must be at most 1e8\n", me);
+    return 2;
+  }
+  if (!rc.calib_blob.empty()) {
+    if (!read_bytes(rc.calib_blob, rc.cfg.calib_blob)) {
+      std::fprintf(stderr, "%s: cannot read --calib-blob '%s'\n", me, rc.calib_blob.c_str());
+      return 2;
+    }
+    rc.cfg.use_calib_blob = true;
+  }
+  if (const char* why = validate(rc.cfg.sc)) {
+    std::fprintf(stderr, "%s: %s\n", me, why);
+    return 2;
+  }
+  FileHandle samples, frames, truth;
+  if (!rc.samples.empty() && !samples.open_out(rc.samples)) {
+    std::fprintf(stderr, "%s: cannot create --samples '%s'\n", me, rc.samples.c_str());
+    return 2;
+  }
+  if (!rc.frames_out.empty() && !frames.open_out(rc.frames_out)) {
+    std::fprintf(stderr, "%s: cannot create --frames-out '%s'\n", me, rc.frames_out.c_str());
+    return 2;
+  }
+  const SensorModel sensors = make_sensor_model(rc.cfg.sc);
+  if (!rc.write_calib_blob.empty()) {
+    std::uint8_t blob[fw::kCalibBlobSize];
+    const std::size_t n = fw::serialize_calibration(sensors.lab, blob, sizeof blob);
+    std::FILE* bf = std::fopen(rc.write_calib_blob.c_str(), "wb");
+    if (!bf || std::fwrite(blob, 1, n, bf) != n) {
+      std::fprintf(stderr, "%s: cannot write --write-calib-blob '%s'\n", me, rc.write_calib_blob.c_str());
+      if (bf) std::fclose(bf);
+      return 2;
+    }
+    std::fclose(bf);
+  }
+  rc.cfg.samples_out = samples.f;
+  rc.cfg.frames_out = frames.f;
+  const bool table = rc.format == "table";
+  if (table) write_table_header(stdout);
+  RunResult result;
+  const char* why = run_scenario(rc.cfg, result, [&](const fw::FrameResult& r, const Truth&) {
+    if (table) write_table_row(stdout, r);
+  });
+  if (why) {
+    std::fprintf(stderr, "%s: %s\n", me, why);
+    return 2;
+  }
+  if (!result.calibrated) std::fprintf(stderr, "%s: %s; running on identity calibration, frames flagged UNCALIBRATED\n", me, result.calib_status.c_str());
+  if (!rc.truth.empty()) {
+    if (!truth.open_out(rc.truth)) {
+      std::fprintf(stderr, "%s: cannot create --truth '%s'\n", me, rc.truth.c_str());
+      return 2;
+    }
+    write_truth_json(truth.f, rc.cfg, sensors);
+  }
+  if (rc.format == "summary") print_summary(stdout, rc, result);
+  return 0;
+}
+
+}  // namespace mwd::sim

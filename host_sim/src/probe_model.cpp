@@ -1,0 +1,166 @@
+#include "mwd/sim/probe_model.hpp"
+
+#include <cmath>
+
+#include "mwd/algo/static_solution.hpp"
+#include "mwd/fw/calib_blob.hpp"
+
+namespace mwd::sim {
+
+namespace {
+
+constexpr double kD2R = 0.017453292519943295769;
+
+/// Standard normal from a 64-bit engine (Box–Muller; the same on every platform, unlike
+/// std::normal_distribution).
+double normal(std::mt19937_64& rng) {
+  const double u1 = (static_cast<double>(rng() >> 11) + 0.5) * 0x1.0p-53;
+  const double u2 = static_cast<double>(rng() >> 11) * 0x1.0p-53;
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+}
+
+/// A calibration of gross factory-size errors (what the lab measures and removes).
+void draw_lab(algo::TriadCal<double>& t, std::mt19937_64& rng, double bias, double bias_tc, double scale_tc) {
+  for (std::size_t i = 0; i < 3; ++i) {
+    t.bias[i].c = {bias * normal(rng), bias_tc * normal(rng), 0.0, 0.0};
+    t.scale[i].c = {1.0 + 0.01 * normal(rng), scale_tc * normal(rng), 0.0, 0.0};
+  }
+  t.misalignment = algo::Mat3<double>::Identity();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c)
+      if (r != c) t.misalignment(r, c) = 0.5 * kD2R * normal(rng);
+}
+
+/// The actual sensor: the lab calibration plus residuals of ISCWSA size.
+void add_residual(algo::TriadCal<double>& t, std::mt19937_64& rng, double bias, double scale, double misalign_rad) {
+  for (std::size_t i = 0; i < 3; ++i) {
+    t.bias[i].c[0] += bias * normal(rng);
+    t.scale[i].c[0] *= 1.0 + scale * normal(rng);
+  }
+  algo::Mat3<double> e = algo::Mat3<double>::Identity();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c)
+      if (r != c) e(r, c) = misalign_rad * normal(rng);
+  t.misalignment = t.misalignment * e;
+}
+
+}  // namespace
+
+SensorModel make_sensor_model(const Scenario& sc) {
+  SensorModel m;
+  if (sc.ideal) return m;
+  std::mt19937_64 rng(sc.seed * 0x9E3779B97F4A7C15ull + 0x51ED);
+  m.lab.serial = static_cast<std::uint32_t>(sc.seed);
+  m.lab.temp_ref_c = 25.0;
+  draw_lab(m.lab.accel, rng, 0.005, 20e-6, 5e-5);
+  draw_lab(m.lab.mag, rng, 500.0, 2.0, 5e-5);
+  // The probe keeps its calibration as binary32 in flash: the sensor is built so that the stored
+  // calibration is the one that matches it, up to the residuals.
+  std::uint8_t blob[fw::kCalibBlobSize];
+  const std::size_t n = fw::serialize_calibration(m.lab, blob, sizeof blob);
+  algo::Calibration<double> stored;
+  if (fw::deserialize_calibration(blob, n, stored) == fw::BlobStatus::kOk) m.lab = stored;
+  m.actual = m.lab;
+  add_residual(m.actual.accel, rng, 0.004 / 9.80665, 5e-4, 0.1 * kD2R);
+  add_residual(m.actual.mag, rng, 70.0, 1.6e-3, 0.1 * kD2R);
+  return m;
+}
+
+ProbeModel::ProbeModel(const Scenario& sc, const fw::BoardConfig& board, const SensorModel& sensors)
+    : sc_(sc), board_(board), sensors_(sensors), rng_(sc.seed), spike_fired_(sc.faults.size(), false) {
+  for (std::size_t c = 0; c < algo::kNumChannels; ++c) {
+    const std::uint8_t mux = board.mux_address[c];
+    mux_to_channel_[mux] = static_cast<algo::Channel>(c);
+    mux_used_[mux] = true;
+  }
+}
+
+double ProbeModel::gauss() { return normal(rng_); }
+
+double ProbeModel::supply_v(double t_s) const {
+  for (const Fault& f : sc_.faults)
+    if (f.kind == FaultKind::kBrownout && t_s >= f.t0_s && t_s < f.t1_s) return sc_.brownout_v;
+  return sc_.vsup_v;
+}
+
+Truth ProbeModel::truth(double t_s) const {
+  Truth tr{};
+  tr.inc_rad = sc_.inc_rad(t_s);
+  tr.azi_rad = sc_.azi_rad(t_s);
+  tr.gtf_rad = algo::wrap_2pi(std::fmod(sc_.phi_rad(t_s), 6.283185307179586));
+  algo::Vec3<double> g, m;
+  algo::forward_model<double>(tr.inc_rad, tr.azi_rad, sc_.phi_rad(t_s), sc_.dip_deg * kD2R, g, m);
+  tr.mtf_rad = algo::wrap_2pi(std::atan2(-m.y(), m.x()));
+  return tr;
+}
+
+double ProbeModel::true_value(algo::Channel c, double t_s) const {
+  const int i = algo::index(c);
+  if (i < 6) {
+    algo::Vec3<double> g, m;
+    algo::forward_model<double>(sc_.inc_rad(t_s), sc_.azi_rad(t_s), sc_.phi_rad(t_s), sc_.dip_deg * kD2R, g, m);
+    return i < 3 ? g(i) * sc_.gtotal_g : m(i - 3) * sc_.btotal_nT;
+  }
+  return c == algo::Channel::vsup ? supply_v(t_s) : sc_.temp_at(t_s);
+}
+
+double ProbeModel::volts(std::uint8_t mux, std::int64_t t_ns) {
+  if (mux > 7 || !mux_used_[mux]) return 0.0;
+  if (simultaneous_frame_ns_ > 0) t_ns = (t_ns / simultaneous_frame_ns_) * simultaneous_frame_ns_;
+  const algo::Channel c = mux_to_channel_[mux];
+  const auto ci = static_cast<std::size_t>(algo::index(c));
+  const double t = static_cast<double>(t_ns) * 1e-9;
+  double value;
+  if (ci < 6) {
+    algo::Vec3<double> g, m;
+    algo::forward_model<double>(sc_.inc_rad(t), sc_.azi_rad(t), sc_.phi_rad(t), sc_.dip_deg * kD2R, g, m);
+    const bool accel = ci < 3;
+    const algo::Vec3<double> truth_vec = accel ? algo::Vec3<double>(g * sc_.gtotal_g) : algo::Vec3<double>(m * sc_.btotal_nT);
+    const algo::Calibration<double>& a = sensors_.actual;
+    const double dt = sc_.temp_at(t) - a.temp_ref_c;
+    algo::Vec3<double> raw;
+    algo::raw_from_true(accel ? a.accel : a.mag, truth_vec, dt, raw);
+    value = raw(static_cast<int>(accel ? ci : ci - 3));
+    if (a.ratiometric) value *= supply_v(t) / a.vsup_nominal_v;  // output follows the supply
+    if (!sc_.ideal) value += (accel ? sc_.noise_g : sc_.noise_nT) * gauss();
+    for (std::size_t k = 0; k < sc_.faults.size(); ++k) {
+      const Fault& f = sc_.faults[k];
+      if (f.kind == FaultKind::kSpike && f.channel == c && t >= f.t0_s && t < f.t1_s && !spike_fired_[k]) {
+        spike_fired_[k] = true;
+        value += accel ? 1.0 : 50000.0;
+      }
+    }
+  } else if (c == algo::Channel::vsup) {
+    value = supply_v(t) + (sc_.ideal ? 0.0 : 0.005 * gauss());
+  } else {
+    value = sc_.temp_at(t) + (sc_.ideal ? 0.0 : 0.05 * gauss());
+  }
+  const fw::ChannelAnalog& an = board_.analog[ci];
+  return an.offset_v + an.volts_per_unit * value;
+}
+
+hal::sim::ConversionFault ProbeModel::fault(std::uint8_t mux, std::int64_t t_ns) {
+  hal::sim::ConversionFault out;
+  if (mux > 7 || !mux_used_[mux]) return out;
+  const algo::Channel c = mux_to_channel_[mux];
+  const double t = static_cast<double>(t_ns) * 1e-9;
+  for (const Fault& f : sc_.faults) {
+    if (f.channel != c || t < f.t0_s || t >= f.t1_s) continue;
+    if (f.kind == FaultKind::kDrop) out.drop = true;
+    if (f.kind == FaultKind::kSaturate) out.saturate = true;
+    if (f.kind == FaultKind::kStuck) out.hold = true;
+  }
+  return out;
+}
+
+std::int64_t ProbeModel::wake_delay_ns(std::uint8_t mux, std::int64_t deadline_ns) {
+  if (mux > 7 || !mux_used_[mux]) return 0;
+  const algo::Channel c = mux_to_channel_[mux];
+  const double t = static_cast<double>(deadline_ns) * 1e-9;
+  for (const Fault& f : sc_.faults)
+    if (f.kind == FaultKind::kLate && f.channel == c && t >= f.t0_s && t < f.t1_s)
+      return static_cast<std::int64_t>(std::llround(sc_.late_s * 1e9));
+  return 0;
+}
+
+}  // namespace mwd::sim

@@ -1,0 +1,214 @@
+#include "mwd/sim/run.hpp"
+
+#include <cmath>
+
+#include <nlohmann/json.hpp>
+
+#include "mwd/board/host_board.hpp"
+#include "mwd/fw/calib_blob.hpp"
+#include "mwd/fw/front_end.hpp"
+#include "mwd/hal/sim/sim_adc.hpp"
+#include "mwd/sim/calib_json.hpp"
+#include "mwd/sim/sample_log.hpp"
+
+namespace mwd::sim {
+
+namespace {
+constexpr double kR2D = 57.295779513082320876798;
+
+double wrap180(double d) {
+  d = std::fmod(d, 360.0);
+  if (d >= 180.0) d -= 360.0;
+  if (d < -180.0) d += 360.0;
+  return d;
+}
+
+template <class T>
+const char* run_typed(const RunConfig& cfg, RunResult& out, const FrameObserver& observe) {
+  const fw::BoardConfig& board = cfg.sc.ideal ? board::kHostBoardIdeal : board::kHostBoard;
+  const SensorModel sensors = make_sensor_model(cfg.sc);
+  ProbeModel probe(cfg.sc, board, sensors);
+
+  const auto slot_ns = static_cast<std::int64_t>(std::llround(cfg.slot_s * 1e9));
+  if (slot_ns <= board.conversion_ns) return "--slot-s must be longer than the ADC conversion time (0.1 ms)";
+  const std::int64_t frame_ns = slot_ns * cfg.seq.count;
+  if (cfg.simultaneous) probe.set_simultaneous(frame_ns);
+
+  // Boot: the calibration from flash.
+  algo::Calibration<T> cal = algo::Calibration<T>::identity();
+  bool calibrated = true;
+  {
+    std::vector<std::uint8_t> blob = cfg.calib_blob;
+    if (!cfg.use_calib_blob) {
+      blob.resize(fw::kCalibBlobSize);
+      blob.resize(fw::serialize_calibration(sensors.lab, blob.data(), blob.size()));
+    }
+    const fw::BlobStatus st = fw::deserialize_calibration<T>(blob.data(), blob.size(), cal);
+    if (st != fw::BlobStatus::kOk) {
+      cal = algo::Calibration<T>::identity();
+      calibrated = false;
+      out.calib_status = std::string("calibration blob refused: ") + fw::to_string(st);
+    } else {
+      out.calib_status = cfg.use_calib_blob ? "blob ok" : "lab";
+    }
+  }
+  out.calibrated = calibrated;
+
+  hal::sim::SimClock clock(-slot_ns);  // the first conversion is at t = 0
+  hal::sim::SimAdc adc(clock, probe, board.vref_v, board.code_max, board.conversion_ns);
+  fw::RingBuffer<fw::RawFrame, 16> ring;
+  fw::Sampler<16> sampler(adc, clock, board, cfg.seq, slot_ns, ring);
+  fw::FrontEndConfig fec;
+  fec.b_ref_nT = cfg.sc.btotal_nT;
+  fw::FrontEnd<T> front(board, cal, calibrated, fec);
+
+  fw::PipelineConfig pc = cfg.pipe;
+  pc.expected_mask = cfg.seq.mask();
+  if (const char* why = fw::validate(pc)) return why;
+  fw::Pipeline<T> pipe(pc);
+
+  if (cfg.samples_out) write_samples_header(cfg.samples_out);
+  if (cfg.frames_out) write_frames_header(cfg.frames_out);
+
+  ErrorStats& es = out.err;
+  auto emit = [&](const fw::FrameResult& r) {
+    const Truth tr = probe.truth(r.t_s);
+    ++es.frames;
+    es.flags_seen |= r.flags;
+    if (!(std::isfinite(r.inc_deg) && std::isfinite(r.azi_deg) && std::isfinite(r.tf_deg))) ++es.non_finite;
+    if (r.flags & kExcludeFromStats) {
+      ++es.excluded;
+    } else {
+      es.inc.add(inc_error_deg(r, tr));
+      es.azi.add(azi_error_deg(r, tr));
+      es.tf.add(tf_error_deg(r, tr));
+    }
+    if (cfg.frames_out) write_frame_row(cfg.frames_out, r);
+    if (observe) observe(r, tr);
+  };
+
+  fw::RawFrame raw;
+  fw::CalibratedFrame<T> cf;
+  for (std::uint64_t n = 0; n < cfg.frames; ++n) {
+    sampler.run_frame();
+    while (ring.pop(raw)) {
+      if (cfg.simultaneous) {
+        // A simultaneous-sampling ADC latches every channel at once: one instant per frame.
+        const std::int64_t t0 = (raw.t_ns[0] / frame_ns) * frame_ns;
+        for (auto& t : raw.t_ns) t = t0;
+      }
+      front.process(raw, cf);
+      if (cfg.samples_out) {
+        for (std::uint8_t k = 0; k < cfg.seq.count; ++k) {
+          const algo::Channel c = cfg.seq.slot[k];
+          const auto i = static_cast<std::size_t>(algo::index(c));
+          if (!cf.s.has(c)) continue;
+          write_sample_row(cfg.samples_out, cf.s.t_ns[i], c, static_cast<double>(cf.s.value[i]), cf.ch_flags[i]);
+        }
+      }
+      pipe.push(cf.s, emit);
+    }
+  }
+  pipe.finish(emit);
+  out.counters = sampler.counters();
+  return nullptr;
+}
+
+}  // namespace
+
+void ErrorStats::merge(const ErrorStats& o) {
+  auto m = [](AngleStats& a, const AngleStats& b) {
+    a.n += b.n;
+    a.sum_sq += b.sum_sq;
+    a.max_abs = std::max(a.max_abs, b.max_abs);
+  };
+  m(inc, o.inc);
+  m(azi, o.azi);
+  m(tf, o.tf);
+  frames += o.frames;
+  excluded += o.excluded;
+  non_finite += o.non_finite;
+  flags_seen |= o.flags_seen;
+}
+
+double inc_error_deg(const fw::FrameResult& r, const Truth& t) { return r.inc_deg - t.inc_rad * kR2D; }
+double azi_error_deg(const fw::FrameResult& r, const Truth& t) { return wrap180(r.azi_deg - t.azi_rad * kR2D); }
+double tf_error_deg(const fw::FrameResult& r, const Truth& t) {
+  const double want = r.tf_type == algo::ToolfaceType::kGravity ? t.gtf_rad : t.mtf_rad;
+  return wrap180(r.tf_deg - want * kR2D);
+}
+
+const char* run_scenario(const RunConfig& cfg, RunResult& out, const FrameObserver& observe) {
+  if (const char* why = validate(cfg.sc)) return why;
+  if (!(cfg.slot_s > 0) || cfg.slot_s > 1.0) return "--slot-s must be within 0..1 s";
+  if (cfg.frames == 0) return "--frames must be > 0";
+  RunConfig c = cfg;
+  c.pipe.ref.btotal_nT = cfg.sc.btotal_nT;
+  c.pipe.ref.dip_deg = cfg.sc.dip_deg;
+  c.pipe.ref.gtotal_g = cfg.sc.gtotal_g;
+  out = RunResult{};
+  return cfg.scalar == ScalarType::kFloat ? run_typed<float>(c, out, observe) : run_typed<double>(c, out, observe);
+}
+
+void write_truth_json(std::FILE* out, const RunConfig& cfg, const SensorModel& sensors) {
+  const Scenario& s = cfg.sc;
+  nlohmann::json j;
+  j["format"] = "mwd-truth";
+  j["version"] = 1;
+  j["profile"] = to_string(s.profile);
+  j["phi_formula"] = [&] {
+    switch (s.profile) {
+      case Profile::kStatic: return "phi0";
+      case Profile::kSine: return "phi0 + amp*sin(2*pi*freq*t)";
+      case Profile::kTwoSine: return "phi0 + amp*sin(2*pi*freq*t) + amp2*sin(2*pi*freq2*t)";
+      case Profile::kRotate: return "phi0 + 360*rps*t";
+      case Profile::kStickSlip:
+        return "phi0 + w*t - (4/3)*(w/W)*sin(W*t) + (1/6)*(w/W)*sin(2*W*t), w = 360*rps deg/s, W = 2*pi*freq rad/s";
+    }
+    return "";
+  }();
+  j["phi0_deg"] = s.phi0_deg;
+  j["amp_deg"] = s.amp_deg;
+  j["freq_hz"] = s.freq_hz;
+  j["amp2_deg"] = s.amp2_deg;
+  j["freq2_hz"] = s.freq2_hz;
+  j["rps"] = s.rps;
+  j["inc_deg"] = s.inc_deg;
+  j["azi_deg"] = s.azi_deg;
+  j["inc_rate_deg_s"] = s.inc_rate_deg_s;
+  j["azi_rate_deg_s"] = s.azi_rate_deg_s;
+  j["dip_deg"] = s.dip_deg;
+  j["btotal_nT"] = s.btotal_nT;
+  j["gtotal_g"] = s.gtotal_g;
+  j["temp_c"] = s.temp_c;
+  j["temp_rate_c_s"] = s.temp_rate_c_s;
+  j["vsup_v"] = s.vsup_v;
+  j["seed"] = s.seed;
+  j["ideal"] = s.ideal;
+  j["noise_g"] = s.ideal ? 0.0 : s.noise_g;
+  j["noise_nT"] = s.ideal ? 0.0 : s.noise_nT;
+  std::vector<std::string> order;
+  for (std::uint8_t k = 0; k < cfg.seq.count; ++k)
+    order.emplace_back(algo::kChannelNames[static_cast<std::size_t>(algo::index(cfg.seq.slot[k]))]);
+  j["order"] = order;
+  j["slot_s"] = cfg.slot_s;
+  j["frame_period_s"] = cfg.slot_s * cfg.seq.count;
+  j["t0_s"] = 0.0;
+  j["sample_instant"] = "slot k of frame n at n*frame_period_s + k*slot_s";
+  j["frames"] = cfg.frames;
+  j["simultaneous"] = cfg.simultaneous;
+  nlohmann::json faults = nlohmann::json::array();
+  for (const Fault& f : s.faults)
+    faults.push_back({{"kind", to_string(f.kind)},
+                      {"channel", algo::kChannelNames[static_cast<std::size_t>(algo::index(f.channel))]},
+                      {"t0_s", f.t0_s},
+                      {"t1_s", f.t1_s < 1e29 ? f.t1_s : -1.0}});
+  j["faults"] = faults;
+  j["sensor_lab_calibration"] = nlohmann::json::parse(calibration_to_json(sensors.lab));
+  j["sensor_actual"] = nlohmann::json::parse(calibration_to_json(sensors.actual));
+  const std::string text = j.dump(2);
+  std::fputs(text.c_str(), out);
+  std::fputc('\n', out);
+}
+
+}  // namespace mwd::sim
