@@ -1,10 +1,14 @@
 // mwd-bench: measured speed of the algorithm core. `mwd-bench` runs the Google Benchmark suite
-// (all Google Benchmark flags apply, e.g. --benchmark_filter=Static).
+// (all Google Benchmark flags apply, e.g. --benchmark_filter=Static); `mwd-bench dynamic` the
+// accuracy benchmark of the correction methods (bench/dynamic.cpp).
 #include <benchmark/benchmark.h>
 
 #include <array>
 #include <random>
 
+#include <string>
+
+#include "dynamic.hpp"
 #include "mwd/algo/static_solution.hpp"
 
 namespace {
@@ -43,4 +47,11 @@ void BM_StaticSolve(benchmark::State& state) {
 BENCHMARK(BM_StaticSolve<double>)->Name("StaticSolve/double");
 BENCHMARK(BM_StaticSolve<float>)->Name("StaticSolve/float");
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  if (argc >= 2 && std::string(argv[1]) == "dynamic") return mwd::bench::dynamic_main(argc, argv);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 2;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

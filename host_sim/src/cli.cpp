@@ -180,6 +180,8 @@ CLI::App* add_run_subcommand(CLI::App& app, RunCli& rc) {
   for (const NumField& nf : kNumFields) run->add_option(nf.flag, rc.cfg.sc.*(nf.field), nf.help)->capture_default_str();
   run->add_option("--seed", rc.cfg.sc.seed, "Random seed (sensor errors, noise)")->capture_default_str();
   run->add_flag("--ideal", rc.cfg.sc.ideal, "Perfect sensors: no bias, scale, misalignment, noise; 31-bit ADC");
+  run->add_flag("!--no-sensor-errors", rc.cfg.sc.sensor_errors,
+                "No bias/scale/misalignment (noise and 16-bit ADC stay, unlike --ideal)");
   run->add_flag("--simultaneous", rc.cfg.simultaneous, "Simultaneous-sampling ADC: all channels at one instant");
   add_method_option(run, rc.method);
   run->add_option("--scalar", rc.scalar, "Arithmetic of the pipeline: double|float")

@@ -14,7 +14,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "mwd-sim 0.1.0");
 
   mwd::sim::ReplayOptions ro;
-  std::string in_name = "-", out_name = "-", method = "none", format = "csv";
+  std::string in_name = "-", out_name = "-", method = "auto", format = "csv";
   CLI::App* replay = app.add_subcommand("replay", "Replay a sample log (t_s,channel,value) through the pipeline");
   replay->add_option("--input,-i", in_name, "Sample log, or - for stdin")->capture_default_str();
   replay->add_option("--output,-o", out_name, "Frames CSV, or - for stdout")->capture_default_str();

@@ -48,7 +48,7 @@ void add_residual(algo::TriadCal<double>& t, std::mt19937_64& rng, double bias, 
 
 SensorModel make_sensor_model(const Scenario& sc) {
   SensorModel m;
-  if (sc.ideal) return m;
+  if (sc.ideal || !sc.sensor_errors) return m;
   std::mt19937_64 rng(sc.seed * 0x9E3779B97F4A7C15ull + 0x51ED);
   m.lab.serial = static_cast<std::uint32_t>(sc.seed);
   m.lab.temp_ref_c = 25.0;
@@ -127,7 +127,7 @@ double ProbeModel::volts(std::uint8_t mux, std::int64_t t_ns) {
       const Fault& f = sc_.faults[k];
       if (f.kind == FaultKind::kSpike && f.channel == c && t >= f.t0_s && t < f.t1_s && !spike_fired_[k]) {
         spike_fired_[k] = true;
-        value += accel ? 1.0 : 50000.0;
+        value = accel ? 1.6 : 90000.0;  // a glitch well outside the physical envelope, inside the ADC range
       }
     }
   } else if (c == algo::Channel::vsup) {

@@ -60,6 +60,7 @@ const char* run_typed(const RunConfig& cfg, RunResult& out, const FrameObserver&
   fw::Sampler<16> sampler(adc, clock, board, cfg.seq, slot_ns, ring);
   fw::FrontEndConfig fec;
   fec.b_ref_nT = cfg.sc.btotal_nT;
+  fec.g_ref = cfg.sc.gtotal_g;
   fw::FrontEnd<T> front(board, cal, calibrated, fec);
 
   fw::PipelineConfig pc = cfg.pipe;
@@ -185,6 +186,7 @@ void write_truth_json(std::FILE* out, const RunConfig& cfg, const SensorModel& s
   j["vsup_v"] = s.vsup_v;
   j["seed"] = s.seed;
   j["ideal"] = s.ideal;
+  j["sensor_errors"] = s.sensor_errors && !s.ideal;
   j["noise_g"] = s.ideal ? 0.0 : s.noise_g;
   j["noise_nT"] = s.ideal ? 0.0 : s.noise_nT;
   std::vector<std::string> order;

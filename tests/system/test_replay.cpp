@@ -96,7 +96,7 @@ TEST(Replay, NearVerticalReportsMtfAndQcFlagsShow) {
   const std::string in = write_file("vert.csv", make_log({{2.0, 30.0, 40.0}, {0.0, 30.0, 40.0}, {45, 10, 20}},
                                                          50000.0, 60.0, kV1));
   // Reference B-total deliberately 1000 nT off: every frame must carry B_TOTAL.
-  const RunResult r = run(kSim + " replay --input " + in + " --btotal-nT 51000 --dip-deg 60");
+  const RunResult r = run(kSim + " replay --method none --input " + in + " --btotal-nT 51000 --dip-deg 60");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const Csv csv = parse_csv(r.out);
   ASSERT_EQ(csv.rows.size(), 3u);
@@ -110,7 +110,7 @@ TEST(Replay, NearVerticalReportsMtfAndQcFlagsShow) {
 
 TEST(Replay, TableFormatIsReadable) {
   const std::string in = write_file("t.csv", make_log(random_poses(3, 1), 50000.0, 60.0, kV1));
-  const RunResult r = run(kSim + " replay --format table --input " + in);
+  const RunResult r = run(kSim + " replay --method none --format table --input " + in);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("inc_deg"), std::string::npos);
   EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 4);
@@ -119,7 +119,7 @@ TEST(Replay, TableFormatIsReadable) {
 TEST(Replay, StdinAndStdout) {
   const std::string in = write_file("s.csv", make_log(random_poses(5, 2), 50000.0, 60.0, kV1));
   const std::string out = temp_dir() + "/s_out.csv";
-  const RunResult r = run("cat " + in + " | " + kSim + " replay --input - --output " + out);
+  const RunResult r = run("cat " + in + " | " + kSim + " replay --method none --input - --output " + out);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(parse_csv(read_file(out)).rows.size(), 5u);
 }
@@ -129,7 +129,7 @@ TEST(Replay, BadOptionsAreUsageErrors) {
   for (const std::string& opts : {std::string("--method nonsense"), std::string("--btotal-nT -5"),
                                   std::string("--dip-deg 95"), std::string("--gtotal-g nan"),
                                   std::string("--format xml"), std::string("--bogus")}) {
-    const RunResult r = run(kSim + " replay --input " + in + " " + opts);
+    const RunResult r = run(kSim + " replay --method none --input " + in + " " + opts);
     EXPECT_EQ(r.exit_code, 2) << opts;
     EXPECT_FALSE(r.err.empty()) << opts;
     EXPECT_EQ(r.out.find("t_s,"), std::string::npos) << opts;
@@ -169,7 +169,7 @@ TEST(Replay, MalformedInputsNeverCrashOrNan) {
   };
   for (const auto& c : cases) {
     const std::string in = write_file("bad.csv", c.text);
-    const RunResult r = run(kSim + " replay --input " + in, 20);
+    const RunResult r = run(kSim + " replay --method none --input " + in, 20);
     EXPECT_EQ(r.exit_code, c.exit_code) << c.name << ": " << r.err;
     expect_no_nan(r.out);
     const std::string first_err = r.err.substr(0, r.err.find('\n'));

@@ -21,11 +21,11 @@ struct CalibratedFrame {
 };
 
 struct FrontEndConfig {
-  /// |g| jumping by more than this between frames is a spike (a real tool cannot do it: |g| is
-  /// 1 g whatever the pose; skew from rotation changes it by < 0.05 g at 5 ms slots and 3 rev/s).
-  double spike_g = 0.1;
-  /// The same for |m|, relative to the reference B-total.
-  double spike_rel = 0.1;
+  /// A spike is a calibrated component outside the physical envelope: no component of g can
+  /// exceed G-total, none of m B-total, whatever the pose or the rotation (skew between channels
+  /// moves values inside the envelope, never out of it). Margin for noise and QC tolerance.
+  double spike_margin = 1.1;
+  double g_ref = 1.0;
   double b_ref_nT = 50000.0;
 };
 
@@ -40,8 +40,8 @@ class FrontEnd {
       gain_[i] = static_cast<T>(lsb_v / board.analog[i].volts_per_unit);
       offset_[i] = static_cast<T>(-board.analog[i].offset_v / board.analog[i].volts_per_unit);
     }
-    spike_g_ = static_cast<T>(cfg.spike_g);
-    spike_m_nT_ = static_cast<T>(cfg.spike_rel * cfg.b_ref_nT);
+    spike_g_ = static_cast<T>(cfg.spike_margin * cfg.g_ref);
+    spike_m_nT_ = static_cast<T>(cfg.spike_margin * cfg.b_ref_nT);
   }
 
   void process(const RawFrame& r, CalibratedFrame<T>& out) {
@@ -68,7 +68,6 @@ class FrontEnd {
       }
     }
     using algo::Channel;
-    const bool g_ok = (r.present & 0x07) == 0x07, m_ok = (r.present & 0x38) == 0x38;
     algo::Vec3<T> g(s[Channel::gx], s[Channel::gy], s[Channel::gz]);
     algo::Vec3<T> m(s[Channel::mx], s[Channel::my], s[Channel::mz]);
     const std::uint32_t cal_flags = algo::apply_calibration<T>(cal_, g, m, s[Channel::temp], s.has(Channel::temp),
@@ -79,9 +78,12 @@ class FrontEnd {
       s.value[static_cast<std::size_t>(k)] = g[k];
       s.value[static_cast<std::size_t>(3 + k)] = m[k];
     }
-    // Spikes: the triad's norm jumping between frames, against the last frame that was not one.
-    if (g_ok) check_spike(g.norm(), spike_g_, gnorm_, g_spikes_, 0, out, frame_flags);
-    if (m_ok) check_spike(m.norm(), spike_m_nT_, mnorm_, m_spikes_, 3, out, frame_flags);
+    // Spikes: a component outside the envelope (per channel).
+    for (std::size_t i = 0; i < 6; ++i) {
+      if (!((r.present >> i) & 1u)) continue;
+      const T lim = i < 3 ? spike_g_ : spike_m_nT_;
+      if (s.value[i] > lim || s.value[i] < -lim) out.ch_flags[i] |= algo::kFlagSpike;
+    }
     std::uint32_t all = frame_flags;
     for (std::size_t i = 0; i < algo::kNumChannels; ++i) {
       if (!((r.present >> i) & 1u)) continue;
@@ -92,25 +94,6 @@ class FrontEnd {
   }
 
  private:
-  void check_spike(T norm, T limit, T& last, std::uint8_t& run, std::size_t first, CalibratedFrame<T>& out,
-                   std::uint32_t& frame_flags) {
-    bool spike = false;
-    if (have_norm_[first / 3]) {
-      const T d = norm - last;
-      spike = d > limit || -d > limit;
-    }
-    if (spike && run < 3) {
-      ++run;
-      for (std::size_t k = first; k < first + 3; ++k) out.ch_flags[k] |= algo::kFlagSpike;
-      (void)frame_flags;
-      return;
-    }
-    // Accepted: it becomes the baseline (after 3 spikes running, a step is taken as real).
-    run = 0;
-    last = norm;
-    have_norm_[first / 3] = true;
-  }
-
   const BoardConfig& board_;
   algo::Calibration<T> cal_;
   bool calibrated_;
@@ -119,9 +102,6 @@ class FrontEnd {
   std::array<std::uint16_t, algo::kNumChannels> same_count_{};
   std::array<bool, algo::kNumChannels> have_last_{};
   T spike_g_{}, spike_m_nT_{};
-  T gnorm_{}, mnorm_{};
-  std::array<bool, 2> have_norm_{};
-  std::uint8_t g_spikes_ = 0, m_spikes_ = 0;
 };
 
 }  // namespace mwd::fw

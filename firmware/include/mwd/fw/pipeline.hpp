@@ -9,20 +9,30 @@
 #include <string_view>
 
 #include "mwd/algo/channels.hpp"
+#include "mwd/algo/dynamic.hpp"
 #include "mwd/algo/static_solution.hpp"
 
 namespace mwd::fw {
 
 using algo::Channel;
 
-/// Dynamic-error correction methods. `none`: the static solution on the raw samples; the angles
-/// refer to the gx conversion instant.
-enum class Method : std::uint8_t { kNone = 0 };
+/// Dynamic-error correction methods (algo/dynamic.hpp). All refer the angles to the frame's gx
+/// conversion instant.
+///   none:     the static solution on the raw, skewed samples.
+///   seed:     the thesis' norm-based correction (DOMAIN.md §4), for any poll sequence.
+///   resample: phase-track resampler: every channel de-rotated to the gx instant with a cubic fit
+///             of the toolface over four neighbouring frames. Latency one frame.
+///   auto:     the best of ours (the firmware default): currently `resample`.
+enum class Method : std::uint8_t { kNone = 0, kSeed = 1, kResample = 2, kAuto = 3 };
 
 inline constexpr struct {
   Method m;
   std::string_view name;
-} kMethodNames[] = {{Method::kNone, "none"}};
+} kMethodNames[] = {{Method::kNone, "none"}, {Method::kSeed, "seed"}, {Method::kResample, "resample"},
+                    {Method::kAuto, "auto"}};
+
+/// Frames a method holds back before its result comes out.
+constexpr int latency_frames(Method m) { return (m == Method::kResample || m == Method::kAuto) ? 1 : 0; }
 
 constexpr bool method_from_name(std::string_view s, Method& out) {
   for (const auto& e : kMethodNames) {
@@ -49,7 +59,7 @@ struct ReferenceField {
 };
 
 struct PipelineConfig {
-  Method method = Method::kNone;
+  Method method = Method::kAuto;
   ReferenceField ref{};
   double gtotal_tol_g = 0.003;
   double btotal_tol_nT = 300.0;
@@ -107,36 +117,76 @@ class Pipeline {
       : cfg_(cfg),
         solver_(make_solver_config<T>(cfg)),
         inv_b_ref_(static_cast<T>(1.0 / cfg.ref.btotal_nT)),
-        vsup_min_(static_cast<T>(cfg.vsup_min_v)) {}
+        vsup_min_(static_cast<T>(cfg.vsup_min_v)) {
+    seed_.gtotal_ref = static_cast<T>(cfg.ref.gtotal_g);
+    seed_.btotal_ref = T(1);
+  }
 
   const PipelineConfig& config() const { return cfg_; }
 
   /// Feeds one frame; `emit(const FrameResult&)` is called for every frame that is ready (for
-  /// methods with a fixed lag, an earlier frame). Frames come out in order, one per frame in.
+  /// methods with a lag, an earlier frame). Frames come out in order, one per frame in.
   template <class Emit>
   void push(const algo::FrameSamples<T>& f, Emit&& emit) {
-    emit(process(f));
+    const algo::TimedFrame<T> tf = timed(f);
+    switch (cfg_.method) {
+      case Method::kNone: emit(solve(passthrough(tf))); break;
+      case Method::kSeed: emit(solve(algo::correct_seed<T>(tf, seed_))); break;
+      case Method::kResample:
+      case Method::kAuto: {
+        resampler_.push(tf);
+        algo::CorrectedFrame<T> c;
+        while (resampler_.pop(c)) emit(solve(c));
+        break;
+      }
+    }
   }
 
   /// End of input: emits the frames still held back.
   template <class Emit>
-  void finish(Emit&& /*emit*/) {}
+  void finish(Emit&& emit) {
+    resampler_.finish();
+    algo::CorrectedFrame<T> c;
+    while (resampler_.pop(c)) emit(solve(c));
+  }
 
-  /// The static solution of one frame (method `none`).
-  FrameResult process(const algo::FrameSamples<T>& f) {
-    std::uint32_t in_flags = f.flags;
-    if ((f.present & cfg_.expected_mask) != cfg_.expected_mask) in_flags |= algo::kFlagMissing;
-    if (f.has(Channel::vsup) && f[Channel::vsup] < vsup_min_) in_flags |= algo::kFlagBrownout;
-    const algo::Vec3<T> g = triad(f, Channel::gx);
-    const algo::Vec3<T> m = triad(f, Channel::mx) * inv_b_ref_;
-    const algo::Solution<T> s = algo::solve_static<T>(g, m, solver_, in_flags);
+  /// The static solution of one frame on its raw samples (method `none`), whatever the method.
+  FrameResult process(const algo::FrameSamples<T>& f) { return solve(passthrough(timed(f))); }
+
+ private:
+  algo::TimedFrame<T> timed(const algo::FrameSamples<T>& f) const {
+    algo::TimedFrame<T> tf;
+    tf.flags = f.flags;
+    if ((f.present & cfg_.expected_mask) != cfg_.expected_mask) tf.flags |= algo::kFlagMissing;
+    if (f.has(Channel::vsup) && f[Channel::vsup] < vsup_min_) tf.flags |= algo::kFlagBrownout;
+    tf.g = triad(f, Channel::gx);
+    tf.m = triad(f, Channel::mx) * inv_b_ref_;
+    for (std::size_t i = 0; i < 6; ++i) tf.t_ns[i] = f.t_ns[i];
+    tf.t_ref_ns = f.has(Channel::gx) ? f.t(Channel::gx) : first_instant(f);
+    tf.seq = f.seq;
+    tf.usable = (f.present & algo::kSensorMask) == algo::kSensorMask && algo::all_finite(tf.g) &&
+                algo::all_finite(tf.m) && !(tf.flags & (algo::kFlagSaturated | algo::kFlagSpike | algo::kFlagStuck));
+    return tf;
+  }
+
+  static algo::CorrectedFrame<T> passthrough(const algo::TimedFrame<T>& tf) {
+    algo::CorrectedFrame<T> c;
+    c.g = tf.g;
+    c.m = tf.m;
+    c.t_ref_ns = tf.t_ref_ns;
+    c.flags = tf.flags;
+    c.seq = tf.seq;
+    return c;
+  }
+
+  FrameResult solve(const algo::CorrectedFrame<T>& c) const {
+    const algo::Solution<T> s = algo::solve_static<T>(c.g, c.m, solver_, c.flags);
     FrameResult r = to_result(s);
-    r.t_s = 1e-9 * static_cast<double>(f.has(Channel::gx) ? f.t(Channel::gx) : first_instant(f));
-    r.seq = f.seq;
+    r.t_s = 1e-9 * static_cast<double>(c.t_ref_ns);
+    r.seq = c.seq;
     return r;
   }
 
- private:
   /// A triad from three consecutive channels; a missing component makes it the zero vector
   /// (invalid, flagged by the solver).
   static algo::Vec3<T> triad(const algo::FrameSamples<T>& f, Channel first) {
@@ -180,6 +230,8 @@ class Pipeline {
   algo::SolverConfig<T> solver_;
   T inv_b_ref_;
   T vsup_min_;
+  algo::SeedConfig<T> seed_{};
+  algo::PhaseResampler<T> resampler_{};
 };
 
 }  // namespace mwd::fw

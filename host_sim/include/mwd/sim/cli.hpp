@@ -31,7 +31,7 @@ CLI::Option* add_method_option(CLI::App* app, std::string& method);
 struct RunCli {
   RunConfig cfg;
   int variant = 1;
-  std::string order, method = "none", scalar = "double", profile = "sine", scenario_file;
+  std::string order, method = "auto", scalar = "double", profile = "sine", scenario_file;
   std::string samples, frames_out, truth, calib_blob, write_calib_blob, format = "summary";
   std::vector<std::string> faults;
   CLI::App* app = nullptr;
@@ -47,7 +47,7 @@ struct SweepCli {
   std::vector<int> variants = {1, 2, 3, 4};
   std::vector<double> incs_deg = {45};
   std::vector<double> phases_deg = {0};
-  std::vector<std::string> methods = {"none"};
+  std::vector<std::string> methods = {"none", "seed", "auto"};
   std::string profile = "sine";
   double azi_deg = 120, dip_deg = 60, btotal_nT = 50000, rps = 1;
   std::uint64_t frames = 500;

@@ -49,6 +49,7 @@ struct Scenario {
   // --- sensors ---
   std::uint64_t seed = 1;
   bool ideal = false;       ///< perfect sensors: no bias, scale, misalignment, noise; 31-bit ADC
+  bool sensor_errors = true;  ///< bias, scale, misalignment (ISCWSA-size residuals after calibration)
   double noise_g = 1e-4;    ///< white noise per conversion (1σ)
   double noise_nT = 30;
   std::vector<Fault> faults;

@@ -1,0 +1,391 @@
+// The sampling loop (fw::Sampler) on the simulated clock and ADC with a hand-made analogue source,
+// the poll sequences (Table 1, custom orders), and the per-channel checks of fw::FrontEnd.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <map>
+#include <set>
+#include <utility>
+#include <vector>
+
+#include "mwd/algo/calibration.hpp"
+#include "mwd/algo/channels.hpp"
+#include "mwd/algo/flags.hpp"
+#include "mwd/board/host_board.hpp"
+#include "mwd/fw/board.hpp"
+#include "mwd/fw/front_end.hpp"
+#include "mwd/fw/poll_sequence.hpp"
+#include "mwd/fw/ring_buffer.hpp"
+#include "mwd/fw/sampler.hpp"
+#include "mwd/hal/sim/sim_adc.hpp"
+
+using mwd::algo::Channel;
+namespace algo = mwd::algo;
+namespace fw = mwd::fw;
+namespace simhal = mwd::hal::sim;
+
+namespace {
+
+constexpr std::size_t idx(Channel c) { return static_cast<std::size_t>(algo::index(c)); }
+
+/// A board whose mux wiring is a permutation (channel i is NOT on input i), so that a sampler that
+/// used the channel index or the slot number as the mux address would read the wrong input.
+constexpr fw::BoardConfig kTestBoard{
+    "test-board",
+    4.096,
+    65535,
+    {5, 3, 7, 0, 1, 2, 6, 4},
+    mwd::board::kHostBoard.analog,
+    900'000,
+    100'000,
+    50'000,
+    16,
+    18.0,
+};
+static_assert(fw::board_is_valid(kTestBoard));
+
+constexpr std::int64_t kSlot = 1'000'000;    // 1 ms
+constexpr std::int64_t kStart = 123'456;     // clock at construction
+constexpr std::int64_t kT0 = kStart + kSlot;  // first conversion: one slot after start()
+
+/// Constant volts per mux input; per-conversion drops and per-deadline wake-up delays; a log of
+/// every conversion attempt (mux, instant).
+class TestSource final : public simhal::AnalogSource {
+ public:
+  TestSource() {
+    for (std::size_t m = 0; m < 8; ++m) volts_by_mux[m] = 0.25 + 0.45 * static_cast<double>(m);
+  }
+  double volts(std::uint8_t mux, std::int64_t /*t_ns*/) override { return volts_by_mux[mux]; }
+  simhal::ConversionFault fault(std::uint8_t mux, std::int64_t t_ns) override {
+    attempts.emplace_back(mux, t_ns);
+    simhal::ConversionFault f;
+    f.drop = drops.count({mux, t_ns}) > 0;
+    return f;
+  }
+  std::int64_t wake_delay_ns(std::uint8_t /*mux*/, std::int64_t deadline_ns) override {
+    const auto it = delays.find(deadline_ns);
+    return it == delays.end() ? 0 : it->second;
+  }
+
+  std::array<double, 8> volts_by_mux{};
+  std::set<std::pair<std::uint8_t, std::int64_t>> drops;
+  std::map<std::int64_t, std::int64_t> delays;
+  std::vector<std::pair<std::uint8_t, std::int64_t>> attempts;
+};
+
+std::int32_t code_for(double v, const fw::BoardConfig& b) {
+  const double x = std::nearbyint(v / b.vref_v * static_cast<double>(b.code_max));
+  return x <= 0 ? 0 : x >= static_cast<double>(b.code_max) ? b.code_max : static_cast<std::int32_t>(x);
+}
+
+/// Scheduled instant of slot k of frame n.
+std::int64_t sched(std::int64_t n, std::int64_t count, std::int64_t k) { return kT0 + (n * count + k) * kSlot; }
+
+template <std::size_t N>
+struct Rig {
+  explicit Rig(const fw::PollSequence& seq, const fw::BoardConfig& board = kTestBoard)
+      : clock(kStart),
+        adc(clock, src, board.vref_v, board.code_max, board.conversion_ns),
+        sampler(adc, clock, board, seq, kSlot, ring) {}
+  TestSource src;
+  simhal::SimClock clock;
+  simhal::SimAdc adc;
+  fw::RingBuffer<fw::RawFrame, N> ring;
+  fw::Sampler<N> sampler;
+
+  fw::RawFrame frame() {
+    sampler.run_frame();
+    fw::RawFrame f;
+    EXPECT_TRUE(ring.pop(f));
+    return f;
+  }
+};
+
+}  // namespace
+
+TEST(Sampler, TimestampsCodesAndMuxFollowTheScheduleAndTheBoardTable) {
+  for (int variant = 1; variant <= 4; ++variant) {
+    const fw::PollSequence& seq = fw::kTable1[variant - 1];
+    Rig<16> rig(seq);
+    const std::int64_t count = seq.count;
+    constexpr int kFrames = 5;
+    for (int n = 0; n < kFrames; ++n) {
+      const fw::RawFrame f = rig.frame();
+      EXPECT_EQ(f.seq, static_cast<std::uint32_t>(n));
+      EXPECT_EQ(f.flags, 0u);
+      EXPECT_EQ(f.present, seq.mask()) << "variant " << variant;
+      for (int i = 0; i < algo::kNumChannels; ++i) {
+        const auto c = static_cast<Channel>(i);
+        const auto ci = static_cast<std::size_t>(i);
+        EXPECT_EQ(f.ch_flags[ci], 0u);
+        const int k = seq.position(c);
+        if (k < 0) {
+          EXPECT_EQ(f.present & algo::bit(c), 0);
+          continue;
+        }
+        // Indexed by channel: the code is that of the channel's own mux input, the instant that of
+        // the channel's own slot.
+        EXPECT_EQ(f.t_ns[ci], sched(n, count, k)) << "variant " << variant << " frame " << n << " ch " << i;
+        EXPECT_EQ(f.code[ci], code_for(rig.src.volts_by_mux[kTestBoard.mux_address[ci]], kTestBoard))
+            << "variant " << variant << " ch " << i;
+      }
+    }
+    // Every conversion read the input the board table assigns to the slot's channel, on time.
+    ASSERT_EQ(rig.src.attempts.size(), static_cast<std::size_t>(kFrames * count));
+    for (std::size_t a = 0; a < rig.src.attempts.size(); ++a) {
+      const auto n = static_cast<std::int64_t>(a) / count, k = static_cast<std::int64_t>(a) % count;
+      const Channel c = seq.slot[static_cast<std::size_t>(k)];
+      EXPECT_EQ(rig.src.attempts[a].first, kTestBoard.mux_address[idx(c)]) << "conversion " << a;
+      EXPECT_EQ(rig.src.attempts[a].second, sched(n, count, k)) << "conversion " << a;
+    }
+    const fw::SamplerCounters& ct = rig.sampler.counters();
+    EXPECT_EQ(ct.frames, static_cast<std::uint64_t>(kFrames));
+    EXPECT_EQ(ct.conversions, static_cast<std::uint64_t>(kFrames * count));
+    EXPECT_EQ(ct.late + ct.dropped + ct.saturated + ct.overruns + ct.resyncs, 0u);
+  }
+}
+
+TEST(Sampler, CustomOrderSubsetLeavesUnpolledChannelsAbsent) {
+  fw::PollSequence seq;
+  ASSERT_EQ(fw::parse_poll_order("mz,temp,gy,mx,gz,my,gx", seq), nullptr);
+  Rig<16> rig(seq);
+  const fw::RawFrame f0 = rig.frame();
+  const fw::RawFrame f1 = rig.frame();
+  EXPECT_EQ(f1.present, static_cast<std::uint8_t>(0xFF & ~algo::bit(Channel::vsup)));
+  EXPECT_EQ(f1.t_ns[idx(Channel::mz)], sched(1, 7, 0));
+  EXPECT_EQ(f1.t_ns[idx(Channel::temp)], sched(1, 7, 1));
+  EXPECT_EQ(f1.t_ns[idx(Channel::gx)], sched(1, 7, 6));
+  EXPECT_EQ(f0.t_ns[idx(Channel::gy)], sched(0, 7, 2));
+  EXPECT_EQ(f1.code[idx(Channel::temp)], code_for(rig.src.volts_by_mux[kTestBoard.mux_address[idx(Channel::temp)]],
+                                                  kTestBoard));
+}
+
+TEST(Sampler, LateWakeUpFlagsExactlyThatChannelAndTheScheduleDoesNotDrift) {
+  const fw::PollSequence& seq = fw::kTable1[2];  // gx mx gy my gz mz vsup temp
+  Rig<16> rig(seq);
+  const int k_late = seq.position(Channel::gy);
+  const std::int64_t late_deadline = sched(1, 8, k_late);
+  rig.src.delays[late_deadline] = 300'000;  // 0.3 ms > the 50 µs tolerance
+  // On the tolerance exactly: not late (the rule is "later than deadline + tolerance").
+  const std::int64_t edge_deadline = sched(2, 8, seq.position(Channel::mz));
+  rig.src.delays[edge_deadline] = kTestBoard.late_tolerance_ns;
+  std::vector<fw::RawFrame> frames;
+  for (int n = 0; n < 5; ++n) frames.push_back(rig.frame());
+
+  EXPECT_EQ(rig.sampler.counters().late, 1u);
+  for (std::size_t n = 0; n < frames.size(); ++n) {
+    for (int i = 0; i < algo::kNumChannels; ++i) {
+      const auto ci = static_cast<std::size_t>(i);
+      const bool want_late = n == 1 && static_cast<Channel>(i) == Channel::gy;
+      EXPECT_EQ((frames[n].ch_flags[ci] & algo::kFlagLate) != 0, want_late) << "frame " << n << " ch " << i;
+      EXPECT_EQ(frames[n].ch_flags[ci] & ~algo::kFlagLate, 0u);
+      const int k = seq.position(static_cast<Channel>(i));
+      std::int64_t want_t = sched(static_cast<std::int64_t>(n), 8, k);
+      if (want_late) want_t += 300'000;  // the late conversion keeps its true instant
+      if (n == 2 && static_cast<Channel>(i) == Channel::mz) want_t += kTestBoard.late_tolerance_ns;
+      EXPECT_EQ(frames[n].t_ns[ci], want_t) << "frame " << n << " ch " << i;
+    }
+    EXPECT_EQ(frames[n].present, 0xFF);
+  }
+  EXPECT_EQ(rig.sampler.counters().resyncs, 0u);
+}
+
+TEST(Sampler, DroppedConversionClearsThePresentBitAndIsCounted) {
+  const fw::PollSequence& seq = fw::kTable1[0];
+  Rig<16> rig(seq);
+  const std::uint8_t mux_mx = kTestBoard.mux_address[idx(Channel::mx)];
+  rig.src.drops.insert({mux_mx, sched(2, 8, seq.position(Channel::mx))});
+  std::vector<fw::RawFrame> frames;
+  for (int n = 0; n < 4; ++n) frames.push_back(rig.frame());
+  for (std::size_t n = 0; n < frames.size(); ++n) {
+    const std::uint8_t want = n == 2 ? static_cast<std::uint8_t>(0xFF & ~algo::bit(Channel::mx)) : 0xFF;
+    EXPECT_EQ(frames[n].present, want) << "frame " << n;
+  }
+  EXPECT_EQ(rig.sampler.counters().dropped, 1u);
+  EXPECT_EQ(rig.sampler.counters().conversions, 4u * 8u - 1u);
+  // The slot after the dropped one is still on schedule.
+  EXPECT_EQ(frames[2].t_ns[idx(Channel::my)], sched(2, 8, seq.position(Channel::my)));
+}
+
+TEST(Sampler, CodesAtTheRailsAreSaturated) {
+  const fw::PollSequence& seq = fw::kTable1[0];
+  Rig<16> rig(seq);
+  const double lsb = kTestBoard.vref_v / static_cast<double>(kTestBoard.code_max);
+  rig.src.volts_by_mux[kTestBoard.mux_address[idx(Channel::gy)]] = 0.0;       // code 0
+  rig.src.volts_by_mux[kTestBoard.mux_address[idx(Channel::gz)]] = 5.0;       // above vref: code_max
+  rig.src.volts_by_mux[kTestBoard.mux_address[idx(Channel::mx)]] = lsb;       // code 1: in range
+  rig.src.volts_by_mux[kTestBoard.mux_address[idx(Channel::my)]] = 4.096 - lsb;  // code_max − 1
+  const fw::RawFrame f = rig.frame();
+  EXPECT_EQ(f.code[idx(Channel::gy)], 0);
+  EXPECT_EQ(f.code[idx(Channel::gz)], kTestBoard.code_max);
+  EXPECT_EQ(f.code[idx(Channel::mx)], 1);
+  EXPECT_EQ(f.code[idx(Channel::my)], kTestBoard.code_max - 1);
+  for (int i = 0; i < algo::kNumChannels; ++i) {
+    const auto c = static_cast<Channel>(i);
+    const bool want = c == Channel::gy || c == Channel::gz;
+    EXPECT_EQ((f.ch_flags[idx(c)] & algo::kFlagSaturated) != 0, want) << "ch " << i;
+  }
+  EXPECT_EQ(f.present, 0xFF);  // a saturated code is still a conversion
+  EXPECT_EQ(rig.sampler.counters().saturated, 2u);
+}
+
+TEST(Sampler, FullRingIsAnOverrunAndTheNextFrameThroughCarriesIt) {
+  Rig<2> rig(fw::kTable1[0]);
+  rig.sampler.run_frame();
+  rig.sampler.run_frame();
+  EXPECT_EQ(rig.sampler.counters().overruns, 0u);
+  rig.sampler.run_frame();  // the ring holds 2: this one is lost
+  EXPECT_EQ(rig.sampler.counters().overruns, 1u);
+  EXPECT_EQ(rig.sampler.counters().frames, 3u);
+  EXPECT_EQ(rig.ring.size(), 2u);
+  EXPECT_EQ(rig.ring.overruns(), 1u);
+  fw::RawFrame f;
+  ASSERT_TRUE(rig.ring.pop(f));
+  EXPECT_EQ(f.seq, 0u);
+  EXPECT_EQ(f.flags & algo::kFlagOverrun, 0u);
+  ASSERT_TRUE(rig.ring.pop(f));
+  EXPECT_EQ(f.seq, 1u);
+  EXPECT_EQ(f.flags & algo::kFlagOverrun, 0u);
+  EXPECT_FALSE(rig.ring.pop(f));
+  rig.sampler.run_frame();
+  ASSERT_TRUE(rig.ring.pop(f));
+  EXPECT_EQ(f.seq, 3u);  // seq 2 was lost
+  EXPECT_NE(f.flags & algo::kFlagOverrun, 0u);
+  rig.sampler.run_frame();
+  ASSERT_TRUE(rig.ring.pop(f));
+  EXPECT_EQ(f.seq, 4u);
+  EXPECT_EQ(f.flags & algo::kFlagOverrun, 0u);  // only the first frame after the loss
+  EXPECT_EQ(rig.sampler.counters().overruns, 1u);
+}
+
+TEST(PollSequence, Table1MatchesTheThesis) {
+  using C = Channel;
+  const std::vector<std::vector<C>> want = {
+      {C::gx, C::gy, C::gz, C::mx, C::my, C::mz, C::vsup, C::temp},
+      {C::gx, C::gy, C::mx, C::my, C::gz, C::mz, C::vsup, C::temp},
+      {C::gx, C::mx, C::gy, C::my, C::gz, C::mz, C::vsup, C::temp},
+      {C::gx, C::mx, C::gy, C::my, C::gz, C::mz},
+  };
+  for (std::size_t v = 0; v < 4; ++v) {
+    const fw::PollSequence& s = fw::kTable1[v];
+    ASSERT_EQ(s.count, want[v].size()) << "variant " << v + 1;
+    for (std::size_t k = 0; k < want[v].size(); ++k) EXPECT_EQ(s.slot[k], want[v][k]) << "variant " << v + 1;
+    EXPECT_EQ(s.mask(), v < 3 ? 0xFF : algo::kSensorMask);
+  }
+}
+
+TEST(PollSequence, ParseAcceptsCustomOrdersAndSubsets) {
+  struct Ok {
+    const char* text;
+    std::vector<Channel> order;
+  };
+  using C = Channel;
+  const std::vector<Ok> ok = {
+      {"gx,gy,gz,mx,my,mz", {C::gx, C::gy, C::gz, C::mx, C::my, C::mz}},
+      {"mz,my,mx,gz,gy,gx,temp,vsup", {C::mz, C::my, C::mx, C::gz, C::gy, C::gx, C::temp, C::vsup}},
+      {"gx,mx,gy,my,gz,mz,temp", {C::gx, C::mx, C::gy, C::my, C::gz, C::mz, C::temp}},
+  };
+  for (const Ok& o : ok) {
+    fw::PollSequence p;
+    EXPECT_EQ(fw::parse_poll_order(o.text, p), nullptr) << o.text;
+    ASSERT_EQ(p.count, o.order.size()) << o.text;
+    for (std::size_t k = 0; k < o.order.size(); ++k) EXPECT_EQ(p.slot[k], o.order[k]) << o.text;
+  }
+}
+
+TEST(PollSequence, ParseRejectsUnknownDuplicateAndMissingChannels) {
+  for (const char* bad : {"gx,gy,gz,mx,my,mz,foo", "gx,gy,gz,mx,my,mz,gx", "gx,gy,gz,mx,my", "gx,gy",
+                          "gx,gy,gz,mx,my,mz,vsup,temp,gx", "", "gx,gy,gz,mx,my,mz,", "GX,gy,gz,mx,my,mz",
+                          "gx,gy,gz,mx,my,vsup,temp", "gx,gx,gy,gz,mx,my,mz"}) {
+    fw::PollSequence p = fw::kTable1[3];
+    const char* why = fw::parse_poll_order(bad, p);
+    EXPECT_NE(why, nullptr) << "'" << bad << "'";
+    // Refused: the output is left as it was.
+    EXPECT_EQ(p.count, fw::kTable1[3].count) << bad;
+    EXPECT_EQ(p.slot, fw::kTable1[3].slot) << bad;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// FrontEnd
+
+namespace {
+
+/// Codes of a physically sensible frame on `board` (|g| = gscale, |m| ≈ 46 000 nT, 24 V, 85 °C);
+/// every channel not in `frozen` dithers by (n mod 3) + 1 LSB so that its code changes every frame.
+fw::RawFrame physical_frame(const fw::BoardConfig& b, std::uint32_t n, std::uint8_t frozen = 0, double gscale = 1.0) {
+  const std::array<double, 8> value = {0.6 * gscale, 0.0, 0.8 * gscale, 20000.0, -10000.0, 40000.0, 24.0, 85.0};
+  fw::RawFrame r;
+  for (std::size_t i = 0; i < 8; ++i) {
+    const double v = b.analog[i].offset_v + b.analog[i].volts_per_unit * value[i];
+    std::int32_t code = code_for(v, b);
+    if (!((frozen >> i) & 1u)) code += static_cast<std::int32_t>(n % 3 + 1);
+    r.code[i] = code;
+    r.t_ns[i] = static_cast<std::int64_t>(n) * 8 * kSlot + static_cast<std::int64_t>(i) * kSlot;
+  }
+  r.present = 0xFF;
+  r.seq = n;
+  return r;
+}
+
+}  // namespace
+
+TEST(FrontEnd, IdenticalCodeForStuckFramesRaisesStuckOnThatChannelOnly) {
+  const fw::BoardConfig& b = mwd::board::kHostBoard;
+  ASSERT_EQ(b.stuck_frames, 16);
+  fw::FrontEnd<double> fe(b, algo::Calibration<double>::identity(), true);
+  fw::CalibratedFrame<double> out;
+  for (std::uint32_t n = 0; n < 50; ++n) {
+    // gy frozen for frames 0..29 (30 identical codes), then moving again.
+    const std::uint8_t frozen = n < 30 ? algo::bit(Channel::gy) : 0;
+    fe.process(physical_frame(b, n, frozen), out);
+    const bool want = n >= 15 && n < 30;  // the 16th identical code is frame 15
+    for (int i = 0; i < algo::kNumChannels; ++i) {
+      const bool is_gy = static_cast<Channel>(i) == Channel::gy;
+      EXPECT_EQ((out.ch_flags[static_cast<std::size_t>(i)] & algo::kFlagStuck) != 0, want && is_gy)
+          << "frame " << n << " ch " << i;
+    }
+    EXPECT_EQ((out.s.flags & algo::kFlagStuck) != 0, want) << "frame " << n;
+    EXPECT_EQ(out.s.flags & ~algo::kFlagStuck, 0u) << "frame " << n << ": nothing else wrong with it";
+  }
+  // A board with stuck detection off (the ideal board) never flags it.
+  fw::FrontEnd<double> ideal(mwd::board::kHostBoardIdeal, algo::Calibration<double>::identity(), true);
+  for (std::uint32_t n = 0; n < 40; ++n) {
+    ideal.process(physical_frame(mwd::board::kHostBoardIdeal, n, 0xFF), out);
+    EXPECT_EQ(out.s.flags & algo::kFlagStuck, 0u);
+  }
+}
+
+TEST(FrontEnd, GTotalJumpIsASpikeOnThatFrameOnly) {
+  const fw::BoardConfig& b = mwd::board::kHostBoard;
+  fw::FrontEnd<double> fe(b, algo::Calibration<double>::identity(), true);
+  fw::CalibratedFrame<double> out;
+  for (std::uint32_t n = 0; n < 20; ++n) {
+    const double gscale = n == 10 ? 1.5 : 1.0;  // |g| jumps by 0.5 g on frame 10 only
+    fe.process(physical_frame(b, n, 0, gscale), out);
+    EXPECT_NEAR(out.s.value[0] * out.s.value[0] + out.s.value[2] * out.s.value[2], gscale * gscale, 1e-3);
+    const bool want = n == 10;
+    EXPECT_EQ((out.s.flags & algo::kFlagSpike) != 0, want) << "frame " << n;
+    for (int i = 0; i < algo::kNumChannels; ++i) {
+      const bool g_channel = i < 3;
+      EXPECT_EQ((out.ch_flags[static_cast<std::size_t>(i)] & algo::kFlagSpike) != 0, want && g_channel)
+          << "frame " << n << " ch " << i;
+    }
+  }
+}
+
+TEST(FrontEnd, UncalibratedFlagOnEveryFrameWhenNotCalibrated) {
+  const fw::BoardConfig& b = mwd::board::kHostBoard;
+  fw::FrontEnd<double> uncal(b, algo::Calibration<double>::identity(), false);
+  fw::FrontEnd<double> cal(b, algo::Calibration<double>::identity(), true);
+  fw::CalibratedFrame<double> out;
+  for (std::uint32_t n = 0; n < 30; ++n) {
+    uncal.process(physical_frame(b, n), out);
+    EXPECT_NE(out.s.flags & algo::kFlagUncalibrated, 0u) << "frame " << n;
+    for (std::size_t i = 0; i < 8; ++i) EXPECT_NE(out.ch_flags[i] & algo::kFlagUncalibrated, 0u);
+    cal.process(physical_frame(b, n), out);
+    EXPECT_EQ(out.s.flags & algo::kFlagUncalibrated, 0u) << "frame " << n;
+  }
+}
