@@ -10,6 +10,7 @@
 
 #include "dynamic.hpp"
 #include "mwd/algo/static_solution.hpp"
+#include "mwd/sim/run.hpp"
 
 namespace {
 
@@ -42,8 +43,27 @@ void BM_StaticSolve(benchmark::State& state) {
   state.counters["solves_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
+/// Simulated frames through the whole firmware path on one core: simulated probe physics and ADC
+/// codes → sampler → front end (calibration, fault checks) → pipeline (method) → result.
+void BM_SimulatedFrames(benchmark::State& state) {
+  mwd::sim::RunConfig cfg;
+  cfg.sc.profile = state.range(1) ? mwd::sim::Profile::kSine : mwd::sim::Profile::kStatic;
+  cfg.frames = 100000;
+  cfg.pipe.method = static_cast<mwd::fw::Method>(state.range(0));
+  std::uint64_t frames = 0;
+  for (auto _ : state) {
+    mwd::sim::RunResult r;
+    if (mwd::sim::run_scenario(cfg, r) != nullptr) state.SkipWithError("run failed");
+    frames += r.err.frames;
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
+  state.SetLabel(std::string(mwd::fw::to_string(cfg.pipe.method)) + (state.range(1) ? " sine" : " static"));
+}
+
 }  // namespace
 
+BENCHMARK(BM_SimulatedFrames)->Args({0, 0})->Args({0, 1})->Args({3, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_StaticSolve<double>)->Name("StaticSolve/double");
 BENCHMARK(BM_StaticSolve<float>)->Name("StaticSolve/float");
 

@@ -1,11 +1,18 @@
 #!/usr/bin/env bash
-# The README's main job: builds the host preset and shows the uncorrected dynamic errors of a probe
-# under torsional oscillation, replaying the bundled sample log through the firmware pipeline.
+# The README's main job: builds the host preset and runs the firmware on the simulated probe under
+# torsional oscillation (sine, 30 deg at 2 Hz, Table 1 variant 1, 1 ms slots, ISCWSA-size sensor
+# errors and noise): first uncorrected (method none), then with the default correction (auto).
+# Each prints an error table; the plots land in build/demo/.
+# Any mwd-sim run option can be appended, e.g.  bash scripts/demo.sh --profile rotate --rps 3
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh >/dev/null
 cmake --preset host >/dev/null
 cmake --build --preset host >/dev/null
-echo "Replay of host_sim/data/sample_sine_v1.csv (truth: inc 45 deg, azi 120 deg, tf 30+30 sin(2 pi 2Hz t) deg):"
-build/host/bin/mwd-sim replay --method none --format table --dip-deg 60 --btotal-nT 50000 \
-  --input host_sim/data/sample_sine_v1.csv
+mkdir -p build/demo
+for method in none auto; do
+  echo "=== method ${method} ==="
+  build/host/bin/mwd-sim run --profile sine --amp-deg 30 --freq-hz 2 --variant 1 --slot-s 0.001 \
+    --frames 1000 --method "${method}" --plot "build/demo/errors_${method}.png" "$@"
+  echo
+done

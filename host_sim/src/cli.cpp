@@ -194,6 +194,7 @@ CLI::App* add_run_subcommand(CLI::App& app, RunCli& rc) {
   run->add_option("--truth", rc.truth, "Write the truth (JSON: scenario, phi(t), sensors) here");
   run->add_option("--calib-blob", rc.calib_blob, "Boot with this calibration blob instead of the lab calibration");
   run->add_option("--write-calib-blob", rc.write_calib_blob, "Write the simulated sensor's lab calibration blob here");
+  run->add_option("--plot", rc.plot, "Draw the angle errors against time into this PNG (needs gnuplot)");
   run->add_option("--format", rc.format, "What to print on stdout: summary|table|none")
       ->check(CLI::IsMember({"summary", "table", "none"}))
       ->capture_default_str();
@@ -297,9 +298,24 @@ int run_main(RunCli& rc) {
   const bool table = rc.format == "table";
   if (table) write_table_header(stdout);
   RunResult result;
-  const char* why = run_scenario(rc.cfg, result, [&](const fw::FrameResult& r, const Truth&) {
+  std::FILE* plot_data = nullptr;
+  const std::string plot_dat = rc.plot + ".dat";
+  if (!rc.plot.empty()) {
+    plot_data = std::fopen(plot_dat.c_str(), "w");
+    if (!plot_data) {
+      std::fprintf(stderr, "%s: cannot create %s\n", me, plot_dat.c_str());
+      return 2;
+    }
+    std::fprintf(plot_data, "# t_s tf_deg tf_true_deg tf_err_deg azi_err_deg inc_err_deg\n");
+  }
+  const char* why = run_scenario(rc.cfg, result, [&](const fw::FrameResult& r, const Truth& tr) {
     if (table) write_table_row(stdout, r);
+    if (plot_data)
+      std::fprintf(plot_data, "%.6f %.5f %.5f %.5f %.5f %.5f\n", r.t_s, r.tf_deg,
+                   (r.tf_type == algo::ToolfaceType::kGravity ? tr.gtf_rad : tr.mtf_rad) * 57.29577951308232,
+                   tf_error_deg(r, tr), azi_error_deg(r, tr), inc_error_deg(r, tr));
   });
+  if (plot_data) std::fclose(plot_data);
   if (why) {
     std::fprintf(stderr, "%s: %s\n", me, why);
     return 2;
@@ -313,6 +329,25 @@ int run_main(RunCli& rc) {
     write_truth_json(truth.f, rc.cfg, sensors);
   }
   if (rc.format == "summary") print_summary(stdout, rc, result);
+  if (!rc.plot.empty()) {
+    const std::string gp = rc.plot + ".gp";
+    if (std::FILE* g = std::fopen(gp.c_str(), "w")) {
+      std::fprintf(g,
+                   "set terminal pngcairo size 1000,700 noenhanced\nset output '%s'\nset multiplot layout 2,1 title "
+                   "'%s, method %s'\nset grid\nw(x) = x > 180 ? x - 360 : x\nset ylabel 'toolface (deg, +-180)'\nplot '%s' using 1:(w($3)) with lines title "
+                   "'true', '' using 1:(w($2)) with points pt 7 ps 0.4 title 'measured'\nset xlabel 't (s)'\nset ylabel "
+                   "'error (deg)'\nplot '%s' using 1:4 with lines title 'toolface', '' using 1:5 with lines title "
+                   "'azimuth', '' using 1:6 with lines title 'inclination'\nunset multiplot\n",
+                   rc.plot.c_str(), to_string(rc.cfg.sc.profile), rc.method.c_str(), plot_dat.c_str(), plot_dat.c_str());
+      std::fclose(g);
+      const std::string cmd = "gnuplot '" + gp + "'";
+      if (std::system(cmd.c_str()) != 0) {
+        std::fprintf(stderr, "%s: gnuplot failed (install gnuplot-nox); data in %s\n", me, plot_dat.c_str());
+      } else {
+        std::printf("plot: %s\n", rc.plot.c_str());
+      }
+    }
+  }
   return 0;
 }
 

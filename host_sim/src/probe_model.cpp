@@ -73,9 +73,39 @@ ProbeModel::ProbeModel(const Scenario& sc, const fw::BoardConfig& board, const S
     mux_to_channel_[mux] = static_cast<algo::Channel>(c);
     mux_used_[mux] = true;
   }
+  sd_ = std::sin(sc.dip_deg * kD2R);
+  cd_ = std::cos(sc.dip_deg * kD2R);
+  auto inverse = [](const algo::Mat3<double>& a) {
+    // Adjugate / determinant (the same inverse raw_from_true uses).
+    algo::Mat3<double> inv;
+    inv(0, 0) = a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1);
+    inv(0, 1) = a(0, 2) * a(2, 1) - a(0, 1) * a(2, 2);
+    inv(0, 2) = a(0, 1) * a(1, 2) - a(0, 2) * a(1, 1);
+    inv(1, 0) = a(1, 2) * a(2, 0) - a(1, 0) * a(2, 2);
+    inv(1, 1) = a(0, 0) * a(2, 2) - a(0, 2) * a(2, 0);
+    inv(1, 2) = a(0, 2) * a(1, 0) - a(0, 0) * a(1, 2);
+    inv(2, 0) = a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0);
+    inv(2, 1) = a(0, 1) * a(2, 0) - a(0, 0) * a(2, 1);
+    inv(2, 2) = a(0, 0) * a(1, 1) - a(0, 1) * a(1, 0);
+    return algo::Mat3<double>(inv / algo::det3(a));
+  };
+  accel_minv_ = inverse(sensors_.actual.accel.misalignment);
+  mag_minv_ = inverse(sensors_.actual.mag.misalignment);
 }
 
-double ProbeModel::gauss() { return normal(rng_); }
+double ProbeModel::gauss() {
+  // Box–Muller gives two independent normals per pair of uniforms: use both.
+  if (have_spare_) {
+    have_spare_ = false;
+    return spare_;
+  }
+  const double u1 = (static_cast<double>(rng_() >> 11) + 0.5) * 0x1.0p-53;
+  const double u2 = static_cast<double>(rng_() >> 11) * 0x1.0p-53;
+  const double r = std::sqrt(-2.0 * std::log(u1));
+  spare_ = r * std::sin(6.283185307179586 * u2);
+  have_spare_ = true;
+  return r * std::cos(6.283185307179586 * u2);
+}
 
 double ProbeModel::supply_v(double t_s) const {
   for (const Fault& f : sc_.faults)
@@ -104,6 +134,24 @@ double ProbeModel::true_value(algo::Channel c, double t_s) const {
   return c == algo::Channel::vsup ? supply_v(t_s) : sc_.temp_at(t_s);
 }
 
+void ProbeModel::pose_vectors(double t, algo::Vec3<double>& g, algo::Vec3<double>& m) const {
+  // The forward model of DOMAIN.md §2 with the trigonometry of the slow angles cached.
+  const double inc = sc_.inc_rad(t), azi = sc_.azi_rad(t);
+  if (inc != cached_inc_ || azi != cached_azi_) {
+    cached_inc_ = inc;
+    cached_azi_ = azi;
+    st_ = std::sin(inc);
+    ct_ = std::cos(inc);
+    sa_ = std::sin(azi);
+    ca_ = std::cos(azi);
+  }
+  const double phi = sc_.phi_rad(t);
+  const double sp = std::sin(phi), cp = std::cos(phi);
+  g = algo::Vec3<double>(-cp * st_, sp * st_, ct_);
+  m = algo::Vec3<double>(-sd_ * cp * st_ + cd_ * (ca_ * ct_ * cp - sp * sa_), sd_ * sp * st_ - cd_ * (ca_ * ct_ * sp + cp * sa_),
+                         cd_ * ca_ * st_ + sd_ * ct_);
+}
+
 double ProbeModel::volts(std::uint8_t mux, std::int64_t t_ns) {
   if (mux > 7 || !mux_used_[mux]) return 0.0;
   if (simultaneous_frame_ns_ > 0) t_ns = (t_ns / simultaneous_frame_ns_) * simultaneous_frame_ns_;
@@ -113,14 +161,19 @@ double ProbeModel::volts(std::uint8_t mux, std::int64_t t_ns) {
   double value;
   if (ci < 6) {
     algo::Vec3<double> g, m;
-    algo::forward_model<double>(sc_.inc_rad(t), sc_.azi_rad(t), sc_.phi_rad(t), sc_.dip_deg * kD2R, g, m);
+    pose_vectors(t, g, m);
     const bool accel = ci < 3;
     const algo::Vec3<double> truth_vec = accel ? algo::Vec3<double>(g * sc_.gtotal_g) : algo::Vec3<double>(m * sc_.btotal_nT);
     const algo::Calibration<double>& a = sensors_.actual;
+    const algo::TriadCal<double>& tc = accel ? a.accel : a.mag;
     const double dt = sc_.temp_at(t) - a.temp_ref_c;
-    algo::Vec3<double> raw;
-    algo::raw_from_true(accel ? a.accel : a.mag, truth_vec, dt, raw);
-    value = raw(static_cast<int>(accel ? ci : ci - 3));
+    // The sensor's raw reading: the exact inverse of the calibration model (raw_from_true), one
+    // component, with the inverse misalignment computed once.
+    const int axis = static_cast<int>(accel ? ci : ci - 3);
+    const algo::Mat3<double>& minv = accel ? accel_minv_ : mag_minv_;
+    const double u = minv.row(axis).dot(truth_vec);
+    const auto ax = static_cast<std::size_t>(axis);
+    value = u / tc.scale[ax].eval(dt) + tc.bias[ax].eval(dt);
     if (a.ratiometric) value *= supply_v(t) / a.vsup_nominal_v;  // output follows the supply
     if (!sc_.ideal) value += (accel ? sc_.noise_g : sc_.noise_nT) * gauss();
     for (std::size_t k = 0; k < sc_.faults.size(); ++k) {

@@ -30,7 +30,7 @@ const char* run_typed(const RunConfig& cfg, RunResult& out, const FrameObserver&
   ProbeModel probe(cfg.sc, board, sensors);
 
   const auto slot_ns = static_cast<std::int64_t>(std::llround(cfg.slot_s * 1e9));
-  if (slot_ns <= board.conversion_ns) return "--slot-s must be longer than the ADC conversion time (0.1 ms)";
+  if (slot_ns < board.conversion_ns) return "--slot-s must be at least the ADC conversion time (20 us)";
   const std::int64_t frame_ns = slot_ns * cfg.seq.count;
   if (cfg.simultaneous) probe.set_simultaneous(frame_ns);
 

@@ -231,15 +231,31 @@ int sweep_main(SweepCli& sc) {
         }
       return cmd;
     };
-    const std::string f2 = "abs($4 - 2.0) < 1e-9";
-    write_plot(sc.out_dir, "tf_error_vs_toolface", "RMS toolface error vs toolface phase at 2 Hz", "toolface phase phi0 (deg)",
-               series("7", f2, 14, "tf"), "");
+    // Each plot varies one dimension; the others are held at their first grid value (the toolface
+    // plot at 2 Hz if the grid has it, like the thesis' Fig. 6).
+    auto eq = [](int col, double v) {
+      char b[96];
+      std::snprintf(b, sizeof b, "abs($%d - %.9g) < 1e-9", col, v);
+      return std::string(b);
+    };
+    double f_tf = sc.freqs_hz.front();
+    for (double f : sc.freqs_hz)
+      if (std::fabs(f - 2.0) < 1e-9) f_tf = 2.0;
+    const std::string slot0 = eq(3, sc.slots_s.front()), amp0 = eq(5, sc.amps_deg.front()),
+                      inc0 = eq(6, sc.incs_deg.front()), ph0 = eq(7, sc.phases_deg.front()),
+                      f0 = eq(4, sc.freqs_hz.front());
+    char title[160];
+    std::snprintf(title, sizeof title, "RMS toolface error vs toolface phase at %g Hz, %g deg, %g ms slots", f_tf,
+                  sc.amps_deg.front(), sc.slots_s.front() * 1e3);
+    write_plot(sc.out_dir, "tf_error_vs_toolface", title, "toolface phase phi0 (deg)",
+               series("7", eq(4, f_tf) + " && " + slot0 + " && " + amp0 + " && " + inc0, 14, "tf"), "");
+    const std::string fsel = slot0 + " && " + amp0 + " && " + inc0 + " && " + ph0;
     write_plot(sc.out_dir, "tf_error_vs_frequency", "RMS toolface error vs torsion frequency", "frequency (Hz)",
-               series("4", "", 14, "tf"), "");
+               series("4", fsel, 14, "tf"), "");
     write_plot(sc.out_dir, "azi_error_vs_frequency", "RMS azimuth error vs torsion frequency", "frequency (Hz)",
-               series("4", "", 12, "azi"), "");
-    write_plot(sc.out_dir, "tf_error_vs_slot", "RMS toolface error vs slot time", "slot time (s)", series("3", "", 14, "tf"),
-               "");
+               series("4", fsel, 12, "azi"), "");
+    write_plot(sc.out_dir, "tf_error_vs_slot", "RMS toolface error vs slot time", "slot time (s)",
+               series("3", f0 + " && " + amp0 + " && " + inc0 + " && " + ph0, 14, "tf"), "");
   }
   return failures ? 1 : 0;
 }

@@ -306,9 +306,14 @@ class PhaseResampler {
 
   /// Corrected phase of frame i with the current fit, unwrapped like its raw phase.
   T corrected_phase(int i) const {
+    // Only the pair that carries the phase needs de-rotating here.
     const Slot& s = frames_[i];
-    const CorrectedFrame<T> c = correct_frame(i);
-    return s.rho + wrap_pi(raw_phase(c.g, c.m, s.use_m) - raw_phase(s.f.g, s.f.m, s.use_m));
+    const TimedFrame<T>& f = s.f;
+    const std::size_t ix = s.use_m ? 3u : 0u;
+    const Vec3<T>& v = s.use_m ? f.m : f.g;
+    T x = v.x(), y = v.y();
+    (void)derotate_pair<T>(v.x(), v.y(), delta(f.t_ns[ix], f.t_ref_ns), delta(f.t_ns[ix + 1], f.t_ref_ns), x, y);
+    return s.rho + wrap_pi(atan2_(y, -x) - atan2_(v.y(), -v.x()));
   }
 
   /// The phases of the last two frames (n, n+1) must be the phases of their own corrected

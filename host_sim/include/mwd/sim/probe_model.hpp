@@ -47,6 +47,7 @@ class ProbeModel final : public hal::sim::AnalogSource {
  private:
   double supply_v(double t_s) const;
   double gauss();
+  void pose_vectors(double t_s, algo::Vec3<double>& g, algo::Vec3<double>& m) const;
 
   Scenario sc_;
   const fw::BoardConfig& board_;
@@ -56,6 +57,12 @@ class ProbeModel final : public hal::sim::AnalogSource {
   std::mt19937_64 rng_;
   std::vector<bool> spike_fired_;
   std::int64_t simultaneous_frame_ns_ = 0;
+  double spare_ = 0;
+  bool have_spare_ = false;
+  double sd_ = 0, cd_ = 1;
+  algo::Mat3<double> accel_minv_ = algo::Mat3<double>::Identity(), mag_minv_ = algo::Mat3<double>::Identity();
+  mutable double cached_inc_ = -1e300, cached_azi_ = -1e300;
+  mutable double st_ = 0, ct_ = 1, sa_ = 0, ca_ = 1;
 };
 
 }  // namespace mwd::sim

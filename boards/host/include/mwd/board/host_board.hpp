@@ -17,8 +17,8 @@ inline constexpr fw::BoardConfig kHostBoard{
       {2.048, 2.0e-5}, {2.048, 2.0e-5}, {2.048, 2.0e-5},        // mx my mz
       {0.0, 0.1},                                               // vsup
       {0.5, 0.01}}},                                            // temp
-    900'000,   // settle: 0.9 ms (delta-sigma-like mux settling)
-    100'000,   // conversion: 0.1 ms  → 1 ms slots
+    980'000,   // settle: 0.98 ms (mux settling before a valid conversion)
+    20'000,    // conversion: 20 µs → 1 ms slots by default
     50'000,    // late tolerance 50 µs
     16,        // stuck after 16 identical codes
     18.0,      // brown-out below 18 V
