@@ -321,7 +321,7 @@ fw::RawFrame physical_frame(const fw::BoardConfig& b, std::uint32_t n, std::uint
   for (std::size_t i = 0; i < 8; ++i) {
     const double v = b.analog[i].offset_v + b.analog[i].volts_per_unit * value[i];
     std::int32_t code = code_for(v, b);
-    if (!((frozen >> i) & 1u)) code += static_cast<std::int32_t>(n % 3 + 1);
+    if (!((static_cast<unsigned>(frozen) >> i) & 1u)) code += static_cast<std::int32_t>(n % 3 + 1);
     r.code[i] = code;
     r.t_ns[i] = static_cast<std::int64_t>(n) * 8 * kSlot + static_cast<std::int64_t>(i) * kSlot;
   }

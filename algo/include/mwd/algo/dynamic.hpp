@@ -170,7 +170,7 @@ template <class T>
 class PhaseResampler {
  public:
   static constexpr int kWindow = 4;  ///< frames n−2, n−1, n, n+1
-  static constexpr int kNewtonSteps = 3;
+  static constexpr int kNewtonSteps = 4;
 
   /// Feeds a frame. Ready frames (in order, at most two per call) are taken with pop().
   void push(const TimedFrame<T>& f) {
@@ -341,8 +341,9 @@ class PhaseResampler {
         continue;
       }
       T da = -(j11 * ra - j01 * rb) / det, db = -(-j10 * ra + j00 * rb) / det;
-      // A Newton step larger than ~6° means the linearisation is not to be trusted; clamp it.
-      const T lim = k<T>(0.1);
+      // Clamp a step to ~29°: the skew itself is at most a few tens of degrees (fast rotation with
+      // long slots), a larger step means the linearisation is not to be trusted.
+      const T lim = k<T>(0.5);
       da = da > lim ? lim : (da < -lim ? -lim : da);
       db = db > lim ? lim : (db < -lim ? -lim : db);
       frames_[a].corr += da;
