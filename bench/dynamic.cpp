@@ -40,8 +40,9 @@ struct Outcome {
   bool ok = false;
 };
 
-const char* kMethods[] = {"none", "seed", "resample", "auto"};
-constexpr int kNumMethods = 4;
+const char* kMethods[] = {"none", "seed", "resample", "track", "auto"};
+constexpr int kNumMethods = 5;
+constexpr int kAutoIndex = kNumMethods - 1;  // "auto" is last: the acceptance lines judge it
 
 std::vector<Motion> motions(bool quick) {
   std::vector<Motion> m;
@@ -198,7 +199,7 @@ int dynamic_main(int argc, char** argv) {
         wazi[ks] = std::max(wazi[ks], ratio(e.azi.rms(), none.azi.rms()));
         winc[ks] = std::max(winc[ks], ratio(e.inc.rms(), none.inc.rms() + 1e-9));
         if (e.non_finite) pass_nan = false;
-        if (k == 3 && m.profile != sim::Profile::kStatic) {
+        if (k == kAutoIndex && m.profile != sim::Profile::kStatic) {
           const bool accept_motion = !(m.profile == sim::Profile::kSine && (m.amp_deg > 30.5 || m.freq_hz > 5.01));
           if (accept_motion && (ratio(e.tf.rms(), none.tf.rms()) > 0.02 || ratio(e.azi.rms(), none.azi.rms()) > 0.02)) {
             pass_cut = false;
@@ -206,7 +207,7 @@ int dynamic_main(int argc, char** argv) {
           }
           if (e.inc.rms() > none.inc.rms() * 1.0000001 + 1e-9) pass_inc = false;
         }
-        if (k == 3 && m.profile == sim::Profile::kStatic &&
+        if (k == kAutoIndex && m.profile == sim::Profile::kStatic &&
             (std::fabs(e.tf.rms() - none.tf.rms()) > 0.01 || std::fabs(e.azi.rms() - none.azi.rms()) > 0.01 ||
              std::fabs(e.inc.rms() - none.inc.rms()) > 0.01 || e.tf.max_abs > none.tf.max_abs + 0.01))
           pass_static = false;
@@ -245,7 +246,12 @@ int dynamic_main(int argc, char** argv) {
         wazi[ks] = std::max(wazi[ks], ratio(e.azi.rms(), sim.azi.rms()));
         if (e.non_finite) pass_nan = false;
       }
-      const auto& a = res[i][3].e;
+      const auto& a = res[i][kAutoIndex].e;
+      const auto& nn = res[i][0].e;
+      if (m.profile == sim::Profile::kStatic &&
+          (std::fabs(a.tf.rms() - nn.tf.rms()) > 0.01 || std::fabs(a.azi.rms() - nn.azi.rms()) > 0.01 ||
+           std::fabs(a.inc.rms() - nn.inc.rms()) > 0.01))
+        pass_static = false;
       if (ratio(a.inc.rms(), sim.inc.rms()) > 1.1 || ratio(a.tf.rms(), sim.tf.rms()) > 1.1 ||
           ratio(a.azi.rms(), sim.azi.rms()) > 1.1) {
         pass_noise = false;
@@ -280,11 +286,27 @@ int dynamic_main(int argc, char** argv) {
                 median_cut(k, false, 1), median_cut(k, false, 2), median_cut(k, true, 0), median_cut(k, true, 1),
                 median_cut(k, true, 2));
 
+  // Beyond the acceptance range: the longest slots (5 ms), with noise.
+  double worst5 = 0;
+  std::string worst5_case;
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    if (!cases[i].noise || cases[i].slot_s < 0.0049) continue;
+    const auto& a = res[i][kAutoIndex].e;
+    const auto& sim = res[i][kNumMethods].e;
+    for (double r : {ratio(a.inc.rms(), sim.inc.rms()), ratio(a.tf.rms(), sim.tf.rms()), ratio(a.azi.rms(), sim.azi.rms())})
+      if (r > worst5) {
+        worst5 = r;
+        worst5_case = cases[i].motion.label + " v" + std::to_string(cases[i].variant);
+      }
+  }
   std::printf("\n## Acceptance (auto)\n\n");
   std::printf("- noise-free, >= 98%% cut of RMS tf and azi (sine <= 5 Hz at <= 30 deg, two_sine, rotate <= 3 rev/s, stick_slip; slots <= 2 ms; all variants): %s\n", pass_cut ? "PASS" : "FAIL");
   std::printf("- inclination never worse than none (noise-free): %s\n", pass_inc ? "PASS" : "FAIL");
   std::printf("- with noise, RMS inc/tf/azi <= 1.1 x simultaneous sampling (slots <= 2 ms): %s\n", pass_noise ? "PASS" : "FAIL");
-  std::printf("- static scenario changed by <= 0.01 deg: %s\n", pass_static ? "PASS" : "FAIL");
+  std::printf("- static scenario changed by <= 0.01 deg (RMS, noise-free and noisy): %s\n", pass_static ? "PASS" : "FAIL");
+  if (!worst5_case.empty())
+    std::printf("- (beyond the range) with noise at 5 ms slots, worst RMS ratio to simultaneous: %.2f (%s)\n", worst5,
+                worst5_case.c_str());
   std::printf("- no non-finite frame: %s\n", pass_nan ? "PASS" : "FAIL");
   for (std::size_t i = 0; i < fails.size() && i < 40; ++i) std::printf("  - failing: %s\n", fails[i].c_str());
   js["acceptance"] = {{"cut_98", pass_cut}, {"inc_not_worse", pass_inc}, {"noise_1p1", pass_noise}, {"static", pass_static}, {"no_nan", pass_nan}};

@@ -2,12 +2,14 @@
 
 #include <cmath>
 #include <fstream>
+#include <memory>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "mwd/fw/calib_blob.hpp"
 #include "mwd/sim/calib_json.hpp"
+#include "mwd/sim/can_log.hpp"
 #include "mwd/sim/replay.hpp"
 #include "mwd/sim/sample_log.hpp"
 
@@ -194,6 +196,9 @@ CLI::App* add_run_subcommand(CLI::App& app, RunCli& rc) {
   run->add_option("--truth", rc.truth, "Write the truth (JSON: scenario, phi(t), sensors) here");
   run->add_option("--calib-blob", rc.calib_blob, "Boot with this calibration blob instead of the lab calibration");
   run->add_option("--write-calib-blob", rc.write_calib_blob, "Write the simulated sensor's lab calibration blob here");
+  run->add_option("--can-log", rc.can_log, "Write the probe's CAN bus as a candump -l log here (- = stdout)");
+  run->add_option("--can-node", rc.can_node, "Probe node id on the CAN bus")->check(CLI::Range(0, 15))->capture_default_str();
+  run->add_option("--can-iface", rc.can_iface, "Interface name written in the CAN log")->capture_default_str();
   run->add_option("--plot", rc.plot, "Draw the angle errors against time into this PNG (needs gnuplot)");
   run->add_option("--format", rc.format, "What to print on stdout: summary|table|none")
       ->check(CLI::IsMember({"summary", "table", "none"}))
@@ -308,7 +313,20 @@ int run_main(RunCli& rc) {
     }
     std::fprintf(plot_data, "# t_s tf_deg tf_true_deg tf_err_deg azi_err_deg inc_err_deg\n");
   }
+  FileHandle can_file;
+  if (!rc.can_log.empty() && !can_file.open_out(rc.can_log)) {
+    std::fprintf(stderr, "%s: cannot create --can-log '%s'\n", me, rc.can_log.c_str());
+    return 2;
+  }
+  fw::SamplerCounters live{};
+  std::unique_ptr<CanLogWriter> can_log;
+  if (can_file.f) {
+    rc.cfg.live_counters = &live;
+    can_log = std::make_unique<CanLogWriter>(can_file.f, static_cast<std::uint8_t>(rc.can_node), rc.can_iface, rc.cfg.sc,
+                                             rc.cfg.slot_s * rc.cfg.seq.count);
+  }
   const char* why = run_scenario(rc.cfg, result, [&](const fw::FrameResult& r, const Truth& tr) {
+    if (can_log) can_log->on_frame(r, live, !(r.flags & algo::kFlagUncalibrated));
     if (table) write_table_row(stdout, r);
     if (plot_data)
       std::fprintf(plot_data, "%.6f %.5f %.5f %.5f %.5f %.5f\n", r.t_s, r.tf_deg,

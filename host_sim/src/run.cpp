@@ -92,6 +92,7 @@ const char* run_typed(const RunConfig& cfg, RunResult& out, const FrameObserver&
   fw::CalibratedFrame<T> cf;
   for (std::uint64_t n = 0; n < cfg.frames; ++n) {
     sampler.run_frame();
+    if (cfg.live_counters) *cfg.live_counters = sampler.counters();
     while (ring.pop(raw)) {
       if (cfg.simultaneous) {
         // A simultaneous-sampling ADC latches every channel at once: one instant per frame.

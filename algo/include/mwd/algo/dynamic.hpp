@@ -247,8 +247,12 @@ class PhaseResampler {
   void add(const TimedFrame<T>& f) {
     Slot s;
     s.f = f;
+    // Below ~2.9° inclination the gravity phase is too weak: use the magnetic one. With hysteresis
+    // (2.6°..3.2°), so noise near the threshold does not flip the source (and restart the track)
+    // frame after frame.
     const T gxy2 = f.g.x() * f.g.x() + f.g.y() * f.g.y();
-    s.use_m = gxy2 < k<T>(0.0025);  // below ~2.9° inclination the gravity phase is too weak
+    const bool was_m = count_ > 0 && frames_[count_ - 1].use_m;
+    s.use_m = gxy2 < (was_m ? k<T>(0.0031160) : k<T>(0.0020578));  // sin²(3.2°), sin²(2.6°)
     if (count_ > 0 && frames_[count_ - 1].use_m != s.use_m) count_ = 0;  // never mix phase sources
     if (count_ == kWindow) {
       for (int i = 1; i < kWindow; ++i) frames_[i - 1] = frames_[i];

@@ -9,6 +9,7 @@
 #include <string_view>
 
 #include "mwd/algo/channels.hpp"
+#include "mwd/algo/conversion_track.hpp"
 #include "mwd/algo/dynamic.hpp"
 #include "mwd/algo/static_solution.hpp"
 
@@ -22,17 +23,24 @@ using algo::Channel;
 ///   seed:     the thesis' norm-based correction (DOMAIN.md §4), for any poll sequence.
 ///   resample: phase-track resampler: every channel de-rotated to the gx instant with a cubic fit
 ///             of the toolface over four neighbouring frames. Latency one frame.
-///   auto:     the best of ours (the firmware default): currently `resample`.
-enum class Method : std::uint8_t { kNone = 0, kSeed = 1, kResample = 2, kAuto = 3 };
+///   track:    conversion tracker: the toolface fitted (weighted Gauss–Newton, quintic over frames
+///             n−3..n+2) to every transverse conversion at its own instant, then the same
+///             de-rotation (algo/conversion_track.hpp). Latency two frames.
+///   auto:     the best of ours (the firmware default): `track` (mwd-bench dynamic, README).
+enum class Method : std::uint8_t { kNone = 0, kSeed = 1, kResample = 2, kAuto = 3, kTrack = 4 };
 
 inline constexpr struct {
   Method m;
   std::string_view name;
 } kMethodNames[] = {{Method::kNone, "none"}, {Method::kSeed, "seed"}, {Method::kResample, "resample"},
-                    {Method::kAuto, "auto"}};
+                    {Method::kTrack, "track"},  {Method::kAuto, "auto"}};
 
 /// Frames a method holds back before its result comes out.
-constexpr int latency_frames(Method m) { return (m == Method::kResample || m == Method::kAuto) ? 1 : 0; }
+constexpr int latency_frames(Method m) {
+  return m == Method::kResample                     ? 1
+         : (m == Method::kTrack || m == Method::kAuto) ? algo::ConversionTracker<double>::kAhead
+                                                       : 0;
+}
 
 constexpr bool method_from_name(std::string_view s, Method& out) {
   for (const auto& e : kMethodNames) {
@@ -132,11 +140,17 @@ class Pipeline {
     switch (cfg_.method) {
       case Method::kNone: emit(solve(passthrough(tf))); break;
       case Method::kSeed: emit(solve(algo::correct_seed<T>(tf, seed_))); break;
-      case Method::kResample:
-      case Method::kAuto: {
+      case Method::kResample: {
         resampler_.push(tf);
         algo::CorrectedFrame<T> c;
         while (resampler_.pop(c)) emit(solve(c));
+        break;
+      }
+      case Method::kTrack:
+      case Method::kAuto: {
+        tracker_.push(tf);
+        algo::CorrectedFrame<T> c;
+        while (tracker_.pop(c)) emit(solve(c));
         break;
       }
     }
@@ -146,8 +160,10 @@ class Pipeline {
   template <class Emit>
   void finish(Emit&& emit) {
     resampler_.finish();
+    tracker_.finish();
     algo::CorrectedFrame<T> c;
     while (resampler_.pop(c)) emit(solve(c));
+    while (tracker_.pop(c)) emit(solve(c));
   }
 
   /// The static solution of one frame on its raw samples (method `none`), whatever the method.
@@ -232,6 +248,7 @@ class Pipeline {
   T vsup_min_;
   algo::SeedConfig<T> seed_{};
   algo::PhaseResampler<T> resampler_{};
+  algo::ConversionTracker<T> tracker_{};
 };
 
 }  // namespace mwd::fw

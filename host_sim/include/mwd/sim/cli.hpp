@@ -34,6 +34,8 @@ struct RunCli {
   std::string order, method = "auto", scalar = "double", profile = "sine", scenario_file;
   std::string samples, frames_out, truth, calib_blob, write_calib_blob, format = "summary", plot;
   std::vector<std::string> faults;
+  std::string can_log, can_iface = "can0";  ///< --can-log: the CAN bus as a candump -l log
+  int can_node = 0;
   CLI::App* app = nullptr;
 };
 CLI::App* add_run_subcommand(CLI::App& app, RunCli& rc);

@@ -32,6 +32,7 @@ struct RunConfig {
   bool use_calib_blob = false;
   std::FILE* samples_out = nullptr;  ///< sample log (t_s,channel,value,flags)
   std::FILE* frames_out = nullptr;   ///< frames CSV
+  fw::SamplerCounters* live_counters = nullptr;  ///< if set: the sampler's counters after every frame
 };
 
 /// Frames excluded from error statistics: the solution is undefined or the data is known bad.

@@ -1,0 +1,498 @@
+// Conversion tracker (`track`): the toolface φ(t) fitted to every transverse conversion at its
+// own instant, then each frame's pairs de-rotated to its gx instant.
+//
+// Why. PhaseResampler (dynamic.hpp) takes one phase per frame and interpolates a cubic through four
+// frames; with sensor noise the interpolated rate is noisy and, at fast torsion, the cubic's model
+// error is large (one sample per frame). Here each of gx, gy, mx, my is a measurement of φ at its
+// own conversion instant t_c (DOMAIN.md §3, dynamic.hpp's header):
+//     Zp(t) = a·e^{iφ(t)},   Zs(t) = S·e^{iφ(t)},    Z = −x + i·y
+// with p the primary triad (gravity; the magnetometer below ~2.9° inclination, where the gravity
+// phase is weak), s the secondary one, a > 0 real (it fixes the phase origin) and S complex; both
+// nearly constant. So
+//     px = −a cos φ,  py = a sin φ,  sx = −(Sr cos φ − Si sin φ),  sy = Sr sin φ + Si cos φ.
+//
+// The estimator. For the target frame n, the conversions of frames n−kBack .. n+kAhead (n−3..n+2;
+// gx gy mx my of each: 4 per frame) are fitted by weighted Gauss–Newton with
+//     φ(t) = Σ_k c_k s^k,  s = (t − t*) / T,  t* = frame n's t_ref, T = the window's half span,
+// of degree kDegree, jointly with (a, Sr, Si). The weights are 1/σ² of the channel (the noise of
+// one conversion; only the ratio σp/σs matters). (a, Sr, Si) carry a prior: the running mean of
+// their values in the corrected frames (cumulative, then exponential over kAmpFrames frames), with
+// the information of that many frames; at a track start it is empty and the fit finds them
+// alone. Gauss–Newton is warm-started from the previous window's polynomial (the newest frame
+// from its own raw phase and the previous fit's rate); a cold start (after a restart) starts from
+// the frames' raw phases and their finite-difference rates, with more iterations. Then
+// δc = P(s_c) − P(0) for frame n's conversions and both pairs are de-rotated exactly with
+// derotate_pair (gz, mz untouched; the output format is that of PhaseResampler).
+//
+// Latency: kAhead = 2 frames. Memory: kBack + 1 + kAhead = 6 frames. Work per frame (the 6-frame
+// window, 24 conversions): kIterations = 3 Gauss–Newton iterations, each 24 sin + 24 cos and one
+// 9×9 Cholesky solve (kDegree + 4 unknowns); then 8 sin/cos for the de-rotation and 1 atan2 for
+// the newest frame's raw phase: 152 sin/cos + 1 atan2 (a cold start: kColdIterations = 6).
+// The window and degree were chosen by measurement (mwd-bench dynamic): a degree above the
+// number of frames − 1 follows the noise of the pairs inside a frame; a shorter window or a lower
+// degree leaves model error at 5 Hz torsion. Lag 1 (n−4..n+1, degree 5) reached 1.26× the
+// simultaneous-sampling toolface RMS at sine 45° 5 Hz, 2 ms slots; lag 2 stays below 1.1×.
+//
+// Unusable frames pass through uncorrected and restart the track (like PhaseResampler); a change
+// of the primary triad restarts it too and clears the amplitude prior. A degenerate or non-finite
+// fit gives the frame uncorrected with kFlagCorrection; nothing non-finite is ever emitted.
+//
+// Templated on the scalar; fixed-size arrays, no heap, no exceptions, no I/O.
+#pragma once
+
+#include <cstdint>
+
+#include "mwd/algo/dynamic.hpp"
+#include "mwd/algo/flags.hpp"
+#include "mwd/algo/scalar.hpp"
+
+namespace mwd::algo {
+
+/// Noise of one conversion (1σ) per triad, in the units of TimedFrame (g; × reference B-total).
+/// Only their ratio matters (it weights the magnetometer conversions against the accelerometer).
+template <class T>
+struct TrackConfig {
+  T sigma_g = k<T>(1e-4);         ///< accelerometer, g (ISCWSA-size white noise)
+  T sigma_m = k<T>(30.0 / 50000.0);  ///< magnetometer, × B-total (30 nT of 50 000 nT)
+  T gtotal_ref = k<T>(1.0);          ///< G-total (g), for the cold-start prior on |Zg|
+};
+
+template <class T>
+class ConversionTracker {
+ public:
+  static constexpr int kBack = 3;    ///< frames before the target in the window
+  static constexpr int kAhead = 2;   ///< frames after it: the latency, frames
+  static constexpr int kDegree = 5;  ///< polynomial degree of φ(t) (lower for short windows)
+  static constexpr int kIterations = 3;
+  static constexpr int kColdIterations = 6;
+  static constexpr int kAmpFrames = 16;  ///< memory of the amplitude prior, frames
+  static constexpr int kColdPrior = 4;   ///< weight (frames) of the axial-channel prior on a at a start
+
+  ConversionTracker() = default;
+  explicit ConversionTracker(const TrackConfig<T>& cfg) : cfg_(cfg) {}
+
+  /// Feeds a frame. Ready frames (in order) are taken with pop().
+  void push(const TimedFrame<T>& f) {
+    if (!f.usable) {
+      flush();
+      queue(uncorrected(f));
+      return;
+    }
+    const bool use_m = primary_is_m(f);
+    if (count_ > 0 && use_m != use_m_) flush();
+    if (count_ == 0 && use_m != use_m_) amp_n_ = 0;  // a new phase origin: the prior is void
+    use_m_ = use_m;
+    add(f);
+    if (pending_ > kAhead) emit_next();
+  }
+
+  /// End of data: the held frames come out (their windows end at the last frame).
+  void finish() { flush(); }
+
+  bool pop(CorrectedFrame<T>& out) {
+    if (q_head_ == q_tail_) return false;
+    out = q_[q_head_ % kQueue];
+    ++q_head_;
+    return true;
+  }
+
+ private:
+  static constexpr int kMaxFrames = kBack + 1 + kAhead;
+  static constexpr int kMaxConv = 4 * kMaxFrames;
+  static constexpr int kMaxParams = kDegree + 4;  // c0..cd, a, Sr, Si
+  static constexpr unsigned kQueue = 2 * kMaxFrames + 2;
+
+  struct Slot {
+    TimedFrame<T> f;
+    T rho = T(0);  ///< raw phase of the primary pair, unwrapped along the track
+    T raw = T(0);  ///< the same, wrapped (atan2)
+  };
+
+  /// One conversion in the window: channel 0 px, 1 py, 2 sx, 3 sy.
+  struct Conv {
+    T s = T(0);    ///< normalised time
+    T y = T(0);    ///< measured value
+    T phi = T(0);  ///< current phase estimate
+    int ch = 0;
+  };
+
+  /// The magnetometer is the primary triad below ~2.9° inclination (|Zg|² < 0.0025 g², as in
+  /// PhaseResampler), with hysteresis (2.6°..3.2°): noise at the threshold must not flip the
+  /// choice, and restart the track, frame after frame.
+  bool primary_is_m(const TimedFrame<T>& f) const {
+    const T gxy2 = f.g.x() * f.g.x() + f.g.y() * f.g.y();
+    return use_m_ ? !(gxy2 > k<T>(0.0031)) : gxy2 < k<T>(0.0020);
+  }
+
+  T px(const TimedFrame<T>& f) const { return use_m_ ? f.m.x() : f.g.x(); }
+  T py(const TimedFrame<T>& f) const { return use_m_ ? f.m.y() : f.g.y(); }
+  T sx(const TimedFrame<T>& f) const { return use_m_ ? f.g.x() : f.m.x(); }
+  T sy(const TimedFrame<T>& f) const { return use_m_ ? f.g.y() : f.m.y(); }
+  std::int64_t tc(const TimedFrame<T>& f, int ch) const {
+    static constexpr std::size_t kG[4] = {0, 1, 3, 4}, kM[4] = {3, 4, 0, 1};
+    return f.t_ns[use_m_ ? kM[ch] : kG[ch]];
+  }
+  T value(const TimedFrame<T>& f, int ch) const {
+    return ch == 0 ? px(f) : ch == 1 ? py(f) : ch == 2 ? sx(f) : sy(f);
+  }
+  T raw_phase(const TimedFrame<T>& f) const { return atan2_(py(f), -px(f)); }
+
+  void queue(const CorrectedFrame<T>& c) {
+    q_[q_tail_ % kQueue] = c;
+    ++q_tail_;
+  }
+
+  static CorrectedFrame<T> uncorrected(const TimedFrame<T>& f) {
+    CorrectedFrame<T> c;
+    c.g = f.g;
+    c.m = f.m;
+    c.t_ref_ns = f.t_ref_ns;
+    c.flags = f.flags;
+    c.seq = f.seq;
+    return c;
+  }
+
+  void flush() {
+    while (pending_ > 0) emit_next();
+    count_ = 0;
+    pending_ = 0;
+    prev_valid_ = false;
+  }
+
+  void add(const TimedFrame<T>& f) {
+    if (count_ == kMaxFrames) {
+      for (int i = 1; i < count_; ++i) frames_[i - 1] = frames_[i];
+      --count_;
+      // Re-base the unwrapped phases (keeps them small for float and fixed point).
+      const T base = frames_[0].rho - wrap_pi(frames_[0].rho);
+      for (int i = 0; i < count_; ++i) frames_[i].rho -= base;
+      prev_c_[0] -= base;  // the previous fit shares the phase origin
+    }
+    Slot s;
+    s.f = f;
+    const T raw = raw_phase(f);
+    s.raw = raw;
+    s.rho = raw;
+    if (count_ > 0) {
+      const Slot& p = frames_[count_ - 1];
+      T pred = T(0);
+      if (prev_valid_) {
+        // The previous fit's phase at this frame's instant (extrapolated).
+        pred = eval_prev(f.t_ref_ns) - p.rho;
+      } else if (count_ >= 2) {
+        const Slot& pp = frames_[count_ - 2];
+        const T dt_prev = seconds<T>(p.f.t_ref_ns, pp.f.t_ref_ns);
+        if (dt_prev > T(0)) pred = (p.rho - pp.rho) * (seconds<T>(f.t_ref_ns, p.f.t_ref_ns) / dt_prev);
+      }
+      if (!isfinite_(pred) || abs_(pred) > k<T>(100.0)) pred = T(0);
+      s.rho = p.rho + pred + wrap_pi(raw - p.raw - pred);
+    }
+    frames_[count_++] = s;
+    ++pending_;
+  }
+
+  /// The previous fit's φ at an instant.
+  T eval_prev(std::int64_t t_ns) const {
+    const T s = seconds<T>(t_ns, prev_t0_ns_) * prev_inv_scale_;
+    T v = T(0);
+    for (int j = prev_deg_; j >= 0; --j) v = v * s + prev_c_[j];
+    return v;
+  }
+  T eval_prev_rate(std::int64_t t_ns) const {  // dφ/dt, rad/s
+    const T s = seconds<T>(t_ns, prev_t0_ns_) * prev_inv_scale_;
+    T v = T(0);
+    for (int j = prev_deg_; j >= 1; --j) v = v * s + static_cast<T>(j) * prev_c_[j];
+    return v * prev_inv_scale_;
+  }
+
+  void emit_next() {
+    const int target = count_ - pending_;
+    --pending_;
+    queue(correct(target));
+  }
+
+  /// Solves H x = b (H symmetric positive definite, n×n) by Cholesky; false if not.
+  static bool solve_spd(T (&h)[kMaxParams][kMaxParams], T (&b)[kMaxParams], int n, T (&x)[kMaxParams]) {
+    for (int j = 0; j < n; ++j) {
+      T d = h[j][j];
+      for (int kk = 0; kk < j; ++kk) d -= h[j][kk] * h[j][kk];
+      if (!(d > T(0)) || !isfinite_(d)) return false;
+      const T l = sqrt_(d);
+      h[j][j] = l;
+      for (int i = j + 1; i < n; ++i) {
+        T v = h[i][j];
+        for (int kk = 0; kk < j; ++kk) v -= h[i][kk] * h[j][kk];
+        h[i][j] = v / l;
+      }
+    }
+    for (int i = 0; i < n; ++i) {
+      T v = b[i];
+      for (int kk = 0; kk < i; ++kk) v -= h[i][kk] * x[kk];
+      x[i] = v / h[i][i];
+    }
+    for (int i = n - 1; i >= 0; --i) {
+      T v = x[i];
+      for (int kk = i + 1; kk < n; ++kk) v -= h[kk][i] * x[kk];
+      x[i] = v / h[i][i];
+    }
+    for (int i = 0; i < n; ++i)
+      if (!isfinite_(x[i])) return false;
+    return true;
+  }
+
+  CorrectedFrame<T> correct(int target) {
+    const TimedFrame<T>& f = frames_[target].f;
+    CorrectedFrame<T> out = uncorrected(f);
+    const int lo = target - kBack < 0 ? 0 : target - kBack;
+    const int hi = count_ - 1;
+    const int nf = hi - lo + 1;
+    if (nf < 2) {  // a lone frame: no rotation rate to correct with
+      out.flags |= kFlagCorrection;
+      prev_valid_ = false;
+      return out;
+    }
+    // Short windows (a track's first and last frames): at most degree nf (measured: nf + 1
+    // follows the noise, nf − 1 leaves 0.4° of model error on a track's first frame at 5 Hz).
+    const int dmax = nf;
+    const int deg = kDegree < dmax ? kDegree : dmax;
+    const int np = deg + 4;
+    const std::int64_t t0 = f.t_ref_ns;
+
+    // Conversions of the window, normalised times.
+    Conv cv[kMaxConv];
+    int nc = 0;
+    T span = T(0);
+    for (int i = lo; i <= hi; ++i) {
+      for (int ch = 0; ch < 4; ++ch) {
+        const T dt = seconds<T>(tc(frames_[i].f, ch), t0);
+        if (abs_(dt) > span) span = abs_(dt);
+      }
+    }
+    if (!(span > T(0))) {  // every conversion at one instant: nothing to correct
+      prev_valid_ = false;
+      return out;
+    }
+    const T inv_span = T(1) / span;
+
+    // Initial phases: the previous fit (warm) or the raw frame phases and their rates (cold).
+    const bool warm = prev_valid_;
+    for (int i = lo; i <= hi; ++i) {
+      const Slot& sl = frames_[i];
+      T base = sl.rho, rate = T(0);
+      bool from_prev = false;
+      if (warm) {
+        // Frames the previous fit covered are taken from it; the newest from its raw phase.
+        if (sl.f.t_ref_ns <= prev_last_ns_) from_prev = true;
+        else rate = eval_prev_rate(sl.f.t_ref_ns);
+      } else {
+        const int a = i > lo ? i - 1 : i, b = i < hi ? i + 1 : i;
+        const T dtab = seconds<T>(frames_[b].f.t_ref_ns, frames_[a].f.t_ref_ns);
+        if (dtab > T(0)) rate = (frames_[b].rho - frames_[a].rho) / dtab;
+      }
+      for (int ch = 0; ch < 4; ++ch) {
+        Conv& c = cv[nc++];
+        const std::int64_t t = tc(sl.f, ch);
+        c.s = seconds<T>(t, t0) * inv_span;
+        c.y = value(sl.f, ch);
+        c.ch = ch;
+        c.phi = from_prev ? eval_prev(t) : base + rate * seconds<T>(t, sl.f.t_ref_ns);
+        if (!isfinite_(c.phi)) c.phi = base;
+      }
+    }
+
+    // Weights (relative): primary 1, secondary (σp/σs)².
+    const T sp = use_m_ ? cfg_.sigma_m : cfg_.sigma_g, ss = use_m_ ? cfg_.sigma_g : cfg_.sigma_m;
+    const T ws = (sp * sp) / (ss * ss);
+    // The amplitude prior: information of amp_n_ frames (one frame gives about 1/σ² per amplitude
+    // component: two conversions with unit sensitivity² summed).
+    T prior_p = static_cast<T>(amp_n_), prior_s = static_cast<T>(amp_n_) * ws;
+    T mean_a = amp_a_, mean_r = amp_r_, mean_i = amp_i_;
+
+    T x[kMaxParams] = {};
+    T amp_a = amp_a_, amp_r = amp_r_, amp_i = amp_i_;
+    if (amp_n_ == 0) {
+      // No prior: start from the raw transverse magnitudes of the window.
+      T sa = T(0), sr = T(0), si = T(0);
+      for (int i = lo; i <= hi; ++i) {
+        const TimedFrame<T>& g = frames_[i].f;
+        const T zx = -px(g), zy = py(g);
+        const T mag = sqrt_(zx * zx + zy * zy);
+        sa += mag;
+        if (mag > T(0)) {
+          // S ≈ Zs · conj(Zp) / |Zp|
+          const T wx = -sx(g), wy = sy(g);
+          sr += (wx * zx + wy * zy) / mag;
+          si += (wy * zx - wx * zy) / mag;
+        }
+      }
+      const T inv = T(1) / static_cast<T>(nf);
+      amp_a = sa * inv;
+      amp_r = sr * inv;
+      amp_i = si * inv;
+      // The transverse magnitude also follows from the axial channel, which the rotation does not
+      // touch: a = √(ref² − pz²) (ref = G-total, or 1 for the magnetometer in units of B-total).
+      // A weak prior; it keeps the short first windows from trading a against the phase.
+      T az = T(0);
+      const T ref = use_m_ ? T(1) : cfg_.gtotal_ref;
+      for (int i = lo; i <= hi; ++i) {
+        const T pz = use_m_ ? frames_[i].f.m.z() : frames_[i].f.g.z();
+        const T r2 = ref * ref - pz * pz;
+        az += r2 > T(0) ? sqrt_(r2) : T(0);
+      }
+      mean_a = az * inv;
+      if (mean_a > T(0)) amp_a = mean_a;
+      prior_p = static_cast<T>(kColdPrior);
+    }
+
+    const int iters = warm ? kIterations : kColdIterations;
+    bool ok = true;
+    for (int it = 0; it < iters && ok; ++it) {
+      T h[kMaxParams][kMaxParams] = {};
+      T b[kMaxParams] = {};
+      for (int n = 0; n < nc; ++n) {
+        const Conv& c = cv[n];
+        const T cp = cos_(c.phi), sn = sin_(c.phi);
+        T hphi, ga = T(0), gr = T(0), gi = T(0), w;
+        switch (c.ch) {
+          case 0: hphi = amp_a * sn; ga = -cp; w = T(1); break;
+          case 1: hphi = amp_a * cp; ga = sn; w = T(1); break;
+          case 2: hphi = amp_r * sn + amp_i * cp; gr = -cp; gi = sn; w = ws; break;
+          default: hphi = amp_r * cp - amp_i * sn; gr = sn; gi = cp; w = ws; break;
+        }
+        // Linearised: y ≈ hφ·(P(s) − φ) + g·amp  ⇒  z = y + hφ·φ = hφ·Σ c_k s^k + g·amp.
+        const T z = c.y + hphi * c.phi;
+        T jrow[kMaxParams];
+        T sk = T(1);
+        for (int kk = 0; kk <= deg; ++kk) {
+          jrow[kk] = hphi * sk;
+          sk *= c.s;
+        }
+        jrow[deg + 1] = ga;
+        jrow[deg + 2] = gr;
+        jrow[deg + 3] = gi;
+        for (int r = 0; r < np; ++r) {
+          const T wj = w * jrow[r];
+          b[r] += wj * z;
+          for (int q = 0; q <= r; ++q) h[r][q] += wj * jrow[q];
+        }
+      }
+      h[deg + 1][deg + 1] += prior_p;
+      b[deg + 1] += prior_p * mean_a;
+      h[deg + 2][deg + 2] += prior_s;
+      b[deg + 2] += prior_s * mean_r;
+      h[deg + 3][deg + 3] += prior_s;
+      b[deg + 3] += prior_s * mean_i;
+      // A trace-relative ridge towards the previous iterate (Levenberg) keeps the solve defined
+      // when a source carries no information; at convergence it vanishes, so the fixed point is
+      // the least-squares solution itself.
+      T tr = T(0);
+      for (int r = 0; r < np; ++r) tr += h[r][r];
+      const T ridge = tr * k<T>(1e-9) + k<T>(1e-12);
+      x[deg + 1] = amp_a;
+      x[deg + 2] = amp_r;
+      x[deg + 3] = amp_i;
+      for (int r = 0; r < np; ++r) {
+        h[r][r] += ridge;
+        b[r] += ridge * x[r];
+        for (int q = r + 1; q < np; ++q) h[r][q] = h[q][r];
+      }
+      ok = solve_spd(h, b, np, x);
+      if (!ok) break;
+      amp_a = x[deg + 1];
+      amp_r = x[deg + 2];
+      amp_i = x[deg + 3];
+      for (int n = 0; n < nc; ++n) {
+        T v = T(0);
+        for (int kk = deg; kk >= 0; --kk) v = v * cv[n].s + x[kk];
+        cv[n].phi = v;
+      }
+    }
+    if (ok && !(amp_a > T(0))) ok = false;
+
+    if (!ok) {
+      out.flags |= kFlagCorrection;
+      prev_valid_ = false;
+      return out;
+    }
+
+    // δ for the target's conversions: P(s_c) − P(0).
+    auto delta = [&](std::int64_t t) {
+      const T s = seconds<T>(t, t0) * inv_span;
+      T v = T(0);
+      for (int kk = deg; kk >= 1; --kk) v = v * s + x[kk];
+      return v * s;
+    };
+    const T dgx = delta(f.t_ns[0]), dgy = delta(f.t_ns[1]), dmx = delta(f.t_ns[3]), dmy = delta(f.t_ns[4]);
+    T gx = f.g.x(), gy = f.g.y(), mx = f.m.x(), my = f.m.y();
+    bool dok = isfinite_(dgx) && isfinite_(dgy) && isfinite_(dmx) && isfinite_(dmy);
+    if (dok) {
+      dok = derotate_pair<T>(f.g.x(), f.g.y(), dgx, dgy, gx, gy);
+      dok = derotate_pair<T>(f.m.x(), f.m.y(), dmx, dmy, mx, my) && dok;
+    }
+    if (!(dok && isfinite_(gx) && isfinite_(gy) && isfinite_(mx) && isfinite_(my))) {
+      out.flags |= kFlagCorrection;
+      prev_valid_ = false;
+      return out;
+    }
+    out.g.x() = gx;
+    out.g.y() = gy;
+    out.m.x() = mx;
+    out.m.y() = my;
+
+    // Keep the fit for the next window's warm start (c0 wrapped: only increments matter).
+    for (int kk = 0; kk <= deg; ++kk) prev_c_[kk] = x[kk];
+    const T shift = prev_c_[0] - wrap_pi(prev_c_[0]);
+    prev_c_[0] -= shift;
+    for (int i = 0; i < count_; ++i) frames_[i].rho -= shift;
+    prev_deg_ = deg;
+    prev_t0_ns_ = t0;
+    prev_inv_scale_ = inv_span;
+    prev_last_ns_ = frames_[hi].f.t_ref_ns;
+    prev_valid_ = true;
+
+    // The amplitude prior from the corrected frame: a = |Zp*|, S = Zs*·conj(Zp*)/|Zp*|.
+    {
+      const T zx = -px_of(out), zy = py_of(out);
+      const T mag = sqrt_(zx * zx + zy * zy);
+      if (mag > T(0) && isfinite_(mag)) {
+        const T wx = -sx_of(out), wy = sy_of(out);
+        const T fa = mag, fr = (wx * zx + wy * zy) / mag, fi = (wy * zx - wx * zy) / mag;
+        if (amp_n_ < kAmpFrames) ++amp_n_;
+        const T al = T(1) / static_cast<T>(amp_n_);
+        amp_a_ += al * (fa - amp_a_);
+        amp_r_ += al * (fr - amp_r_);
+        amp_i_ += al * (fi - amp_i_);
+        if (amp_n_ == 1) {
+          amp_a_ = fa;
+          amp_r_ = fr;
+          amp_i_ = fi;
+        }
+      }
+    }
+    return out;
+  }
+
+  T px_of(const CorrectedFrame<T>& c) const { return use_m_ ? c.m.x() : c.g.x(); }
+  T py_of(const CorrectedFrame<T>& c) const { return use_m_ ? c.m.y() : c.g.y(); }
+  T sx_of(const CorrectedFrame<T>& c) const { return use_m_ ? c.g.x() : c.m.x(); }
+  T sy_of(const CorrectedFrame<T>& c) const { return use_m_ ? c.g.y() : c.m.y(); }
+
+  TrackConfig<T> cfg_{};
+  Slot frames_[kMaxFrames]{};
+  int count_ = 0;
+  int pending_ = 0;  ///< frames at the end of the buffer not yet emitted
+  bool use_m_ = false;
+  // The previous fit.
+  bool prev_valid_ = false;
+  T prev_c_[kDegree + 1] = {};
+  int prev_deg_ = 0;
+  std::int64_t prev_t0_ns_ = 0, prev_last_ns_ = 0;
+  T prev_inv_scale_ = T(1);
+  // The amplitude prior.
+  int amp_n_ = 0;
+  T amp_a_ = T(0), amp_r_ = T(0), amp_i_ = T(0);
+  CorrectedFrame<T> q_[kQueue]{};
+  unsigned q_head_ = 0, q_tail_ = 0;
+};
+
+}  // namespace mwd::algo

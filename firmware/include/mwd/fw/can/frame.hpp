@@ -1,0 +1,125 @@
+// A classic CAN 2.0B frame and the bit-level helpers every packer and unpacker shares.
+//
+// Signals are little-endian (Intel, DBC `@1`): a signal of `len` bits starting at bit `start` takes
+// bit (start % 8) of byte (start / 8) as its least significant bit and runs towards higher bit and
+// byte numbers. Header-only, constexpr, no heap, no exceptions (it runs on the probe's MCU).
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+#include "mwd/fw/crc.hpp"
+
+namespace mwd::fw::can {
+
+inline constexpr std::uint32_t kExtIdMask = 0x1FFFFFFFu;  ///< 29-bit identifier
+inline constexpr std::uint32_t kStdIdMask = 0x7FFu;       ///< 11-bit identifier
+inline constexpr std::uint8_t kMaxDlc = 8;
+
+struct Frame {
+  std::uint32_t id = 0;  ///< without flag bits; 29-bit if `extended`, else 11-bit
+  bool extended = true;
+  std::uint8_t dlc = 0;  ///< data bytes, 0..8
+  std::array<std::uint8_t, kMaxDlc> data{};
+};
+
+/// The eight data bytes as one little-endian 64-bit word (bytes past `dlc` read as 0).
+constexpr std::uint64_t load_le(const Frame& f) {
+  std::uint64_t w = 0;
+  const std::size_t n = f.dlc <= kMaxDlc ? f.dlc : kMaxDlc;
+  for (std::size_t i = 0; i < n; ++i) w |= static_cast<std::uint64_t>(f.data[i]) << (8u * i);
+  return w;
+}
+
+constexpr std::uint64_t low_mask(unsigned len) {
+  return len >= 64 ? ~0ull : ((1ull << len) - 1u);
+}
+
+/// Raw (unsigned, not sign-extended) value of the Intel signal at [start, start+len).
+constexpr std::uint64_t get_bits(const Frame& f, unsigned start, unsigned len) {
+  if (len == 0 || start >= 64) return 0;
+  return (load_le(f) >> start) & low_mask(len);
+}
+
+/// Writes the low `len` bits of `raw` at [start, start+len); other bits untouched.
+constexpr void set_bits(Frame& f, unsigned start, unsigned len, std::uint64_t raw) {
+  for (unsigned k = 0; k < len && start + k < 64; ++k) {
+    const unsigned bit = start + k;
+    const auto byte = static_cast<std::size_t>(bit / 8u);
+    const auto mask = static_cast<std::uint8_t>(1u << (bit % 8u));
+    if ((raw >> k) & 1u) {
+      f.data[byte] = static_cast<std::uint8_t>(f.data[byte] | mask);
+    } else {
+      f.data[byte] = static_cast<std::uint8_t>(f.data[byte] & static_cast<std::uint8_t>(~mask));
+    }
+  }
+}
+
+/// Two's-complement sign extension of a `len`-bit raw value.
+constexpr std::int64_t sign_extend(std::uint64_t raw, unsigned len) {
+  if (len == 0 || len >= 64) return static_cast<std::int64_t>(raw);
+  const std::uint64_t sign = 1ull << (len - 1u);
+  return static_cast<std::int64_t>((raw ^ sign)) - static_cast<std::int64_t>(sign);
+}
+
+// ---- End-to-end protection (AUTOSAR E2E profile 1 style) --------------------------------------
+// Byte 0 of every message is CRC-8/SAE-J1850 (poly 0x1D, init 0xFF, xorout 0xFF) over the 16-bit
+// data id (low byte first, then high byte) followed by data bytes 1..dlc-1. The data id is the
+// low 16 bits of the CAN id, so it covers the message function and the node id: a frame copied
+// onto another id (another message, another probe) fails its CRC. Bits 8..11 (low nibble of byte
+// 1) are a 4-bit rolling counter, +1 per transmission of that message by that node, 15 → 0.
+
+constexpr std::uint16_t data_id(std::uint32_t can_id) {
+  return static_cast<std::uint16_t>(can_id & 0xFFFFu);
+}
+
+constexpr std::uint8_t e2e_crc(const Frame& f) {
+  std::array<std::uint8_t, 2 + kMaxDlc> buf{};
+  const std::uint16_t did = data_id(f.id);
+  buf[0] = static_cast<std::uint8_t>(did & 0xFFu);
+  buf[1] = static_cast<std::uint8_t>(did >> 8);
+  std::size_t n = 2;
+  const std::size_t dlc = f.dlc <= kMaxDlc ? f.dlc : kMaxDlc;
+  for (std::size_t i = 1; i < dlc; ++i) buf[n++] = f.data[i];
+  return crc8_j1850(buf.data(), n);
+}
+
+constexpr std::uint8_t e2e_counter(const Frame& f) {
+  return static_cast<std::uint8_t>(f.data[1] & 0x0Fu);
+}
+
+/// Writes the counter (low nibble of byte 1) and then the CRC (byte 0). Call after the signals.
+constexpr void e2e_protect(Frame& f, std::uint8_t counter) {
+  f.data[1] = static_cast<std::uint8_t>((f.data[1] & 0xF0u) | (counter & 0x0Fu));
+  f.data[0] = e2e_crc(f);
+}
+
+constexpr bool e2e_crc_ok(const Frame& f) {
+  return f.dlc >= 2 && f.data[0] == e2e_crc(f);
+}
+
+// ---- Bit timing ------------------------------------------------------------------------------
+/// Worst-case length on the wire of a classic CAN data frame, in bits, including the maximum
+/// number of stuff bits and the 3-bit interframe space (Davis, Burns, Bril & Lukkien 2007):
+/// g = 34 (11-bit id) or 54 (29-bit id) bits from SOF to the end of the control field are
+/// stuffable together with the 8·dlc data bits and the 15-bit CRC; one stuff bit can follow every
+/// 4 bits after the first, so at most ⌊(g + 8·dlc − 1)/4⌋; then 13 bits that are never stuffed
+/// (CRC delimiter, ACK slot + delimiter, 7-bit EOF, 3-bit IFS).
+/// Extended, 8 bytes: 54 + 64 + 29 + 13 = 160 bits; standard, 8 bytes: 135 bits.
+constexpr unsigned frame_bits_worst(std::uint8_t dlc, bool extended) {
+  const unsigned g = extended ? 54u : 34u;
+  const unsigned stuffable = g + 8u * dlc;
+  return stuffable + (stuffable - 1u) / 4u + 13u;
+}
+
+/// Length without stuff bits (the best case), for reference.
+constexpr unsigned frame_bits_unstuffed(std::uint8_t dlc, bool extended) {
+  return (extended ? 54u : 34u) + 8u * dlc + 13u;
+}
+
+static_assert(frame_bits_worst(8, true) == 160);
+static_assert(frame_bits_worst(8, false) == 135);
+static_assert(frame_bits_worst(0, false) == 55);
+
+}  // namespace mwd::fw::can

@@ -1,0 +1,381 @@
+// The probe's CAN protocol as one constexpr table: messages, signals, scaling, value tables.
+//
+// This table is the single source of truth: the probe's packers, the surface decoder
+// (mwd-decode) and firmware/can/mwd_probe.dbc all follow it, and a test parses the DBC and checks
+// every signal against it. Layouts, rates and rules: docs/can-protocol.md.
+//
+// Identifiers: 29-bit, id = kIdBase | function << 4 | node, node 0..15, so up to 16 probes share
+// a bus; a lower function code wins arbitration. Every message is 8 bytes: byte 0 the E2E CRC-8,
+// bits 8..11 the rolling counter (frame.hpp), the rest signals (Intel byte order).
+//
+// Physical value = raw · factor + offset. Packing clamps to [min, max] and rounds to the nearest
+// raw step; a non-finite value packs as `min` (the frame's flags say why it is not valid).
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <iterator>
+#include <string_view>
+
+#include "mwd/fw/can/frame.hpp"
+
+namespace mwd::fw::can {
+
+inline constexpr std::uint32_t kIdBase = 0x18D00000u;
+inline constexpr std::uint32_t kIdBaseMask = 0x1FFFF000u;
+inline constexpr std::uint8_t kMaxNode = 15;
+
+enum class Msg : std::uint8_t {
+  kCommand = 0,
+  kCommandAck,
+  kFastToolface,
+  kSurveyAngles,
+  kSurveyField,
+  kSurveyQc,
+  kHealth,
+  kHealthCounters,
+  kRawG,
+  kRawM,
+  kRawAux,
+};
+inline constexpr std::size_t kNumMsgs = 11;
+
+enum class Ecu : std::uint8_t { kProbe, kSurface };
+inline constexpr const char* kEcuNames[] = {"MWD_PROBE", "SURFACE"};
+
+struct ValueDesc {
+  std::int32_t value;
+  const char* text;
+};
+
+inline constexpr std::int16_t kNoMux = -1;  ///< signal always present
+inline constexpr std::int16_t kMuxer = -2;  ///< the multiplexer switch itself
+
+struct SignalDef {
+  const char* name;
+  std::uint8_t start, len;
+  bool is_signed;
+  double factor, offset, min, max;
+  const char* unit;
+  std::int16_t mux;  ///< kNoMux, kMuxer, or the multiplexer value this signal belongs to
+  const ValueDesc* values;
+  std::uint8_t nvalues;
+  const char* comment;
+};
+
+struct MessageDef {
+  Msg msg;
+  const char* name;
+  std::uint8_t function;  ///< bits 4..11 of the id
+  std::uint8_t dlc;
+  Ecu tx;
+  std::uint32_t period_ms;  ///< default cycle time; 0 = on event / on request
+  const SignalDef* sig;
+  std::uint8_t nsig;
+  const char* comment;
+};
+
+// ---- value tables ------------------------------------------------------------------------------
+inline constexpr ValueDesc kVtTfType[] = {{0, "GTF"}, {1, "MTF"}};
+inline constexpr ValueDesc kVtBool[] = {{0, "NO"}, {1, "YES"}};
+inline constexpr ValueDesc kVtFlag[] = {{0, "CLEAR"}, {1, "RAISED"}};
+inline constexpr ValueDesc kVtProbeState[] = {{0, "IDLE"}, {1, "SAMPLING"}, {2, "FAULT"}};
+inline constexpr ValueDesc kVtMode[] = {{0, "IDLE"}, {1, "SAMPLING"}};
+inline constexpr ValueDesc kVtMethod[] = {{0, "NONE"}, {1, "SEED"}, {2, "RESAMPLE"}, {3, "AUTO"}};
+inline constexpr ValueDesc kVtPollVariant[] = {{1, "V1_GX_GY_GZ_MX_MY_MZ_VSUP_TEMP"},
+                                               {2, "V2_GX_GY_MX_MY_GZ_MZ_VSUP_TEMP"},
+                                               {3, "V3_GX_MX_GY_MY_GZ_MZ_VSUP_TEMP"},
+                                               {4, "V4_GX_MX_GY_MY_GZ_MZ"}};
+
+enum class CommandCode : std::uint8_t {
+  kNone = 0,
+  kSetPollSequence = 1,
+  kSetMethod = 2,
+  kSetReferenceField = 3,
+  kSetReferenceGravity = 4,
+  kSetRates = 5,
+  kRequestSurvey = 6,
+  kSetRawDiag = 7,
+  kSetMode = 8,
+};
+inline constexpr ValueDesc kVtCommand[] = {{0, "NONE"},
+                                           {1, "SET_POLL_SEQUENCE"},
+                                           {2, "SET_METHOD"},
+                                           {3, "SET_REFERENCE_FIELD"},
+                                           {4, "SET_REFERENCE_GRAVITY"},
+                                           {5, "SET_RATES"},
+                                           {6, "REQUEST_SURVEY"},
+                                           {7, "SET_RAW_DIAG"},
+                                           {8, "SET_MODE"}};
+
+enum class AckResult : std::uint8_t {
+  kAccepted = 0,
+  kUnknownCommand = 1,
+  kOutOfRange = 2,
+  kUnsafeState = 3,
+  kBadCrc = 4,
+  kBadLength = 5,
+  kBusLoad = 6,
+  kRepeated = 7,
+};
+inline constexpr ValueDesc kVtAckResult[] = {{0, "ACCEPTED"},     {1, "UNKNOWN_COMMAND"}, {2, "OUT_OF_RANGE"},
+                                             {3, "UNSAFE_STATE"}, {4, "BAD_CRC"},         {5, "BAD_LENGTH"},
+                                             {6, "BUS_LOAD"},     {7, "REPEATED"}};
+
+#define MWD_VT(t) t, static_cast<std::uint8_t>(std::size(t))
+// clang-format off
+inline constexpr SignalDef kSigE2eCrc = {
+    "E2E_CRC", 0, 8, false, 1, 0, 0, 255, "", kNoMux, nullptr, 0,
+    "CRC-8/SAE-J1850 (poly 0x1D, init 0xFF, xorout 0xFF, AUTOSAR E2E profile 1) over the data id (low "
+    "16 bits of the CAN id, low byte first) and data bytes 1..7"};
+inline constexpr SignalDef kSigE2eCounter = {
+    "E2E_Counter", 8, 4, false, 1, 0, 0, 15, "", kNoMux, nullptr, 0,
+    "Rolling counter, +1 per transmission of this message by this node, wraps 15 -> 0"};
+// clang-format on
+#define MWD_E2E kSigE2eCrc, kSigE2eCounter
+
+// ---- signals -----------------------------------------------------------------------------------
+inline constexpr SignalDef kSigCommand[] = {
+    MWD_E2E,
+    {"CommandCode", 16, 8, false, 1, 0, 0, 255, "", kMuxer, MWD_VT(kVtCommand),
+     "Command; selects the parameters"},
+    {"PollVariant", 24, 8, false, 1, 0, 1, 4, "", 1, MWD_VT(kVtPollVariant),
+     "Poll sequence: Table 1 variant"},
+    {"Method", 24, 8, false, 1, 0, 0, 3, "", 2, MWD_VT(kVtMethod), "Dynamic-error correction method"},
+    {"RefBTotal", 24, 16, false, 2, 0, 1000, 100000, "nT", 3, nullptr, 0, "Reference B-total"},
+    {"RefDip", 40, 16, true, 0.01, 0, -90, 90, "deg", 3, nullptr, 0, "Reference dip, + below horizontal"},
+    {"RefGTotal", 24, 16, false, 0.0001, 0, 0.5, 1.5, "g", 4, nullptr, 0, "Reference G-total"},
+    {"FastTfPeriod", 24, 16, false, 1, 0, 0, 10000, "ms", 5, nullptr, 0,
+     "Fast toolface period, 0 = off, else >= 2"},
+    {"SurveyPeriod", 40, 16, false, 1, 0, 0, 60000, "ms", 5, nullptr, 0,
+     "Survey period, 0 = off, else >= 20"},
+    {"HealthPeriod", 56, 8, false, 1, 0, 1, 255, "s", 5, nullptr, 0, "Health period"},
+    {"RawDiagPeriod", 24, 16, false, 1, 0, 0, 10000, "ms", 7, nullptr, 0,
+     "Raw diagnostics period, 0 = off, else >= 20"},
+    {"ProbeMode", 24, 8, false, 1, 0, 0, 1, "", 8, MWD_VT(kVtMode), "Requested probe mode"},
+};
+
+inline constexpr SignalDef kSigCommandAck[] = {
+    MWD_E2E,
+    {"AckCommandCode", 16, 8, false, 1, 0, 0, 255, "", kNoMux, MWD_VT(kVtCommand),
+     "Command being acknowledged"},
+    {"AckResult", 24, 8, false, 1, 0, 0, 255, "", kNoMux, MWD_VT(kVtAckResult),
+     "0 = accepted and applied, else why not"},
+    {"AckCommandCounter", 32, 4, false, 1, 0, 0, 15, "", kNoMux, nullptr, 0,
+     "E2E counter of the command being acknowledged"},
+    {"AckDetail", 40, 8, false, 1, 0, 0, 255, "", kNoMux, nullptr, 0,
+     "For OUT_OF_RANGE: 1-based parameter at fault; else 0"},
+    {"AckProbeState", 48, 2, false, 1, 0, 0, 3, "", kNoMux, MWD_VT(kVtProbeState),
+     "Probe state after the command"},
+};
+
+inline constexpr SignalDef kSigFastToolface[] = {
+    MWD_E2E,
+    {"TF_Type", 12, 1, false, 1, 0, 0, 1, "", kNoMux, MWD_VT(kVtTfType),
+     "Toolface reference: gravity or magnetic"},
+    {"TF_Valid", 13, 1, false, 1, 0, 0, 1, "", kNoMux, MWD_VT(kVtBool), "0: toolface undefined or input bad"},
+    {"Toolface", 16, 16, false, 0.01, 0, 0, 359.99, "deg", kNoMux, nullptr, 0,
+     "Toolface of the latest frame"},
+    {"Inclination", 32, 16, false, 0.01, 0, 0, 180, "deg", kNoMux, nullptr, 0,
+     "Inclination of the latest frame"},
+    {"FrameSeq", 48, 16, false, 1, 0, 0, 65535, "", kNoMux, nullptr, 0, "Low 16 bits of the frame number"},
+};
+
+inline constexpr SignalDef kSigSurveyAngles[] = {
+    MWD_E2E,
+    {"TF_Type", 12, 1, false, 1, 0, 0, 1, "", kNoMux, MWD_VT(kVtTfType),
+     "Toolface reference: gravity or magnetic"},
+    {"Inclination", 16, 16, false, 0.01, 0, 0, 180, "deg", kNoMux, nullptr, 0, "Inclination"},
+    {"Azimuth", 32, 16, false, 0.01, 0, 0, 359.99, "deg", kNoMux, nullptr, 0, "Magnetic azimuth"},
+    {"Toolface", 48, 16, false, 0.01, 0, 0, 359.99, "deg", kNoMux, nullptr, 0, "Toolface (type in TF_Type)"},
+};
+
+inline constexpr SignalDef kSigSurveyField[] = {
+    MWD_E2E,
+    {"GTotal", 16, 16, false, 0.0001, 0, 0, 6.5535, "g", kNoMux, nullptr, 0, "Measured G-total"},
+    {"BTotal", 32, 16, false, 2, 0, 0, 131070, "nT", kNoMux, nullptr, 0, "Measured B-total"},
+    {"Dip", 48, 16, true, 0.01, 0, -90, 90, "deg", kNoMux, nullptr, 0,
+     "Measured magnetic dip, + below horizontal"},
+};
+
+#define MWD_QC(name, bit, what) \
+  { name, bit, 1, false, 1, 0, 0, 1, "", kNoMux, MWD_VT(kVtFlag), what }
+inline constexpr SignalDef kSigSurveyQc[] = {
+    MWD_E2E,
+    {"SurveyNumber", 12, 16, false, 1, 0, 0, 65535, "", kNoMux, nullptr, 0,
+     "Survey counter since boot, wraps"},
+    {"Temperature", 28, 12, false, 0.1, -50, -50, 300, "degC", kNoMux, nullptr, 0, "Sensor temperature"},
+    MWD_QC("QC_G_TOTAL", 40, "G-total outside reference +- tolerance"),
+    MWD_QC("QC_B_TOTAL", 41, "B-total outside reference +- tolerance"),
+    MWD_QC("QC_DIP", 42, "Dip outside reference +- tolerance"),
+    MWD_QC("QC_G_INVALID", 43, "Accelerometer vector invalid"),
+    MWD_QC("QC_M_INVALID", 44, "Magnetometer vector invalid"),
+    MWD_QC("QC_TF_UNDEFINED", 45, "Toolface undefined (vertical)"),
+    MWD_QC("QC_AZI_UNDEFINED", 46, "Azimuth undefined"),
+    MWD_QC("QC_CORRECTION", 47, "Dynamic correction not applied"),
+    MWD_QC("QC_WARMUP", 48, "Estimator still converging"),
+    MWD_QC("QC_SATURATED", 52, "A channel at the ADC rails"),
+    MWD_QC("QC_MISSING", 53, "A channel of the poll sequence missing"),
+    MWD_QC("QC_LATE", 54, "A conversion came late"),
+    MWD_QC("QC_STUCK", 55, "A channel stuck"),
+    MWD_QC("QC_SPIKE", 56, "A component outside the physical envelope"),
+    MWD_QC("QC_BROWNOUT", 57, "Supply below its minimum"),
+    MWD_QC("QC_TEMP_RANGE", 58, "Temperature outside the calibrated range"),
+    MWD_QC("QC_UNCALIBRATED", 59, "Running on identity calibration"),
+    MWD_QC("QC_BAD_INPUT", 60, "Malformed input"),
+    MWD_QC("QC_TIME_ORDER", 61, "Timestamps out of order"),
+    MWD_QC("QC_OVERRUN", 62, "Frames lost before this one"),
+};
+#undef MWD_QC
+
+inline constexpr SignalDef kSigHealth[] = {
+    MWD_E2E,
+    {"ProbeState", 12, 2, false, 1, 0, 0, 3, "", kNoMux, MWD_VT(kVtProbeState),
+     "IDLE = safe state (configurable)"},
+    {"Calibrated", 14, 1, false, 1, 0, 0, 1, "", kNoMux, MWD_VT(kVtBool),
+     "0: running on identity calibration"},
+    {"Supply", 16, 12, false, 0.01, 0, 0, 40.95, "V", kNoMux, nullptr, 0, "Supply voltage"},
+    {"Temperature", 28, 12, false, 0.1, -50, -50, 300, "degC", kNoMux, nullptr, 0, "Sensor temperature"},
+    {"ResetCount", 40, 8, false, 1, 0, 0, 255, "", kNoMux, nullptr, 0,
+     "Resets since the counters were cleared, saturating"},
+    {"RxCrcErrors", 48, 16, false, 1, 0, 0, 65535, "", kNoMux, nullptr, 0,
+     "Received commands with a bad CRC, saturating"},
+};
+
+inline constexpr SignalDef kSigHealthCounters[] = {
+    MWD_E2E,
+    {"Overruns", 16, 16, false, 1, 0, 0, 65535, "", kNoMux, nullptr, 0,
+     "Frames lost to a full frame ring, saturating"},
+    {"DroppedConversions", 32, 16, false, 1, 0, 0, 65535, "", kNoMux, nullptr, 0,
+     "Failed ADC conversions, saturating"},
+    {"TxDropped", 48, 16, false, 1, 0, 0, 65535, "", kNoMux, nullptr, 0,
+     "CAN frames dropped by the full transmit queue, saturating"},
+};
+
+#define MWD_RAW(name, start, what) \
+  { name, start, 16, false, 1, 0, 0, 65535, "", kNoMux, nullptr, 0, what }
+inline constexpr SignalDef kSigRawG[] = {MWD_E2E, MWD_RAW("RawGx", 16, "ADC code of gx"),
+                                         MWD_RAW("RawGy", 32, "ADC code of gy"),
+                                         MWD_RAW("RawGz", 48, "ADC code of gz")};
+inline constexpr SignalDef kSigRawM[] = {MWD_E2E, MWD_RAW("RawMx", 16, "ADC code of mx"),
+                                         MWD_RAW("RawMy", 32, "ADC code of my"),
+                                         MWD_RAW("RawMz", 48, "ADC code of mz")};
+inline constexpr SignalDef kSigRawAux[] = {MWD_E2E, MWD_RAW("RawVsup", 16, "ADC code of the supply channel"),
+                                           MWD_RAW("RawTemp", 32, "ADC code of the temperature channel"),
+                                           MWD_RAW("RawFrameSeq", 48, "Low 16 bits of the frame number")};
+#undef MWD_RAW
+
+#define MWD_SIGS(s) s, static_cast<std::uint8_t>(std::size(s))
+inline constexpr MessageDef kMessages[kNumMsgs] = {
+    {Msg::kCommand, "MWD_Command", 0x01, 8, Ecu::kSurface, 0, MWD_SIGS(kSigCommand),
+     "Configuration command from the surface; applied only when valid (and, for configuration, in IDLE)"},
+    {Msg::kCommandAck, "MWD_CommandAck", 0x02, 8, Ecu::kProbe, 0, MWD_SIGS(kSigCommandAck),
+     "Acknowledgement of every command received, positive or negative"},
+    {Msg::kFastToolface, "MWD_FastToolface", 0x03, 8, Ecu::kProbe, 10, MWD_SIGS(kSigFastToolface),
+     "Toolface for steering while sliding"},
+    {Msg::kSurveyAngles, "MWD_SurveyAngles", 0x04, 8, Ecu::kProbe, 100, MWD_SIGS(kSigSurveyAngles),
+     "Survey 1/3: angles"},
+    {Msg::kSurveyField, "MWD_SurveyField", 0x05, 8, Ecu::kProbe, 100, MWD_SIGS(kSigSurveyField),
+     "Survey 2/3: field magnitudes (QC figures)"},
+    {Msg::kSurveyQc, "MWD_SurveyQc", 0x06, 8, Ecu::kProbe, 100, MWD_SIGS(kSigSurveyQc),
+     "Survey 3/3: survey number, temperature, QC flags; closes a survey"},
+    {Msg::kHealth, "MWD_Health", 0x08, 8, Ecu::kProbe, 1000, MWD_SIGS(kSigHealth), "Probe health"},
+    {Msg::kHealthCounters, "MWD_HealthCounters", 0x09, 8, Ecu::kProbe, 1000, MWD_SIGS(kSigHealthCounters),
+     "Error counters"},
+    {Msg::kRawG, "MWD_RawG", 0x0A, 8, Ecu::kProbe, 0, MWD_SIGS(kSigRawG),
+     "Raw accelerometer codes (on request)"},
+    {Msg::kRawM, "MWD_RawM", 0x0B, 8, Ecu::kProbe, 0, MWD_SIGS(kSigRawM), "Raw fluxgate codes (on request)"},
+    {Msg::kRawAux, "MWD_RawAux", 0x0C, 8, Ecu::kProbe, 0, MWD_SIGS(kSigRawAux),
+     "Raw auxiliary codes (on request)"},
+};
+#undef MWD_SIGS
+#undef MWD_VT
+#undef MWD_E2E
+
+constexpr const MessageDef& def(Msg m) {
+  return kMessages[static_cast<std::size_t>(m)];
+}
+
+constexpr std::uint32_t make_id(Msg m, std::uint8_t node) {
+  return kIdBase | (static_cast<std::uint32_t>(def(m).function) << 4) | (node & 0x0Fu);
+}
+
+/// The message and node of a 29-bit id, or nullptr if the id is not ours.
+constexpr const MessageDef* lookup(std::uint32_t id, bool extended, std::uint8_t& node) {
+  if (!extended || (id & kIdBaseMask) != kIdBase) return nullptr;
+  const auto fn = static_cast<std::uint8_t>((id >> 4) & 0xFFu);
+  for (const MessageDef& m : kMessages) {
+    if (m.function == fn) {
+      node = static_cast<std::uint8_t>(id & 0x0Fu);
+      return &m;
+    }
+  }
+  return nullptr;
+}
+
+/// Index of a signal by name within a message, or -1.
+constexpr int signal_index(const MessageDef& m, std::string_view name) {
+  for (std::uint8_t i = 0; i < m.nsig; ++i)
+    if (name == m.sig[i].name) return i;
+  return -1;
+}
+
+// ---- physical ↔ raw ----------------------------------------------------------------------------
+/// Raw bits (masked to the signal's length) for a physical value: clamped to [min, max], rounded.
+inline std::uint64_t to_raw(const SignalDef& s, double phys) {
+  double v = phys;
+  if (!(v == v) || v - v != 0.0) v = s.min;  // NaN or ±inf
+  if (v < s.min) v = s.min;
+  if (v > s.max) v = s.max;
+  const auto r = static_cast<std::int64_t>(std::llround((v - s.offset) / s.factor));
+  return static_cast<std::uint64_t>(r) & low_mask(s.len);
+}
+
+inline double from_raw(const SignalDef& s, std::uint64_t raw) {
+  const double r = s.is_signed ? static_cast<double>(sign_extend(raw, s.len)) : static_cast<double>(raw);
+  return r * s.factor + s.offset;
+}
+
+/// Whether a signal is present in a frame whose multiplexer reads `mux_value` (-1: no muxer).
+constexpr bool signal_active(const SignalDef& s, std::int32_t mux_value) {
+  return s.mux < 0 || s.mux == mux_value;
+}
+
+/// The multiplexer value of a frame of message `m`, or -1 if the message is not multiplexed.
+constexpr std::int32_t mux_value(const MessageDef& m, const Frame& f) {
+  for (std::uint8_t i = 0; i < m.nsig; ++i)
+    if (m.sig[i].mux == kMuxer) return static_cast<std::int32_t>(get_bits(f, m.sig[i].start, m.sig[i].len));
+  return -1;
+}
+
+/// Packs a frame: `phys[i]` is the physical value of signal i of the message (the E2E CRC and
+/// counter entries, 0 and 1, are ignored; pass 0). Signals not active for the frame's
+/// multiplexer value are skipped. `n` must be def(m).nsig.
+inline Frame pack(Msg m, std::uint8_t node, std::uint8_t counter, const double* phys, std::size_t n) {
+  const MessageDef& d = def(m);
+  Frame f;
+  f.id = make_id(m, node);
+  f.extended = true;
+  f.dlc = d.dlc;
+  std::int32_t mux = -1;
+  for (std::size_t i = 2; i < n && i < d.nsig; ++i) {
+    const SignalDef& s = d.sig[i];
+    if (s.mux == kMuxer) mux = static_cast<std::int32_t>(to_raw(s, phys[i]));
+  }
+  for (std::size_t i = 2; i < n && i < d.nsig; ++i) {
+    const SignalDef& s = d.sig[i];
+    if (!signal_active(s, mux)) continue;
+    set_bits(f, s.start, s.len, to_raw(s, phys[i]));
+  }
+  e2e_protect(f, counter);
+  return f;
+}
+
+/// Physical value of signal i of a frame.
+inline double unpack(const MessageDef& d, std::size_t i, const Frame& f) {
+  const SignalDef& s = d.sig[i];
+  return from_raw(s, get_bits(f, s.start, s.len));
+}
+
+}  // namespace mwd::fw::can

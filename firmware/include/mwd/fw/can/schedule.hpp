@@ -1,0 +1,144 @@
+// The periodic CAN schedule of the probe and its bus-load budget.
+//
+// Which message at which rate (defaults = messages.hpp period_ms):
+//   MWD_FastToolface                          every fast_tf_ms   (10 ms)
+//   MWD_SurveyAngles, _SurveyField, _SurveyQc every survey_ms    (100 ms), and on REQUEST_SURVEY
+//   MWD_Health, MWD_HealthCounters            every health_s     (1 s)
+//   MWD_RawG, _RawM, _RawAux                  every raw_ms       (0 = off; on request)
+//   MWD_Command / MWD_CommandAck              sporadic: budgeted at kCommandBudgetPerS each
+// The bus load is Σ worst-case frame bits (frame.hpp, incl. stuff bits) / period over that table;
+// at the defaults it must stay ≤ kBusLoadBudget of 250 kbit/s (static_assert below, and tested).
+// tick() only packs and queues: it never waits for the bus.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "mwd/fw/can/telemetry.hpp"
+#include "mwd/fw/can/tx_queue.hpp"
+
+namespace mwd::fw::can {
+
+inline constexpr std::uint32_t kDefaultBitrate = 250000;
+inline constexpr double kBusLoadBudget = 0.30;
+inline constexpr double kCommandBudgetPerS = 10.0;  ///< commands (and as many acks) per second budgeted
+
+struct Rates {
+  std::uint16_t fast_tf_ms = 10;  ///< 0 = off, else 2..10000
+  std::uint16_t survey_ms = 100;  ///< 0 = off, else 20..60000
+  std::uint8_t health_s = 1;      ///< 1..255
+  std::uint16_t raw_ms = 0;       ///< 0 = off, else 20..10000
+};
+
+/// Checks the rates' ranges; nullptr if fine, else what is wrong. `param` gets the 1-based index
+/// of the offending field (fast_tf, survey, health, raw).
+constexpr const char* validate(const Rates& r, std::uint8_t* param = nullptr) {
+  auto bad = [&](std::uint8_t p, const char* why) {
+    if (param) *param = p;
+    return why;
+  };
+  if (r.fast_tf_ms != 0 && (r.fast_tf_ms < 2 || r.fast_tf_ms > 10000))
+    return bad(1, "fast toolface period 0 or 2..10000 ms");
+  if (r.survey_ms != 0 && (r.survey_ms < 20 || r.survey_ms > 60000))
+    return bad(2, "survey period 0 or 20..60000 ms");
+  if (r.health_s < 1) return bad(3, "health period 1..255 s");
+  if (r.raw_ms != 0 && (r.raw_ms < 20 || r.raw_ms > 10000))
+    return bad(4, "raw diagnostics period 0 or 20..10000 ms");
+  return nullptr;
+}
+
+/// Worst-case bits per second the schedule puts on the bus (all frames 8 bytes, 29-bit ids).
+constexpr double bus_bits_per_s(const Rates& r) {
+  const double f = frame_bits_worst(8, true);
+  double bps = 0;
+  if (r.fast_tf_ms) bps += f * 1000.0 / r.fast_tf_ms;
+  if (r.survey_ms) bps += 3.0 * f * 1000.0 / r.survey_ms;
+  if (r.health_s) bps += 2.0 * f / r.health_s;
+  if (r.raw_ms) bps += 3.0 * f * 1000.0 / r.raw_ms;
+  bps += 2.0 * f * kCommandBudgetPerS;
+  return bps;
+}
+
+constexpr double bus_load(const Rates& r, std::uint32_t bitrate = kDefaultBitrate) {
+  return bus_bits_per_s(r) / static_cast<double>(bitrate);
+}
+
+static_assert(bus_load(Rates{}) <= kBusLoadBudget, "default CAN schedule over its bus-load budget");
+
+template <std::size_t N>
+class Scheduler {
+ public:
+  Scheduler(std::uint8_t node, const Rates& r) : node_(static_cast<std::uint8_t>(node & 0x0Fu)), rates_(r) {}
+
+  void set_rates(const Rates& r) {
+    rates_ = r;
+    started_ = false;  // restart the phases at the next tick
+  }
+  const Rates& rates() const { return rates_; }
+  void request_survey() { survey_requested_ = true; }
+  std::uint8_t node() const { return node_; }
+  std::uint16_t survey_number() const { return survey_number_; }
+
+  /// Queues whatever is due at `now_ns`. `frame` is the latest frame (nullptr: none yet, so
+  /// nothing frame-based is sent). Never blocks; a full queue drops per TxQueue's rule.
+  void tick(std::int64_t now_ns, const FrameResult* frame, const Health& health, const RawCodes* raw,
+            TxQueue<N>& q) {
+    if (!started_) {
+      next_fast_ = next_survey_ = next_health_ = next_raw_ = now_ns;
+      started_ = true;
+    }
+    if (frame && rates_.fast_tf_ms && due(now_ns, next_fast_, ms(rates_.fast_tf_ms)))
+      push(q, pack_fast_toolface(node_, bump(Msg::kFastToolface), *frame));
+    const bool periodic_survey = rates_.survey_ms && due(now_ns, next_survey_, ms(rates_.survey_ms));
+    if (frame && (periodic_survey || survey_requested_)) {
+      survey_requested_ = false;
+      push(q, pack_survey_angles(node_, bump(Msg::kSurveyAngles), *frame));
+      push(q, pack_survey_field(node_, bump(Msg::kSurveyField), *frame));
+      push(q, pack_survey_qc(node_, bump(Msg::kSurveyQc), *frame, survey_number_++, health.temp_c));
+    }
+    if (rates_.health_s && due(now_ns, next_health_, ms(1000u * rates_.health_s))) {
+      Health h = health;
+      h.tx_dropped = q.dropped();
+      push(q, pack_health(node_, bump(Msg::kHealth), h));
+      push(q, pack_health_counters(node_, bump(Msg::kHealthCounters), h));
+    }
+    if (raw && rates_.raw_ms && due(now_ns, next_raw_, ms(rates_.raw_ms))) {
+      for (Msg m : {Msg::kRawG, Msg::kRawM, Msg::kRawAux}) push(q, pack_raw(m, node_, bump(m), *raw));
+    }
+  }
+
+ private:
+  static constexpr std::int64_t ms(std::uint32_t v) { return static_cast<std::int64_t>(v) * 1000000; }
+
+  /// True if `next` has come; advances it by one period (or, after a stall of more than one
+  /// period, re-phases to now so no burst of catch-up frames follows).
+  static bool due(std::int64_t now, std::int64_t& next, std::int64_t period) {
+    if (now < next) return false;
+    next += period;
+    if (next <= now) next = now + period;
+    return true;
+  }
+
+  std::uint8_t bump(Msg m) {
+    auto& c = counter_[static_cast<std::size_t>(m)];
+    const std::uint8_t v = c;
+    c = static_cast<std::uint8_t>((c + 1u) & 0x0Fu);
+    return v;
+  }
+
+  static void push(TxQueue<N>& q, const Frame& f) {
+    std::uint8_t node = 0;
+    const MessageDef* d = lookup(f.id, f.extended, node);
+    (void)q.push(f, d ? d->function : 0xFF);  // a drop is counted by the queue
+  }
+
+  std::uint8_t node_;
+  Rates rates_;
+  std::array<std::uint8_t, kNumMsgs> counter_{};
+  std::int64_t next_fast_ = 0, next_survey_ = 0, next_health_ = 0, next_raw_ = 0;
+  std::uint16_t survey_number_ = 0;
+  bool started_ = false;
+  bool survey_requested_ = false;
+};
+
+}  // namespace mwd::fw::can

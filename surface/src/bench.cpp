@@ -1,0 +1,108 @@
+// mwd-decode-bench: decoder throughput on a generated candump file (Google Benchmark).
+// Writes N frames of the probe's traffic (default 2 000 000; --frames=N before the benchmark
+// flags) to a temporary file once, then decodes it with the same code as `mwd-decode --candump`
+// (line reader → candump parser → id lookup, length/CRC/counter checks → every signal to its
+// physical value), single-threaded. Reports frames/s as the "frames_per_second" counter.
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+#include "mwd/fw/can/schedule.hpp"
+#include "mwd/surface/candump.hpp"
+#include "mwd/surface/decode.hpp"
+#include "mwd/surface/reader.hpp"
+
+namespace {
+
+using namespace mwd;
+
+std::size_t g_frames = 2000000;
+std::string g_path;
+
+void make_log() {
+  char tmpl[] = "/tmp/mwd_decode_bench_XXXXXX";
+  const int fd = mkstemp(tmpl);
+  if (fd < 0) std::abort();
+  g_path = tmpl;
+  std::FILE* f = fdopen(fd, "wb");
+  fw::can::TxQueue<64> q;
+  fw::can::Scheduler<64> sched(3, fw::can::Rates{});
+  fw::FrameResult r;
+  fw::can::Health h;
+  surface::CandumpRecord rec;
+  std::snprintf(rec.iface, sizeof rec.iface, "can0");
+  char line[128];
+  std::size_t n = 0;
+  std::int64_t t_ns = 0;
+  while (n < g_frames) {
+    t_ns += 1000000;  // 1 ms ticks
+    r.seq++;
+    r.tf_deg = static_cast<double>(r.seq % 36000) * 0.01;
+    r.inc_deg = 45.0;
+    r.azi_deg = 120.0;
+    r.gtotal_g = 1.0;
+    r.btotal_nT = 50000;
+    r.dip_deg = 60;
+    sched.tick(t_ns, &r, h, nullptr, q);
+    fw::can::Frame fr;
+    while (q.pop(fr) && n < g_frames) {
+      rec.frame = fr;
+      rec.t_us = 1700000000000000LL + t_ns / 1000 + static_cast<std::int64_t>(n % 1000);
+      const std::size_t len = surface::format_candump_line(rec, line, sizeof line);
+      line[len] = '\n';
+      std::fwrite(line, 1, len + 1, f);
+      ++n;
+    }
+  }
+  std::fclose(f);
+}
+
+void BM_DecodeCandumpFile(benchmark::State& state) {
+  std::uint64_t frames = 0;
+  double sink = 0;
+  for (auto _ : state) {
+    std::FILE* f = std::fopen(g_path.c_str(), "rb");
+    surface::LineReader reader(f);
+    surface::Decoder dec;
+    surface::CandumpRecord rec;
+    std::string_view line;
+    bool too_long = false;
+    while (reader.next(line, too_long)) {
+      const char* why = nullptr;
+      if (surface::parse_candump_line(line, rec, why) != surface::LineKind::kFrame) continue;
+      const surface::Decoded d = dec.decode(rec);
+      if (d.has_signals)
+        for (std::uint8_t i = 0; i < d.msg->nsig; ++i) sink += fw::can::unpack(*d.msg, i, rec.frame);
+      ++frames;
+    }
+    std::fclose(f);
+    if (dec.stats().by_status[0] != dec.stats().frames) state.SkipWithError("frames not ok");
+  }
+  benchmark::DoNotOptimize(sink);
+  state.counters["frames_per_second"] =
+      benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_DecodeCandumpFile)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int out = 1;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strncmp(argv[i], "--frames=", 9) == 0) {
+      g_frames = std::strtoull(argv[i] + 9, nullptr, 10);
+    } else {
+      argv[out++] = argv[i];
+    }
+  }
+  argc = out;
+  make_log();
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  std::remove(g_path.c_str());
+  return 0;
+}

@@ -1,0 +1,328 @@
+// mwd-decode: the surface decoder of the probe's CAN bus.
+//   mwd-decode --candump FILE|-  [--format jsonl|csv|wits|table|none] [--stats] [--wits-tcp PORT]
+//   mwd-decode --can IFACE       [...]
+//   mwd-decode --write-dbc FILE  (the DBC from the protocol table)
+// Exit status: 0 done (bad frames and lines are reported, not fatal), 2 usage or I/O error.
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <linux/can.h>
+#include <linux/can/raw.h>
+#include <net/if.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <sys/time.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "mwd/surface/candump.hpp"
+#include "mwd/surface/dbc.hpp"
+#include "mwd/surface/decode.hpp"
+#include "mwd/surface/output.hpp"
+#include "mwd/surface/reader.hpp"
+
+namespace {
+
+using namespace mwd::surface;
+
+volatile std::sig_atomic_t g_stop = 0;
+void on_signal(int) {
+  g_stop = 1;
+}
+
+const char* kMe = "mwd-decode";
+
+/// One-client WITS server on 127.0.0.1:port.
+class WitsServer {
+ public:
+  ~WitsServer() {
+    if (client_ >= 0) ::close(client_);
+    if (listen_ >= 0) ::close(listen_);
+  }
+  bool open(int port) {
+    listen_ = ::socket(AF_INET, SOCK_STREAM, 0);
+    if (listen_ < 0) return false;
+    const int one = 1;
+    ::setsockopt(listen_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<std::uint16_t>(port));
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    if (::bind(listen_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 || ::listen(listen_, 1) != 0)
+      return false;
+    std::fprintf(stderr, "%s: WITS server listening on 127.0.0.1:%d, waiting for a client\n", kMe, port);
+    client_ = ::accept(listen_, nullptr, nullptr);  // the stream starts when the client is there
+    if (client_ >= 0) std::fprintf(stderr, "%s: WITS client connected\n", kMe);
+    ::fcntl(listen_, F_SETFL, O_NONBLOCK);
+    return client_ >= 0;
+  }
+  void send(const std::string& s) {
+    if (client_ < 0) {
+      client_ = ::accept(listen_, nullptr, nullptr);  // non-blocking: a new client, if any
+      if (client_ < 0) return;
+    }
+    std::size_t off = 0;
+    while (off < s.size()) {
+      const ssize_t n = ::send(client_, s.data() + off, s.size() - off, MSG_NOSIGNAL);
+      if (n <= 0) {
+        ::close(client_);
+        client_ = -1;
+        return;
+      }
+      off += static_cast<std::size_t>(n);
+    }
+  }
+
+ private:
+  int listen_ = -1, client_ = -1;
+};
+
+enum class Fmt { kNone, kJsonl, kCsv, kWits, kTable };
+
+struct Session {
+  Fmt fmt = Fmt::kNone;
+  Decoder dec;
+  WitsBuilder wits;
+  LiveTable table;
+  WitsServer* wits_server = nullptr;
+  std::string out, rec;
+  std::uint64_t diagnostics = 0, max_diagnostics = 20;
+  std::chrono::steady_clock::time_point last_render{};
+
+  void flush() {
+    if (!out.empty()) {
+      std::fwrite(out.data(), 1, out.size(), stdout);
+      out.clear();
+    }
+    std::fflush(stdout);
+  }
+
+  void frame(const CandumpRecord& r) {
+    const Decoded d = dec.decode(r);
+    switch (fmt) {
+      case Fmt::kJsonl:
+        append_jsonl(out, r, d);
+        break;
+      case Fmt::kCsv:
+        append_csv(out, r, d);
+        break;
+      case Fmt::kWits:
+        if (wits.feed(r, d, rec)) {
+          if (wits_server) {
+            wits_server->send(rec);
+          } else {
+            out += rec;
+          }
+        }
+        break;
+      case Fmt::kTable: {
+        table.feed(r, d);
+        const auto now = std::chrono::steady_clock::now();
+        if (now - last_render > std::chrono::milliseconds(200)) {
+          last_render = now;
+          table.render(out, dec.stats());
+          flush();
+        }
+        break;
+      }
+      case Fmt::kNone:
+        break;
+    }
+    if (out.size() > (1u << 16)) flush();
+  }
+
+  void malformed(std::uint64_t line_no, const char* why) {
+    ++dec.stats().malformed;
+    if (++diagnostics <= max_diagnostics) {
+      std::fprintf(stderr, "%s: line %llu: %s\n", kMe, static_cast<unsigned long long>(line_no), why);
+    } else if (diagnostics == max_diagnostics + 1) {
+      std::fprintf(stderr, "%s: further malformed lines are only counted (--stats)\n", kMe);
+    }
+  }
+};
+
+int run_candump(Session& s, const std::string& path) {
+  std::FILE* f = path == "-" ? stdin : std::fopen(path.c_str(), "rb");
+  if (!f) {
+    std::fprintf(stderr, "%s: cannot open --candump '%s': %s\n", kMe, path.c_str(), std::strerror(errno));
+    return 2;
+  }
+  LineReader reader(f);
+  std::string_view line;
+  bool too_long = false;
+  CandumpRecord r;
+  std::uint64_t n = 0;
+  while (!g_stop && reader.next(line, too_long)) {
+    ++n;
+    ++s.dec.stats().lines;
+    if (too_long) {
+      s.malformed(n, "line longer than 4096 characters");
+      continue;
+    }
+    const char* why = nullptr;
+    const LineKind k = parse_candump_line(line, r, why);
+    if (k == LineKind::kFrame) {
+      s.frame(r);
+    } else if (k == LineKind::kMalformed) {
+      s.malformed(n, why);
+    }
+  }
+  if (f != stdin) std::fclose(f);
+  return 0;
+}
+
+int run_socketcan(Session& s, const std::string& iface) {
+  if (iface.empty() || iface.size() >= IFNAMSIZ || ::if_nametoindex(iface.c_str()) == 0) {
+    std::fprintf(
+        stderr,
+        "%s: no such CAN interface %s (create it with: ip link add dev %s type vcan && ip link set up %s)\n",
+        kMe, iface.c_str(), iface.c_str(), iface.c_str());
+    return 2;
+  }
+  const int fd = ::socket(PF_CAN, SOCK_RAW, CAN_RAW);
+  if (fd < 0) {
+    std::fprintf(stderr, "%s: cannot open a CAN socket: %s (kernel without SocketCAN? modprobe can_raw)\n",
+                 kMe, std::strerror(errno));
+    return 2;
+  }
+  ifreq ifr{};
+  std::memcpy(ifr.ifr_name, iface.c_str(), iface.size() + 1);
+  if (::ioctl(fd, SIOCGIFINDEX, &ifr) < 0) {
+    std::fprintf(
+        stderr,
+        "%s: no such CAN interface %s (create it with: ip link add dev %s type vcan && ip link set up %s)\n",
+        kMe, iface.c_str(), iface.c_str(), iface.c_str());
+    ::close(fd);
+    return 2;
+  }
+  sockaddr_can addr{};
+  addr.can_family = AF_CAN;
+  addr.can_ifindex = ifr.ifr_ifindex;
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
+    std::fprintf(stderr, "%s: cannot bind to %s: %s\n", kMe, iface.c_str(), std::strerror(errno));
+    ::close(fd);
+    return 2;
+  }
+  ::fcntl(fd, F_SETFL, O_NONBLOCK);
+  CandumpRecord r;
+  std::snprintf(r.iface, sizeof r.iface, "%s", iface.c_str());
+  while (!g_stop) {
+    pollfd p{fd, POLLIN, 0};
+    const int pr = ::poll(&p, 1, 200);
+    if (pr < 0 && errno != EINTR) break;
+    for (;;) {
+      can_frame cf{};
+      const ssize_t n = ::read(fd, &cf, sizeof cf);
+      if (n != static_cast<ssize_t>(sizeof cf)) break;
+      timeval tv{};
+      ::gettimeofday(&tv, nullptr);
+      r.t_us = static_cast<std::int64_t>(tv.tv_sec) * 1000000 + tv.tv_usec;
+      r.frame = mwd::fw::can::Frame{};
+      r.frame.extended = (cf.can_id & CAN_EFF_FLAG) != 0;
+      r.frame.id = cf.can_id & (r.frame.extended ? CAN_EFF_MASK : CAN_SFF_MASK);
+      r.rtr = (cf.can_id & CAN_RTR_FLAG) != 0;
+      if (cf.can_id & CAN_ERR_FLAG) continue;
+      r.frame.dlc = cf.can_dlc > 8 ? 8 : cf.can_dlc;
+      std::memcpy(r.frame.data.data(), cf.data, r.frame.dlc);
+      ++s.dec.stats().lines;
+      s.frame(r);
+    }
+    s.flush();
+  }
+  ::close(fd);
+  return 0;
+}
+
+void print_stats(const DecodeStats& st) {
+  auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+  const auto& b = st.by_status;
+  std::fprintf(
+      stderr,
+      "%s stats: lines %llu, frames %llu, malformed lines %llu\n"
+      "  ok %llu, crc %llu, length %llu, counter gap %llu, repeat %llu, stale %llu, unknown id %llu\n"
+      "  lost (by counter) %llu, duplicated %llu, corrupt %llu, unknown %llu\n",
+      kMe, u(st.lines), u(st.frames), u(st.malformed), u(b[0]), u(b[1]), u(b[4]), u(b[2]), u(b[3]), u(b[6]),
+      u(b[5]), u(st.lost), u(b[3]), u(b[1] + b[4]), u(b[5]));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"mwd-decode: decode the MWD probe's CAN bus (docs/can-protocol.md)"};
+  std::string candump, iface, format, write_dbc_path;
+  int wits_port = 0;
+  bool stats = false;
+  unsigned max_diag = 20;
+  auto* in_file = app.add_option("--candump", candump, "Read a candump -l / -L log (- = stdin)");
+  auto* in_can = app.add_option("--can", iface, "Read a SocketCAN interface (e.g. can0, vcan0)");
+  in_file->excludes(in_can);
+  app.add_option("--format", format,
+                 "Output: jsonl|csv|wits|table|none (default: table on a terminal, else jsonl)")
+      ->check(CLI::IsMember({"jsonl", "csv", "wits", "table", "none"}));
+  app.add_option("--wits-tcp", wits_port, "Serve the WITS stream to one TCP client on 127.0.0.1:PORT")
+      ->check(CLI::Range(1, 65535));
+  app.add_flag("--stats", stats,
+               "Print a summary of ok/lost/duplicated/corrupt/unknown frames to stderr at the end");
+  app.add_option("--max-diagnostics", max_diag, "Malformed lines reported one by one (then only counted)")
+      ->capture_default_str();
+  app.add_option("--write-dbc", write_dbc_path, "Write the protocol's DBC file here and exit");
+  app.footer("Exit status: 0 done (bad frames are reported with their status), 2 usage or I/O error.");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (!write_dbc_path.empty()) {
+    std::FILE* f = std::fopen(write_dbc_path.c_str(), "wb");
+    const std::string t = write_dbc();
+    if (!f || std::fwrite(t.data(), 1, t.size(), f) != t.size()) {
+      std::fprintf(stderr, "%s: cannot write '%s'\n", kMe, write_dbc_path.c_str());
+      if (f) std::fclose(f);
+      return 2;
+    }
+    std::fclose(f);
+    return 0;
+  }
+  if (candump.empty() && iface.empty()) {
+    std::fprintf(stderr, "%s: give --candump FILE|- or --can IFACE (see --help)\n", kMe);
+    return 2;
+  }
+  Session s;
+  s.max_diagnostics = max_diag;
+  if (format.empty()) format = (wits_port ? "wits" : (::isatty(1) ? "table" : "jsonl"));
+  s.fmt = format == "jsonl"   ? Fmt::kJsonl
+          : format == "csv"   ? Fmt::kCsv
+          : format == "wits"  ? Fmt::kWits
+          : format == "table" ? Fmt::kTable
+                              : Fmt::kNone;
+  if (wits_port && s.fmt != Fmt::kWits) {
+    std::fprintf(stderr, "%s: --wits-tcp needs --format wits\n", kMe);
+    return 2;
+  }
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  WitsServer server;
+  if (wits_port) {
+    if (!server.open(wits_port)) {
+      std::fprintf(stderr, "%s: cannot serve WITS on 127.0.0.1:%d: %s\n", kMe, wits_port,
+                   std::strerror(errno));
+      return 2;
+    }
+    s.wits_server = &server;
+  }
+  if (s.fmt == Fmt::kCsv) append_csv_header(s.out);
+  const int rc = !candump.empty() ? run_candump(s, candump) : run_socketcan(s, iface);
+  if (s.fmt == Fmt::kTable) s.table.render(s.out, s.dec.stats());
+  s.flush();
+  if (stats) print_stats(s.dec.stats());
+  return rc;
+}
