@@ -175,12 +175,13 @@ int dynamic_main(int argc, char** argv) {
   // --- Markdown summaries ---
   // 1. Noise-free, slots <= 2 ms: worst case over variants and slots, per motion and method.
   std::printf("## Noise-free (ideal sensors), slots 0.1-2 ms, all four variants: worst case per motion\n\n");
-  std::printf("RMS error as %% of `none` (lower is better; 2%% = a 98%% cut). inc: worst ratio to none.\n\n");
-  std::printf("| motion | none tf RMS (deg) | none azi RMS (deg) |");
-  for (int k = 1; k < kNumMethods; ++k) std::printf(" %s tf %% | %s azi %% | %s inc ratio |", kMethods[k], kMethods[k], kMethods[k]);
-  std::printf("\n|---|---:|---:|");
-  for (int k = 1; k < kNumMethods; ++k) std::printf("---:|---:|---:|");
-  std::printf("\n");
+  std::printf("Cells: RMS toolface / azimuth error as %% of `none` (lower is better; 2%% = a 98%% cut); last column: auto's\n"
+              "worst RMS inclination error as a fraction of none's.\n\n");
+  std::printf("| motion | none RMS tf / azi (deg) |");
+  for (int k = 1; k < kNumMethods; ++k) std::printf(" %s tf / azi %% |", kMethods[k]);
+  std::printf(" auto inc / none |\n|---|---:|");
+  for (int k = 1; k < kNumMethods; ++k) std::printf("---:|");
+  std::printf("---:|\n");
   bool pass_cut = true, pass_inc = true, pass_nan = true, pass_static = true, pass_noise = true;
   std::vector<std::string> fails;
   for (const Motion& m : motions(quick)) {
@@ -213,20 +214,22 @@ int dynamic_main(int argc, char** argv) {
           pass_static = false;
       }
     }
-    std::printf("| %s | %.4f | %.4f |", m.label.c_str(), none_tf, none_azi);
+    std::printf("| %s | %.3f / %.3f |", m.label.c_str(), none_tf, none_azi);
     for (int k = 1; k < kNumMethods; ++k) {
       const auto ks = static_cast<std::size_t>(k);
-      std::printf(" %.2f | %.2f | %.2f |", 100 * wtf[ks], 100 * wazi[ks], winc[ks]);
+      std::printf(" %.2f / %.2f |", 100 * wtf[ks], 100 * wazi[ks]);
     }
-    std::printf("\n");
+    std::printf(" %.3f |\n", winc[static_cast<std::size_t>(kAutoIndex)]);
   }
 
   // 2. With noise: ratio to the simultaneous-sampling limit, worst over variants and slots <= 2 ms.
   std::printf("\n## With noise (1e-4 g, 30 nT per conversion, 16-bit ADC), slots 0.1-2 ms: RMS / simultaneous-sampling RMS, worst case\n\n");
-  std::printf("| motion | sim. tf RMS (deg) | sim. azi RMS (deg) | sim. inc RMS (deg) |");
-  for (int k = 0; k < kNumMethods; ++k) std::printf(" %s inc | %s tf | %s azi |", kMethods[k], kMethods[k], kMethods[k]);
-  std::printf("\n|---|---:|---:|---:|");
-  for (int k = 0; k < kNumMethods; ++k) std::printf("---:|---:|---:|");
+  std::printf("Cells: RMS inclination / toolface / azimuth error as a multiple of the simultaneous-sampling ADC's on\n"
+              "the same scenario (1.00 = the physical limit).\n\n");
+  std::printf("| motion | simultaneous RMS inc / tf / azi (deg) |");
+  for (int k = 0; k < kNumMethods; ++k) std::printf(" %s |", kMethods[k]);
+  std::printf("\n|---|---:|");
+  for (int k = 0; k < kNumMethods; ++k) std::printf("---:|");
   std::printf("\n");
   for (const Motion& m : motions(quick)) {
     std::array<double, kNumMethods> winc{}, wtf{}, wazi{};
@@ -258,10 +261,10 @@ int dynamic_main(int argc, char** argv) {
         fails.push_back("noise " + m.label + " v" + std::to_string(c.variant) + " slot " + std::to_string(c.slot_s));
       }
     }
-    std::printf("| %s | %.4f | %.4f | %.4f |", m.label.c_str(), stf, sazi, sinc);
+    std::printf("| %s | %.4f / %.4f / %.4f |", m.label.c_str(), sinc, stf, sazi);
     for (int k = 0; k < kNumMethods; ++k) {
       const auto ks = static_cast<std::size_t>(k);
-      std::printf(" %.2f | %.2f | %.2f |", winc[ks], wtf[ks], wazi[ks]);
+      std::printf(" %.2f / %.2f / %.2f |", winc[ks], wtf[ks], wazi[ks]);
     }
     std::printf("\n");
   }

@@ -16,3 +16,7 @@ for method in none auto; do
     --frames 1000 --method "${method}" --plot "build/demo/errors_${method}.png" "$@"
   echo
 done
+echo "=== the same probe on its CAN bus, decoded at the surface (last survey messages; docs/can-protocol.md) ==="
+build/host/bin/mwd-sim run --profile sine --amp-deg 30 --freq-hz 2 --variant 1 --slot-s 0.001 \
+  --frames 1000 --method auto --format none --can-log - "$@" |
+  build/host/bin/mwd-decode --candump - --format jsonl --stats | grep -E '"MWD_Survey(Angles|Field)"' | tail -n 4

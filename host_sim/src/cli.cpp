@@ -203,6 +203,9 @@ CLI::App* add_run_subcommand(CLI::App& app, RunCli& rc) {
   run->add_option("--format", rc.format, "What to print on stdout: summary|table|none")
       ->check(CLI::IsMember({"summary", "table", "none"}))
       ->capture_default_str();
+  run->add_option("--ref-btotal-error-nT", rc.cfg.ref_btotal_error_nT,
+                  "Give the probe a reference B-total this far from the true field (nT)")
+      ->capture_default_str();
   run->add_option("--gtotal-tol-g", rc.cfg.pipe.gtotal_tol_g, "QC tolerance on G-total (g)")->capture_default_str();
   run->add_option("--btotal-tol-nT", rc.cfg.pipe.btotal_tol_nT, "QC tolerance on B-total (nT)")->capture_default_str();
   run->add_option("--dip-tol-deg", rc.cfg.pipe.dip_tol_deg, "QC tolerance on dip (deg)")->capture_default_str();

@@ -145,7 +145,7 @@ const char* run_scenario(const RunConfig& cfg, RunResult& out, const FrameObserv
   if (!(cfg.slot_s > 0) || cfg.slot_s > 1.0) return "--slot-s must be within 0..1 s";
   if (cfg.frames == 0) return "--frames must be > 0";
   RunConfig c = cfg;
-  c.pipe.ref.btotal_nT = cfg.sc.btotal_nT;
+  c.pipe.ref.btotal_nT = cfg.sc.btotal_nT + cfg.ref_btotal_error_nT;
   c.pipe.ref.dip_deg = cfg.sc.dip_deg;
   c.pipe.ref.gtotal_g = cfg.sc.gtotal_g;
   out = RunResult{};

@@ -2,6 +2,7 @@
 // gnuplot plots (error against toolface at 2 Hz, against frequency, against slot time).
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -51,7 +52,7 @@ void write_plot(const std::string& dir, const std::string& name, const std::stri
   std::fprintf(f,
                "set terminal pngcairo size 900,560 noenhanced\nset output '%s/%s.png'\nset title '%s'\n"
                "set xlabel '%s'\nset ylabel 'RMS error (deg)'\nset grid\nset key outside right\n"
-               "set datafile separator ','\n%s\n",
+               "%s\n",
                dir.c_str(), name.c_str(), title.c_str(), xlabel.c_str(), data.c_str());
   std::fclose(f);
   (void)series_note;
@@ -217,45 +218,60 @@ int sweep_main(SweepCli& sc) {
               csv_path.c_str(), json_path.c_str());
 
   if (sc.plots && shard_n == 1) {
-    // One line per method and variant: column filters in gnuplot (awk-free, ternary on strings).
-    auto series = [&](const std::string& xcol, const std::string& filter, int ycol, const std::string& yname) {
-      std::string cmd = "plot ";
-      bool first = true;
-      for (const auto& m : sc.methods)
-        for (int v : sc.variants) {
-          if (!first) cmd += ", \\\n  ";
-          first = false;
-          cmd += "'" + csv_path + "' every ::1 using " + xcol + ":((strcol(1) eq '" + m + "' && $2 == " +
-                 std::to_string(v) + (filter.empty() ? "" : " && " + filter) + ") ? $" + std::to_string(ycol) +
-                 " : 1/0) smooth unique with linespoints title '" + m + " v" + std::to_string(v) + " " + yname + "'";
-        }
-      return cmd;
-    };
     // Each plot varies one dimension; the others are held at their first grid value (the toolface
-    // plot at 2 Hz if the grid has it, like the thesis' Fig. 6).
-    auto eq = [](int col, double v) {
-      char b[96];
-      std::snprintf(b, sizeof b, "abs($%d - %.9g) < 1e-9", col, v);
-      return std::string(b);
-    };
+    // plot at 2 Hz if the grid has it, like the thesis' Fig. 6). One line per method and variant,
+    // written as inline data so gnuplot needs nothing else; log scale, the corrected errors are
+    // orders of magnitude below the uncorrected ones.
     double f_tf = sc.freqs_hz.front();
     for (double f : sc.freqs_hz)
       if (std::fabs(f - 2.0) < 1e-9) f_tf = 2.0;
-    const std::string slot0 = eq(3, sc.slots_s.front()), amp0 = eq(5, sc.amps_deg.front()),
-                      inc0 = eq(6, sc.incs_deg.front()), ph0 = eq(7, sc.phases_deg.front()),
-                      f0 = eq(4, sc.freqs_hz.front());
-    char title[160];
+    auto same = [](double a, double b) { return std::fabs(a - b) < 1e-12; };
+    enum class Axis { kPhase, kFreq, kSlot };
+    auto plot = [&](const std::string& name, const std::string& title, const std::string& xlabel, Axis axis, bool azi) {
+      std::string data, cmd = "plot ";
+      int idx = 0;
+      for (const auto& m : sc.methods)
+        for (int v : sc.variants) {
+          std::vector<std::pair<double, double>> pts;
+          for (const PointResult& r : results) {
+            if (!r.ok || r.p.method != m || r.p.variant != v || !same(r.p.amp_deg, sc.amps_deg.front()) ||
+                !same(r.p.inc_deg, sc.incs_deg.front()))
+              continue;
+            const bool f_ok = axis == Axis::kFreq || same(r.p.freq_hz, axis == Axis::kPhase ? f_tf : sc.freqs_hz.front());
+            const bool s_ok = axis == Axis::kSlot || same(r.p.slot_s, sc.slots_s.front());
+            const bool p_ok = axis == Axis::kPhase || same(r.p.phase_deg, sc.phases_deg.front());
+            if (!(f_ok && s_ok && p_ok)) continue;
+            const double x = axis == Axis::kPhase ? r.p.phase_deg : axis == Axis::kFreq ? r.p.freq_hz : r.p.slot_s * 1e3;
+            const double y = azi ? r.e.azi.rms() : r.e.tf.rms();
+            pts.emplace_back(x, y > 1e-7 ? y : 1e-7);  // log scale: clamp exact zeros
+          }
+          std::sort(pts.begin(), pts.end());
+          data += "$d" + std::to_string(idx) + " << EOD\n";
+          for (const auto& pt : pts) {
+            char line[64];
+            std::snprintf(line, sizeof line, "%.9g %.6g\n", pt.first, pt.second);
+            data += line;
+          }
+          data += "EOD\n";
+          cmd += (idx ? ", \\\n  " : "") + std::string("$d") + std::to_string(idx) + " using 1:2 with linespoints title '" +
+                 m + " v" + std::to_string(v) + "'";
+          ++idx;
+        }
+      write_plot(sc.out_dir, name, title, xlabel, data + "set logscale y\nset format y '%.0e'\nset yrange [5e-8:*]\n" + cmd, "");
+    };
+    char title[200];
     std::snprintf(title, sizeof title, "RMS toolface error vs toolface phase at %g Hz, %g deg, %g ms slots", f_tf,
                   sc.amps_deg.front(), sc.slots_s.front() * 1e3);
-    write_plot(sc.out_dir, "tf_error_vs_toolface", title, "toolface phase phi0 (deg)",
-               series("7", eq(4, f_tf) + " && " + slot0 + " && " + amp0 + " && " + inc0, 14, "tf"), "");
-    const std::string fsel = slot0 + " && " + amp0 + " && " + inc0 + " && " + ph0;
-    write_plot(sc.out_dir, "tf_error_vs_frequency", "RMS toolface error vs torsion frequency", "frequency (Hz)",
-               series("4", fsel, 14, "tf"), "");
-    write_plot(sc.out_dir, "azi_error_vs_frequency", "RMS azimuth error vs torsion frequency", "frequency (Hz)",
-               series("4", fsel, 12, "azi"), "");
-    write_plot(sc.out_dir, "tf_error_vs_slot", "RMS toolface error vs slot time", "slot time (s)",
-               series("3", f0 + " && " + amp0 + " && " + inc0 + " && " + ph0, 14, "tf"), "");
+    plot("tf_error_vs_toolface", title, "toolface phase phi0 (deg)", Axis::kPhase, false);
+    std::snprintf(title, sizeof title, "RMS toolface error vs torsion frequency, %g deg, %g ms slots",
+                  sc.amps_deg.front(), sc.slots_s.front() * 1e3);
+    plot("tf_error_vs_frequency", title, "frequency (Hz)", Axis::kFreq, false);
+    std::snprintf(title, sizeof title, "RMS azimuth error vs torsion frequency, %g deg, %g ms slots",
+                  sc.amps_deg.front(), sc.slots_s.front() * 1e3);
+    plot("azi_error_vs_frequency", title, "frequency (Hz)", Axis::kFreq, true);
+    std::snprintf(title, sizeof title, "RMS toolface error vs slot time, %g Hz, %g deg", sc.freqs_hz.front(),
+                  sc.amps_deg.front());
+    plot("tf_error_vs_slot", title, "slot time (ms)", Axis::kSlot, false);
   }
   return failures ? 1 : 0;
 }

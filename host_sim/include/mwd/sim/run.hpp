@@ -26,6 +26,7 @@ struct RunConfig {
   fw::PipelineConfig pipe{};  ///< method, QC; the reference field is taken from the scenario
   ScalarType scalar = ScalarType::kDouble;
   bool simultaneous = false;  ///< a simultaneous-sampling ADC (zero skew): the physical limit
+  double ref_btotal_error_nT = 0;  ///< the reference B-total the probe is given, minus the true one
   /// Calibration the probe boots with: empty = the lab calibration of the simulated sensor (through
   /// the flash blob path); else the bytes of a blob (e.g. read from --calib-blob), which may be bad.
   std::vector<std::uint8_t> calib_blob;
