@@ -1,7 +1,7 @@
 include(GoogleTest)
 
 add_executable(mwd_unit_tests unit/test_static_solution.cpp unit/test_sample_log.cpp unit/test_calibration.cpp
-  unit/test_sampler.cpp unit/test_dynamic.cpp unit/test_conversion_track.cpp)
+  unit/test_sampler.cpp unit/test_dynamic.cpp unit/test_conversion_track.cpp unit/test_fixed.cpp)
 target_link_libraries(mwd_unit_tests PRIVATE mwd_hostsim GTest::gtest_main mwd_warnings)
 target_compile_definitions(mwd_unit_tests PRIVATE MWD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(mwd_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
@@ -19,6 +19,27 @@ target_compile_definitions(mwd_run_tests PRIVATE
   MWD_SIM_EXE="$<TARGET_FILE:mwd-sim>" MWD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(mwd_run_tests mwd-sim)
 gtest_discover_tests(mwd_run_tests PROPERTIES LABELS system DISCOVERY_TIMEOUT 60)
+
+# Fixed point (S4): the Q31.32 tests again with only the uint64 paths (as on 32-bit ARM, which has
+# no __int128): the same results, bit for bit (OutputHash), as the fast paths.
+add_executable(mwd_fixed_portable_tests unit/test_fixed.cpp)
+target_link_libraries(mwd_fixed_portable_tests PRIVATE mwd_algo GTest::gtest_main mwd_warnings)
+target_compile_definitions(mwd_fixed_portable_tests PRIVATE MWD_FIXED_PORTABLE_ONLY)
+gtest_discover_tests(mwd_fixed_portable_tests TEST_PREFIX portable. PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# Fixed point (S4): the same bits on 32-bit ARM (cross-compiled, run under qemu-user) as on the host;
+# skipped when the cross compiler or qemu is missing.
+add_test(NAME fixed_arm_bit_identical
+  COMMAND bash ${CMAKE_SOURCE_DIR}/tests/cross/run_arm_hash.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/cross)
+set_tests_properties(fixed_arm_bit_identical PROPERTIES LABELS unit SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+# Fixed point (S4): mwd-sim run/replay --scalar fixed against --scalar double.
+add_executable(mwd_fixed_scalar_tests system/test_fixed_scalar.cpp)
+target_link_libraries(mwd_fixed_scalar_tests PRIVATE mwd_hostsim GTest::gtest_main mwd_warnings)
+target_compile_definitions(mwd_fixed_scalar_tests PRIVATE
+  MWD_SIM_EXE="$<TARGET_FILE:mwd-sim>" MWD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(mwd_fixed_scalar_tests mwd-sim)
+gtest_discover_tests(mwd_fixed_scalar_tests PROPERTIES LABELS system DISCOVERY_TIMEOUT 60)
 
 # CAN protocol (S5): the firmware's packers, queue, schedule and command handler; the surface decoder.
 add_executable(mwd_can_tests unit/test_can.cpp)

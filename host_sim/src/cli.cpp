@@ -186,8 +186,8 @@ CLI::App* add_run_subcommand(CLI::App& app, RunCli& rc) {
                 "No bias/scale/misalignment (noise and 16-bit ADC stay, unlike --ideal)");
   run->add_flag("--simultaneous", rc.cfg.simultaneous, "Simultaneous-sampling ADC: all channels at one instant");
   add_method_option(run, rc.method);
-  run->add_option("--scalar", rc.scalar, "Arithmetic of the pipeline: double|float")
-      ->check(CLI::IsMember({"double", "float"}))
+  run->add_option("--scalar", rc.scalar, "Arithmetic of the pipeline: double|float|fixed (Q31.32)")
+      ->check(CLI::IsMember({"double", "float", "fixed"}))
       ->capture_default_str();
   run->add_option("--fault", rc.faults,
                   "Inject a fault kind:channel[:t0_s[:t1_s]]; kinds stuck drop saturate spike late brownout (repeatable)");
@@ -245,7 +245,9 @@ int run_main(RunCli& rc) {
     std::fprintf(stderr, "%s: unknown --method '%s' (see --help)\n", me, rc.method.c_str());
     return 2;
   }
-  rc.cfg.scalar = rc.scalar == "float" ? ScalarType::kFloat : ScalarType::kDouble;
+  rc.cfg.scalar = rc.scalar == "float"   ? ScalarType::kFloat
+                  : rc.scalar == "fixed" ? ScalarType::kFixed
+                                         : ScalarType::kDouble;
   if (!rc.order.empty()) {
     if (const char* why = fw::parse_poll_order(rc.order, rc.cfg.seq)) {
       std::fprintf(stderr, "%s: --order '%s': %s\n", me, rc.order.c_str(), why);

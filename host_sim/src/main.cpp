@@ -14,13 +14,16 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "mwd-sim 0.1.0");
 
   mwd::sim::ReplayOptions ro;
-  std::string in_name = "-", out_name = "-", method = "auto", format = "csv";
+  std::string in_name = "-", out_name = "-", method = "auto", format = "csv", scalar = "double";
   CLI::App* replay = app.add_subcommand("replay", "Replay a sample log (t_s,channel,value) through the pipeline");
   replay->add_option("--input,-i", in_name, "Sample log, or - for stdin")->capture_default_str();
   replay->add_option("--output,-o", out_name, "Frames CSV, or - for stdout")->capture_default_str();
   mwd::sim::add_method_option(replay, method);
   replay->add_option("--format", format, "csv (frames CSV) or table (readable)")
       ->check(CLI::IsMember({"csv", "table"}))
+      ->capture_default_str();
+  replay->add_option("--scalar", scalar, "Arithmetic of the pipeline: double|float|fixed (Q31.32)")
+      ->check(CLI::IsMember({"double", "float", "fixed"}))
       ->capture_default_str();
   mwd::sim::add_reference_options(replay, ro.pipeline);
   replay->add_option("--vsup-min-V", ro.pipeline.vsup_min_v, "Supply below this is a brown-out (V)")
@@ -46,6 +49,9 @@ int main(int argc, char** argv) {
       return 2;
     }
     ro.table = format == "table";
+    ro.scalar = scalar == "float"   ? mwd::sim::ScalarType::kFloat
+                : scalar == "fixed" ? mwd::sim::ScalarType::kFixed
+                                    : mwd::sim::ScalarType::kDouble;
     ro.input_name = in_name;
     mwd::sim::FileHandle in, out;
     if (!in.open_in(in_name)) {

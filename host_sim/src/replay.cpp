@@ -2,6 +2,7 @@
 
 #include <cstdio>
 
+#include "mwd/algo/fixed.hpp"
 #include "mwd/sim/sample_log.hpp"
 
 namespace mwd::sim {
@@ -18,7 +19,22 @@ void write_table_row(std::FILE* out, const fw::FrameResult& r) {
                names.empty() ? "-" : names.c_str());
 }
 
-int run_replay(const ReplayOptions& opt, std::FILE* in, std::FILE* out, std::FILE* err) {
+namespace {
+
+/// The parsed (double) samples converted to T, value by value.
+template <class T>
+algo::FrameSamples<T> to_scalar(const algo::FrameSamples<double>& f) {
+  algo::FrameSamples<T> r;
+  for (std::size_t i = 0; i < f.value.size(); ++i) r.value[i] = static_cast<T>(f.value[i]);
+  r.t_ns = f.t_ns;
+  r.present = f.present;
+  r.flags = f.flags;
+  r.seq = f.seq;
+  return r;
+}
+
+template <class T>
+int replay_typed(const ReplayOptions& opt, std::FILE* in, std::FILE* out, std::FILE* err) {
   if (const char* why = fw::validate(opt.pipeline)) {
     std::fprintf(err, "mwd-sim replay: %s\n", why);
     return 2;
@@ -31,7 +47,7 @@ int run_replay(const ReplayOptions& opt, std::FILE* in, std::FILE* out, std::FIL
   fw::PipelineConfig pc = opt.pipeline;
   pc.expected_mask = 0;
   for (auto c : fa.poll_order()) pc.expected_mask = static_cast<std::uint8_t>(pc.expected_mask | algo::bit(c));
-  fw::Pipeline<double> pipe(pc);
+  fw::Pipeline<T> pipe(pc);
   if (opt.table) {
     write_table_header(out);
   } else {
@@ -55,7 +71,7 @@ int run_replay(const ReplayOptions& opt, std::FILE* in, std::FILE* out, std::FIL
                      is.what.c_str(), static_cast<unsigned>(f.seq));
     }
     fa.issues().clear();
-    pipe.push(f, emit);
+    pipe.push(to_scalar<T>(f), emit);
   }
   pipe.finish(emit);
   if (warned > kMaxWarnings)
@@ -67,6 +83,17 @@ int run_replay(const ReplayOptions& opt, std::FILE* in, std::FILE* out, std::FIL
     return 3;
   }
   return 0;
+}
+
+}  // namespace
+
+int run_replay(const ReplayOptions& opt, std::FILE* in, std::FILE* out, std::FILE* err) {
+  switch (opt.scalar) {
+    case ScalarType::kFloat: return replay_typed<float>(opt, in, out, err);
+    case ScalarType::kFixed: return replay_typed<algo::Q32>(opt, in, out, err);
+    case ScalarType::kDouble: break;
+  }
+  return replay_typed<double>(opt, in, out, err);
 }
 
 }  // namespace mwd::sim

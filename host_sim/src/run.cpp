@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "mwd/board/host_board.hpp"
+#include "mwd/algo/fixed.hpp"
 #include "mwd/fw/calib_blob.hpp"
 #include "mwd/fw/front_end.hpp"
 #include "mwd/hal/sim/sim_adc.hpp"
@@ -149,7 +150,12 @@ const char* run_scenario(const RunConfig& cfg, RunResult& out, const FrameObserv
   c.pipe.ref.dip_deg = cfg.sc.dip_deg;
   c.pipe.ref.gtotal_g = cfg.sc.gtotal_g;
   out = RunResult{};
-  return cfg.scalar == ScalarType::kFloat ? run_typed<float>(c, out, observe) : run_typed<double>(c, out, observe);
+  switch (cfg.scalar) {
+    case ScalarType::kFloat: return run_typed<float>(c, out, observe);
+    case ScalarType::kFixed: return run_typed<algo::Q32>(c, out, observe);
+    case ScalarType::kDouble: break;
+  }
+  return run_typed<double>(c, out, observe);
 }
 
 void write_truth_json(std::FILE* out, const RunConfig& cfg, const SensorModel& sensors) {

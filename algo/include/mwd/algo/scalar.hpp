@@ -42,6 +42,12 @@ template <class T>
 T do_cos(T v) { return cos(v); }
 template <class T>
 T do_abs(T v) { return abs(v); }
+// Built-in floating point: √(x² + y²) as written (the magnitudes here cannot overflow or underflow,
+// and std::hypot is several times slower); a custom scalar's own hypot is found by ADL.
+inline float hypot(float x, float y) { return std::sqrt(x * x + y * y); }
+inline double hypot(double x, double y) { return std::sqrt(x * x + y * y); }
+template <class T>
+T do_hypot(T x, T y) { return hypot(x, y); }
 template <class T>
 bool do_isfinite(T v) { return isfinite(v); }
 }  // namespace detail
@@ -58,6 +64,10 @@ template <class T>
 T abs_(T v) { return detail::do_abs(v); }
 template <class T>
 bool isfinite_(T v) { return detail::do_isfinite(v); }
+/// √(x² + y²) without squaring in T: for fixed point the squares of small components (< 1e-5)
+/// fall below the resolution, so sqrt_(x*x + y*y) would lose the whole value.
+template <class T>
+T hypot_(T x, T y) { return detail::do_hypot(x, y); }
 
 template <class T>
 bool all_finite(const Vec3<T>& v) {

@@ -101,7 +101,7 @@ Solution<T> solve_static(const Vec3<T>& g, const Vec3<T>& m, const SolverConfig<
   bool gtf_defined = false;
   T sp = T(0), cp = T(1), st = T(0), ct = T(1);
   if (g_ok) {
-    const T gxy = sqrt_(g.x() * g.x() + g.y() * g.y());
+    const T gxy = hypot_(g.x(), g.y());
     s.gtotal_g = gn;
     s.inc_rad = atan2_(gxy, g.z());
     st = gxy / gn;
@@ -120,7 +120,7 @@ Solution<T> solve_static(const Vec3<T>& g, const Vec3<T>& m, const SolverConfig<
   bool mtf_defined = false;
   if (m_ok) {
     s.btotal_rel = mn;
-    const T mxy = sqrt_(m.x() * m.x() + m.y() * m.y());
+    const T mxy = hypot_(m.x(), m.y());
     if (mxy > cfg.min_horizontal_rel * mn) {
       mtf_defined = true;
       s.mtf_rad = wrap_2pi(atan2_(-m.y(), m.x()));
@@ -140,7 +140,7 @@ Solution<T> solve_static(const Vec3<T>& g, const Vec3<T>& m, const SolverConfig<
       const T num = -(m.x() * sp + m.y() * cp);
       const T den = (m.x() * cp - m.y() * sp) * ct + m.z() * st;
       // Horizontal field component seen by the tool: zero only for a vertical field (|dip| = 90°).
-      if (sqrt_(num * num + den * den) > cfg.min_horizontal_rel * mn) {
+      if (hypot_(num, den) > cfg.min_horizontal_rel * mn) {
         s.azi_rad = wrap_2pi(atan2_(num, den));
       } else {
         s.flags |= kFlagAziUndefined;

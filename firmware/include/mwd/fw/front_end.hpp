@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 
 #include "mwd/algo/calibration.hpp"
@@ -37,7 +38,14 @@ class FrontEnd {
       : board_(board), cal_(cal), calibrated_(calibrated) {
     const double lsb_v = board.vref_v / static_cast<double>(board.code_max);
     for (std::size_t i = 0; i < algo::kNumChannels; ++i) {
-      gain_[i] = static_cast<T>(lsb_v / board.analog[i].volts_per_unit);
+      const double gain = lsb_v / board.analog[i].volts_per_unit;
+      gain_[i] = static_cast<T>(gain);
+      // A scalar that holds the per-code gain too coarsely (fixed point: a 31-bit converter's
+      // 2e-9 g/code is 8 LSB of Q31.32) divides by the codes per unit instead, which it holds to
+      // full relative precision. float and double hold the gain to < 1e-7 and keep the product.
+      const double held = static_cast<double>(gain_[i]);
+      divide_[i] = !(held - gain <= 1e-7 * std::fabs(gain) && gain - held <= 1e-7 * std::fabs(gain));
+      codes_per_unit_[i] = static_cast<T>(1.0 / gain);
       offset_[i] = static_cast<T>(-board.analog[i].offset_v / board.analog[i].volts_per_unit);
     }
     spike_g_ = static_cast<T>(cfg.spike_margin * cfg.g_ref);
@@ -54,7 +62,8 @@ class FrontEnd {
     std::uint32_t frame_flags = r.flags;
     for (std::size_t i = 0; i < algo::kNumChannels; ++i) {
       const bool has = (r.present >> i) & 1u;
-      s.value[i] = has ? static_cast<T>(r.code[i]) * gain_[i] + offset_[i] : T(0);
+      const T code = static_cast<T>(r.code[i]);
+      s.value[i] = has ? (divide_[i] ? code / codes_per_unit_[i] : code * gain_[i]) + offset_[i] : T(0);
       // Stuck: the identical code frame after frame.
       if (board_.stuck_frames > 0 && has) {
         if (r.code[i] == last_code_[i] && have_last_[i]) {
@@ -97,7 +106,8 @@ class FrontEnd {
   const BoardConfig& board_;
   algo::Calibration<T> cal_;
   bool calibrated_;
-  std::array<T, algo::kNumChannels> gain_{}, offset_{};
+  std::array<T, algo::kNumChannels> gain_{}, offset_{}, codes_per_unit_{};
+  std::array<bool, algo::kNumChannels> divide_{};
   std::array<std::int32_t, algo::kNumChannels> last_code_{};
   std::array<std::uint16_t, algo::kNumChannels> same_count_{};
   std::array<bool, algo::kNumChannels> have_last_{};

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "mwd/fw/pipeline.hpp"
+#include "mwd/sim/run.hpp"
 
 namespace mwd::sim {
 
@@ -12,6 +13,7 @@ struct ReplayOptions {
   fw::PipelineConfig pipeline{};
   bool table = false;  ///< a readable table instead of CSV
   std::string input_name = "-";
+  ScalarType scalar = ScalarType::kDouble;  ///< arithmetic of the pipeline (--scalar)
 };
 
 /// Exit codes: 0 all rows good; 3 finished, but some rows were bad (their frames are flagged);

@@ -16,7 +16,7 @@
 
 namespace mwd::sim {
 
-enum class ScalarType : std::uint8_t { kDouble, kFloat };
+enum class ScalarType : std::uint8_t { kDouble, kFloat, kFixed };  ///< kFixed: algo::Q32 (Q31.32)
 
 struct RunConfig {
   Scenario sc{};

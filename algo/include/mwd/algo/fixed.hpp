@@ -1,0 +1,587 @@
+// Q31.32 fixed point: the scalar for processors without an FPU (S4).
+//
+// Format. Signed 64-bit storage, 32 fractional bits: value = raw · 2⁻³². Range ±2³¹ (≈ ±2.1e9),
+// resolution 2⁻³² ≈ 2.3e-10. One type serves the whole pipeline, because the algorithm code is
+// shared with float and double and must not change: it carries magnetometer values in nT (~1e5),
+// temperature polynomials (dt³ ~ 1e7), supply volts, g with ~1e-7 resolution, angles in rad and
+// time differences from 1 µs to seconds. No 32-bit Q format holds that range and resolution.
+//
+// Arithmetic (all integer, no floating point at run time, bit-identical on every target):
+//   + − × ÷ round to nearest (ties away from zero) and saturate at the rails ±(2⁶³−1)·2⁻³².
+//   The rails are sticky, like infinities: any operation with a saturated operand gives a rail, and
+//   isfinite() is false at the rails, so saturated results are caught by the algorithms' checks.
+//   Division by zero gives the rail with the numerator's sign (+ for 0/0).
+//   Products are 64×64→128 bits and quotients 128/64 bits, written with uint64 arithmetic only
+//   (32-bit ARM has no __int128); where the compiler has unsigned __int128 it is used as a fast
+//   path, and tests/unit/test_fixed.cpp proves both paths give the same bits.
+//   No signed overflow anywhere: magnitudes are handled in unsigned arithmetic.
+// Functions (found by ADL from algo/scalar.hpp): sqrt, hypot (exact integer square root of a
+// 128-bit value, rounded to nearest), atan2 (octant reduction, one 128/64 division to a Q2.62 ratio,
+// cubic Taylor segments on a 128-entry table; ≈ 2e-10 rad), sin/cos (range reduction by n·π/2 in
+// 128 bits, Taylor polynomials on [−π/4, π/4] in Q2.62), abs, isfinite.
+// The tables are computed at compile time (constexpr double arithmetic: exactly rounded IEEE
+// operations, so every compiler produces the same integers).
+#pragma once
+
+#include <cstdint>
+#include <limits>
+
+#include <Eigen/Core>
+
+namespace mwd::algo {
+namespace fixed {
+
+namespace detail {
+
+struct U128 {
+  std::uint64_t hi = 0, lo = 0;
+};
+
+constexpr std::uint64_t kMask32 = 0xFFFFFFFFull;
+
+/// Full 64×64→128 product, uint64 arithmetic only.
+constexpr U128 mul_u64_portable(std::uint64_t a, std::uint64_t b) {
+  const std::uint64_t a0 = a & kMask32, a1 = a >> 32, b0 = b & kMask32, b1 = b >> 32;
+  const std::uint64_t p00 = a0 * b0, p01 = a0 * b1, p10 = a1 * b0, p11 = a1 * b1;
+  const std::uint64_t mid = (p00 >> 32) + (p01 & kMask32) + (p10 & kMask32);
+  U128 r;
+  r.lo = (mid << 32) | (p00 & kMask32);
+  r.hi = p11 + (p01 >> 32) + (p10 >> 32) + (mid >> 32);
+  return r;
+}
+
+constexpr int clz64(std::uint64_t v) {
+  int n = 0;
+  if (v == 0) return 64;
+  while (!(v & (1ull << 63))) {
+    v <<= 1;
+    ++n;
+  }
+  return n;
+}
+
+inline int clz64_fast(std::uint64_t v) {
+#if defined(__GNUC__) || defined(__clang__)
+  return v == 0 ? 64 : __builtin_clzll(v);
+#else
+  return clz64(v);
+#endif
+}
+
+/// (hi:lo) / d with hi < d (the quotient fits 64 bits), uint64 arithmetic only: long division in
+/// base 2³² on the normalised divisor (two quotient digits, each estimated from the top digits and
+/// corrected at most twice). Returns the quotient, the remainder in `rem`.
+inline std::uint64_t div_u128_portable(std::uint64_t hi, std::uint64_t lo, std::uint64_t d, std::uint64_t& rem) {
+  const int s = clz64_fast(d);
+  const std::uint64_t b = 1ull << 32;
+  d <<= s;
+  const std::uint64_t d1 = d >> 32, d0 = d & kMask32;
+  const std::uint64_t n32 = s == 0 ? hi : (hi << s) | (lo >> (64 - s));
+  const std::uint64_t n10 = lo << s;
+  const std::uint64_t n1 = n10 >> 32, n0 = n10 & kMask32;
+
+  std::uint64_t q1 = n32 / d1, r = n32 - q1 * d1;
+  while (q1 >= b || q1 * d0 > ((r << 32) | n1)) {
+    --q1;
+    r += d1;
+    if (r >= b) break;
+  }
+  const std::uint64_t n21 = ((n32 << 32) | n1) - q1 * d;  // wraps as intended: the true value < d
+  std::uint64_t q0 = n21 / d1;
+  r = n21 - q0 * d1;
+  while (q0 >= b || q0 * d0 > ((r << 32) | n0)) {
+    --q0;
+    r += d1;
+    if (r >= b) break;
+  }
+  rem = (((n21 << 32) | n0) - q0 * d) >> s;
+  return (q1 << 32) | q0;
+}
+
+// MWD_FIXED_PORTABLE_ONLY: build the uint64-only paths everywhere (a test does, on x86-64).
+#if defined(__SIZEOF_INT128__) && !defined(MWD_FIXED_PORTABLE_ONLY)
+inline constexpr bool kHaveInt128 = true;
+__extension__ typedef unsigned __int128 u128_native;
+inline U128 mul_u64(std::uint64_t a, std::uint64_t b) {
+  const u128_native p = static_cast<u128_native>(a) * b;
+  return U128{static_cast<std::uint64_t>(p >> 64), static_cast<std::uint64_t>(p)};
+}
+inline std::uint64_t div_u128(std::uint64_t hi, std::uint64_t lo, std::uint64_t d, std::uint64_t& rem) {
+  const u128_native n = (static_cast<u128_native>(hi) << 64) | lo;
+  const auto q = static_cast<std::uint64_t>(n / d);
+  rem = static_cast<std::uint64_t>(n - static_cast<u128_native>(q) * d);
+  return q;
+}
+#else
+inline constexpr bool kHaveInt128 = false;
+inline U128 mul_u64(std::uint64_t a, std::uint64_t b) { return mul_u64_portable(a, b); }
+inline std::uint64_t div_u128(std::uint64_t hi, std::uint64_t lo, std::uint64_t d, std::uint64_t& rem) {
+  return div_u128_portable(hi, lo, d, rem);
+}
+#endif
+
+/// Two's-complement negation of a 128-bit value.
+constexpr U128 neg128(U128 v) {
+  U128 r{~v.hi, ~v.lo};
+  r.lo += 1;
+  if (r.lo == 0) r.hi += 1;
+  return r;
+}
+constexpr U128 add128(U128 a, U128 b) {
+  U128 r{a.hi + b.hi, a.lo + b.lo};
+  if (r.lo < a.lo) r.hi += 1;
+  return r;
+}
+
+/// Signed 64×64 product shifted right by `sh` (0 < sh < 128), rounded to nearest (ties away from
+/// zero); `ok` false when the result does not fit int64 (then the result is meaningless).
+inline std::int64_t mul_shift(std::int64_t a, std::int64_t b, int sh, bool& ok) {
+  const bool neg = (a < 0) != (b < 0);
+  const std::uint64_t ua = a < 0 ? 0 - static_cast<std::uint64_t>(a) : static_cast<std::uint64_t>(a);
+  const std::uint64_t ub = b < 0 ? 0 - static_cast<std::uint64_t>(b) : static_cast<std::uint64_t>(b);
+  U128 p = mul_u64(ua, ub);
+  p = add128(p, sh - 1 >= 64 ? U128{1ull << (sh - 65), 0} : U128{0, 1ull << (sh - 1)});
+  std::uint64_t mag_hi = 0, mag = 0;
+  if (sh >= 64) {
+    mag = p.hi >> (sh - 64);
+  } else {
+    mag_hi = p.hi >> sh;
+    mag = (p.lo >> sh) | (p.hi << (64 - sh));
+  }
+  ok = mag_hi == 0 && mag < static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
+  const std::int64_t m = static_cast<std::int64_t>(mag & 0x7FFFFFFFFFFFFFFFull);
+  return neg ? -m : m;
+}
+
+/// Rounded-to-nearest integer square root of a 128-bit value, bit by bit (the reference that the
+/// fast isqrt128 below is tested against).
+inline std::uint64_t isqrt128_bitwise(U128 n) {
+  // Remainder and root as 128-bit values; the root of a 128-bit number fits 64 bits.
+  U128 rem{0, 0};
+  std::uint64_t root = 0;
+  int top = n.hi ? 64 + 63 - clz64_fast(n.hi) : (n.lo ? 63 - clz64_fast(n.lo) : -1);
+  if (top < 0) return 0;
+  for (int i = top / 2; i >= 0; --i) {
+    // Bring down two bits: rem = rem·4 + bits(2i+1, 2i) of n.
+    const int bit = 2 * i;
+    const std::uint64_t two = bit >= 64 ? (n.hi >> (bit - 64)) & 3u : (n.lo >> bit) & 3u;
+    rem = U128{(rem.hi << 2) | (rem.lo >> 62), (rem.lo << 2) | two};
+    // Trial: (4·root + 1) as 128 bits.
+    const U128 trial{root >> 62, (root << 2) | 1u};
+    root <<= 1;
+    if (rem.hi > trial.hi || (rem.hi == trial.hi && rem.lo >= trial.lo)) {
+      rem = add128(rem, neg128(trial));
+      root |= 1u;
+    }
+  }
+  // n = root² + rem; round up when n > root² + root, i.e. rem > root.
+  if (rem.hi != 0 || rem.lo > root) ++root;
+  return root;
+}
+
+constexpr bool less128(U128 a, U128 b) { return a.hi < b.hi || (a.hi == b.hi && a.lo < b.lo); }
+
+/// floor(√v) of a 64-bit value, bit by bit, branch-free (the test is data-dependent, so a branch
+/// would be mispredicted half the time).
+inline std::uint64_t isqrt64_floor(std::uint64_t v) {
+  if (v == 0) return 0;
+  std::uint64_t root = 0, bit = 1ull << ((63 - clz64_fast(v)) & ~1);
+  while (bit != 0) {
+    const std::uint64_t t = root + bit;
+    const std::uint64_t take = 0 - static_cast<std::uint64_t>(v >= t);  // all ones or zero
+    v -= t & take;
+    root = (root >> 1) + (bit & take);
+    bit >>= 2;
+  }
+  return root;
+}
+
+/// Rounded-to-nearest integer square root of a 128-bit value: the root of the top 64 bits (even
+/// shift) as a first estimate from above, one Newton step (n/x by a 128/64 division), an exact
+/// correction by at most a few units, then rounding. uint64 arithmetic only.
+inline std::uint64_t isqrt128(U128 n) {
+  if (n.hi == 0) {
+    const std::uint64_t r = isqrt64_floor(n.lo);
+    return n.lo - r * r > r ? r + 1 : r;  // n − r² > r ⇔ n > (r + ½)²
+  }
+  if (n.hi == ~0ull) return ~0ull;  // √n ≥ 2⁶⁴ − 1: the largest root that fits (saturated)
+  const int bits = 128 - clz64_fast(n.hi);
+  const int e = (bits - 63) & ~1;  // even, so that the top part has 63 or 64 bits
+  const std::uint64_t top = e >= 64 ? n.hi : (n.hi << (64 - e)) | (n.lo >> e);
+  const std::uint64_t r0 = isqrt64_floor(top) + 1;  // ≤ 2³²
+  // x ≥ √n (e ≥ 2 here); 2⁶⁴ − 1 when the shift would overflow (√n < 2⁶⁴ anyway).
+  std::uint64_t x = r0 >= (1ull << (64 - e / 2)) ? ~0ull : r0 << (e / 2);
+  std::uint64_t rem = 0;
+  const std::uint64_t q = div_u128(n.hi, n.lo, x, rem);  // n/x < 2⁶⁴ since x ≥ √n
+  x = (x >> 1) + (q >> 1) + (x & q & 1u);                 // (x + n/x)/2 without overflow
+  // Exact floor: adjust while x² > n or (x+1)² ≤ n.
+  while (less128(n, mul_u64(x, x))) --x;
+  while (x != ~0ull && !less128(n, mul_u64(x + 1, x + 1))) ++x;
+  // Round: n − x² > x.
+  const U128 r = add128(n, neg128(mul_u64(x, x)));
+  if ((r.hi != 0 || r.lo > x) && x != ~0ull) ++x;
+  return x;
+}
+
+// ---- compile-time tables (constexpr double; only exactly rounded + − × ÷ are used) ----
+
+constexpr double kPi = 3.14159265358979323846;
+
+/// atan(x) for 0 ≤ x ≤ 1 in double, for the tables: Taylor series, with atan(x) = π/4 +
+/// atan((x − 1)/(x + 1)) above 0.4142 (the reduced argument is then within ±0.4142).
+constexpr double atan_ct(double x) {
+  double off = 0;
+  if (x > 0.41421356237309503) {
+    x = (x - 1.0) / (x + 1.0);
+    off = kPi / 4;
+  }
+  const double x2 = x * x;
+  double term = x, sum = 0;
+  for (int k = 0; k < 60; ++k) {
+    sum += term / static_cast<double>(2 * k + 1);
+    term *= -x2;
+  }
+  return off + sum;
+}
+
+constexpr std::int64_t to_q(double v, int frac_bits) {
+  double s = v;
+  for (int i = 0; i < frac_bits; ++i) s *= 2.0;
+  const bool neg = s < 0;
+  if (neg) s = -s;
+  auto t = static_cast<std::int64_t>(s);
+  if (s - static_cast<double>(t) >= 0.5) ++t;
+  return neg ? -t : t;
+}
+
+constexpr int kAtanSegBits = 7;  ///< 128 segments on [0, 1]
+constexpr int kAtanSegs = 1 << kAtanSegBits;
+
+/// Per segment (centre c = (i + ½)/128): atan(c), atan'(c), atan''(c)/2, atan'''(c)/6, in Q2.62.
+struct AtanTable {
+  std::int64_t c[kAtanSegs][4]{};
+};
+constexpr AtanTable make_atan_table() {
+  AtanTable t{};
+  for (int i = 0; i < kAtanSegs; ++i) {
+    const double c = (static_cast<double>(i) + 0.5) / kAtanSegs;
+    const double u = 1.0 / (1.0 + c * c);
+    t.c[i][0] = to_q(atan_ct(c), 62);
+    t.c[i][1] = to_q(u, 62);
+    t.c[i][2] = to_q(-c * u * u, 62);
+    t.c[i][3] = to_q((3.0 * c * c - 1.0) / 3.0 * u * u * u, 62);
+  }
+  return t;
+}
+inline constexpr AtanTable kAtan = make_atan_table();
+
+/// 1/n! in Q2.62 for n = 0..17 (the Taylor coefficients of sin and cos).
+struct InvFact {
+  std::int64_t v[18]{};
+};
+constexpr InvFact make_inv_fact() {
+  InvFact f{};
+  double x = 1.0;
+  for (int n = 0; n < 18; ++n) {
+    if (n > 0) x /= static_cast<double>(n);
+    f.v[n] = to_q(x, 62);
+  }
+  return f;
+}
+inline constexpr InvFact kInvFact = make_inv_fact();
+
+constexpr std::int64_t kPiQ61 = 0x6487ED5110B4611Bll;     // π·2⁶¹ (truncated)
+constexpr std::int64_t kPiO2Q61 = 0x3243F6A8885A308Dll;   // π/2·2⁶¹
+constexpr std::int64_t kPiO2Q62 = 0x6487ED5110B4611All;   // π/2·2⁶²
+constexpr std::int64_t kTwoOverPiQ62 = 0x28BE60DB9391054All;  // 2/π·2⁶²
+
+}  // namespace detail
+
+/// Q31.32 fixed point (see the file comment).
+class Q32 {
+ public:
+  static constexpr std::int64_t kMaxRaw = std::numeric_limits<std::int64_t>::max();
+  static constexpr int kFracBits = 32;
+
+  constexpr Q32() = default;
+
+  /// From double, rounded to nearest; NaN and |v| ≥ 2³¹ saturate (NaN to the positive rail).
+  constexpr explicit Q32(double v) : raw_(from_double(v)) {}
+  constexpr explicit Q32(float v) : raw_(from_double(static_cast<double>(v))) {}
+  constexpr explicit Q32(int v) : raw_(from_int(v)) {}
+  constexpr explicit Q32(long v) : raw_(from_int(static_cast<long long>(v))) {}
+  constexpr explicit Q32(long long v) : raw_(from_int(v)) {}
+  constexpr explicit Q32(unsigned v) : raw_(from_int(static_cast<long long>(v))) {}
+  constexpr explicit Q32(unsigned long v) : raw_(v >= (1ul << 31) ? kMaxRaw : from_int(static_cast<long long>(v))) {}
+  constexpr explicit Q32(unsigned long long v)
+      : raw_(v >= (1ull << 31) ? kMaxRaw : from_int(static_cast<long long>(v))) {}
+
+  static constexpr Q32 from_raw(std::int64_t r) {
+    Q32 q;
+    q.raw_ = r < -kMaxRaw ? -kMaxRaw : r;
+    return q;
+  }
+  constexpr std::int64_t raw() const { return raw_; }
+  static constexpr Q32 max_value() { return from_raw(kMaxRaw - 1); }  ///< largest finite value
+  static constexpr Q32 rail(bool negative) { return from_raw(negative ? -kMaxRaw : kMaxRaw); }
+  constexpr bool saturated() const { return raw_ == kMaxRaw || raw_ == -kMaxRaw; }
+
+  constexpr explicit operator double() const {
+    return static_cast<double>(raw_) * (1.0 / 4294967296.0);
+  }
+  constexpr explicit operator float() const { return static_cast<float>(static_cast<double>(*this)); }
+  /// Truncates towards zero, like a float→int conversion; the rails give INT_MIN/INT_MAX-like ends.
+  constexpr explicit operator int() const {
+    const std::int64_t i = raw_ / (std::int64_t{1} << 32);
+    return i > std::numeric_limits<int>::max()   ? std::numeric_limits<int>::max()
+           : i < std::numeric_limits<int>::min() ? std::numeric_limits<int>::min()
+                                                 : static_cast<int>(i);
+  }
+
+  constexpr Q32 operator-() const { return from_raw(-raw_); }
+  constexpr Q32 operator+() const { return *this; }
+
+  friend constexpr Q32 operator+(Q32 a, Q32 b) {
+    if (a.saturated() || b.saturated()) return rail(a.saturated() ? a.raw_ < 0 : b.raw_ < 0);
+    const std::uint64_t s = static_cast<std::uint64_t>(a.raw_) + static_cast<std::uint64_t>(b.raw_);
+    const bool overflow = (a.raw_ >= 0) == (b.raw_ >= 0) && ((s >> 63) != (static_cast<std::uint64_t>(a.raw_) >> 63));
+    if (overflow) return rail(a.raw_ < 0);
+    return checked(static_cast<std::int64_t>(s));
+  }
+  friend constexpr Q32 operator-(Q32 a, Q32 b) { return a + (-b); }
+  friend inline Q32 operator*(Q32 a, Q32 b) {
+    const bool neg = (a.raw_ < 0) != (b.raw_ < 0);
+    if (a.saturated() || b.saturated()) return rail(neg);
+    bool ok = true;
+    const std::int64_t r = detail::mul_shift(a.raw_, b.raw_, kFracBits, ok);
+    return ok ? checked(r) : rail(neg);
+  }
+  friend inline Q32 operator/(Q32 a, Q32 b) {
+    const bool neg = (a.raw_ < 0) != (b.raw_ < 0);
+    if (a.saturated() || b.saturated() || b.raw_ == 0) {
+      if (b.saturated() && !a.saturated()) return Q32();  // finite / rail → 0
+      return rail(b.raw_ == 0 ? a.raw_ < 0 : neg);
+    }
+    const std::uint64_t ua = mag(a.raw_), ub = mag(b.raw_);
+    // (ua · 2³²) / ub; the quotient fits 64 bits when (ua >> 32) < ub.
+    const std::uint64_t hi = ua >> 32, lo = ua << 32;
+    if (hi >= ub) return rail(neg);
+    std::uint64_t rem = 0;
+    std::uint64_t q = detail::div_u128(hi, lo, ub, rem);
+    if (rem >= ub - rem) ++q;  // round to nearest, ties away from zero
+    if (q >= static_cast<std::uint64_t>(kMaxRaw)) return rail(neg);
+    const auto m = static_cast<std::int64_t>(q);
+    return from_raw(neg ? -m : m);
+  }
+
+  Q32& operator+=(Q32 o) { return *this = *this + o; }
+  Q32& operator-=(Q32 o) { return *this = *this - o; }
+  Q32& operator*=(Q32 o) { return *this = *this * o; }
+  Q32& operator/=(Q32 o) { return *this = *this / o; }
+
+  friend constexpr bool operator==(Q32 a, Q32 b) { return a.raw_ == b.raw_; }
+  friend constexpr bool operator!=(Q32 a, Q32 b) { return a.raw_ != b.raw_; }
+  friend constexpr bool operator<(Q32 a, Q32 b) { return a.raw_ < b.raw_; }
+  friend constexpr bool operator>(Q32 a, Q32 b) { return a.raw_ > b.raw_; }
+  friend constexpr bool operator<=(Q32 a, Q32 b) { return a.raw_ <= b.raw_; }
+  friend constexpr bool operator>=(Q32 a, Q32 b) { return a.raw_ >= b.raw_; }
+
+  static constexpr std::uint64_t mag(std::int64_t r) {
+    return r < 0 ? 0 - static_cast<std::uint64_t>(r) : static_cast<std::uint64_t>(r);
+  }
+
+ private:
+  /// A computed value: one at or beyond a rail is saturated (INT64_MIN becomes the negative rail).
+  static constexpr Q32 checked(std::int64_t r) { return from_raw(r); }
+  static constexpr std::int64_t from_double(double v) {
+    if (!(v == v)) return kMaxRaw;
+    if (v >= 2147483648.0) return kMaxRaw;  // also keeps constexpr evaluation free of overflow
+    if (v <= -2147483648.0) return -kMaxRaw;
+    const double s = v * 4294967296.0;
+    if (s >= 9223372036854775807.0) return kMaxRaw;
+    if (s <= -9223372036854775807.0) return -kMaxRaw;
+    const bool neg = s < 0;
+    const double a = neg ? -s : s;
+    auto t = static_cast<std::int64_t>(a);  // in range: a < 2⁶³
+    if (a - static_cast<double>(t) >= 0.5) ++t;
+    if (t >= kMaxRaw) t = kMaxRaw - 1;
+    return neg ? -t : t;
+  }
+  static constexpr std::int64_t from_int(long long v) {
+    if (v >= (1ll << 31)) return kMaxRaw;
+    if (v <= -(1ll << 31)) return -kMaxRaw;
+    return static_cast<std::int64_t>(static_cast<std::uint64_t>(v) << 32);
+  }
+
+  std::int64_t raw_ = 0;
+};
+
+// ---- functions, found by argument-dependent lookup ----
+
+inline bool isfinite(Q32 v) { return !v.saturated(); }
+inline bool isnan(Q32) { return false; }
+inline bool isinf(Q32 v) { return v.saturated(); }
+inline Q32 abs(Q32 v) { return v < Q32() ? -v : v; }
+
+/// √v, rounded to nearest; v < 0 gives 0 (there is no NaN), a rail gives the positive rail.
+inline Q32 sqrt(Q32 v) {
+  if (v.saturated()) return Q32::rail(false);
+  if (!(v > Q32())) return Q32();
+  const std::uint64_t r = static_cast<std::uint64_t>(v.raw());
+  // √(r·2⁻³²)·2³² = √(r·2³²)
+  return Q32::from_raw(static_cast<std::int64_t>(detail::isqrt128(detail::U128{r >> 32, r << 32})));
+}
+
+/// √(a² + b²) without intermediate overflow (exact 128-bit sum of squares).
+inline Q32 hypot(Q32 a, Q32 b) {
+  if (a.saturated() || b.saturated()) return Q32::rail(false);
+  const detail::U128 s = detail::add128(detail::mul_u64(Q32::mag(a.raw()), Q32::mag(a.raw())),
+                                        detail::mul_u64(Q32::mag(b.raw()), Q32::mag(b.raw())));
+  const std::uint64_t h = detail::isqrt128(s);
+  if (h >= static_cast<std::uint64_t>(Q32::kMaxRaw)) return Q32::rail(false);
+  return Q32::from_raw(static_cast<std::int64_t>(h));
+}
+
+/// atan2(y, x) in (−π, π]; atan2(0, 0) = 0; a saturated argument gives the positive rail.
+inline Q32 atan2(Q32 y, Q32 x) {
+  if (y.saturated() || x.saturated()) return Q32::rail(false);
+  const std::uint64_t ax = Q32::mag(x.raw()), ay = Q32::mag(y.raw());
+  if (ax == 0 && ay == 0) return Q32();
+  const bool swap = ay > ax;
+  const std::uint64_t num = swap ? ax : ay, den = swap ? ay : ax;
+  // t = num/den ∈ [0, 1] in Q2.62: (num·2⁶²)/den, the quotient fits (num ≤ den).
+  std::uint64_t rem = 0;
+  std::uint64_t t = detail::div_u128(num >> 2, num << 62, den, rem);
+  if (rem >= den - rem) ++t;
+  constexpr int kShift = 62 - detail::kAtanSegBits;
+  std::uint64_t seg = t >> kShift;
+  if (seg >= static_cast<std::uint64_t>(detail::kAtanSegs)) seg = detail::kAtanSegs - 1;
+  const std::int64_t centre = static_cast<std::int64_t>((seg << kShift) + (1ull << (kShift - 1)));
+  const std::int64_t d = static_cast<std::int64_t>(t) - centre;  // |d| ≤ 2⁵⁵
+  const std::int64_t* c = detail::kAtan.c[seg];
+  bool ok = true;
+  std::int64_t p = c[3];
+  p = detail::mul_shift(p, d, 62, ok) + c[2];
+  p = detail::mul_shift(p, d, 62, ok) + c[1];
+  p = detail::mul_shift(p, d, 62, ok) + c[0];  // atan(t) in Q2.62, within [0, π/4]
+  if (p < 0) p = 0;
+  std::int64_t a = (p + 1) >> 1;               // Q2.61
+  if (swap) a = detail::kPiO2Q61 - a;
+  if (x.raw() < 0) a = detail::kPiQ61 - a;
+  // Q2.61 → Q31.32, rounded to nearest (a ≥ 0 here).
+  std::int64_t q = (a + (std::int64_t{1} << 28)) >> 29;
+  if (y.raw() < 0) q = -q;
+  return Q32::from_raw(q);
+}
+
+namespace detail {
+/// sin and cos of a Q31.32 angle: n = round(v·2/π), r = v − n·π/2 (128-bit), Taylor polynomials on
+/// r ∈ [−π/4, π/4] in Q2.62, then the quadrant.
+inline void sincos(Q32 v, Q32& s_out, Q32& c_out) {
+  if (v.saturated()) {
+    s_out = c_out = Q32::rail(false);
+    return;
+  }
+  bool ok = true;
+  // n = round(v·2/π): raw·(2/π·2⁶²) is v·2/π in units of 2⁻⁹⁴.
+  const std::int64_t n = mul_shift(v.raw(), kTwoOverPiQ62, 62 + 32, ok);
+  // r·2⁶² = raw·2³⁰ − n·(π/2·2⁶²), in 128-bit two's complement; the result fits 64 bits.
+  const std::uint64_t ur = Q32::mag(v.raw());
+  U128 xr{ur >> 34, ur << 30};
+  if (v.raw() < 0) xr = neg128(xr);
+  U128 np = mul_u64(Q32::mag(n), static_cast<std::uint64_t>(kPiO2Q62));
+  if (n >= 0) np = neg128(np);
+  const U128 diff = add128(xr, np);
+  const auto r = static_cast<std::int64_t>(diff.lo);
+  const std::int64_t r2 = mul_shift(r, r, 62, ok);
+  // sin r = r·(1 − r²/3! + r⁴/5! − …), cos r = 1 − r²/2! + r⁴/4! − …
+  std::int64_t ps = kInvFact.v[17];
+  for (int k = 15; k >= 1; k -= 2) ps = kInvFact.v[k] - mul_shift(ps, r2, 62, ok);
+  ps = mul_shift(ps, r, 62, ok);
+  std::int64_t pc = kInvFact.v[16];
+  for (int k = 14; k >= 0; k -= 2) pc = kInvFact.v[k] - mul_shift(pc, r2, 62, ok);
+  // Q2.62 → Q31.32, rounded (symmetrically).
+  auto to32 = [](std::int64_t x) {
+    const std::uint64_t m = Q32::mag(x);
+    const auto q = static_cast<std::int64_t>((m + (1ull << 29)) >> 30);
+    return Q32::from_raw(x < 0 ? -q : q);
+  };
+  const Q32 s = to32(ps), c = to32(pc);
+  switch (static_cast<std::uint64_t>(n) & 3u) {
+    case 0: s_out = s; c_out = c; break;
+    case 1: s_out = c; c_out = -s; break;
+    case 2: s_out = -s; c_out = -c; break;
+    default: s_out = -c; c_out = s; break;
+  }
+}
+}  // namespace detail
+
+inline Q32 sin(Q32 v) {
+  Q32 s, c;
+  detail::sincos(v, s, c);
+  return s;
+}
+inline Q32 cos(Q32 v) {
+  Q32 s, c;
+  detail::sincos(v, s, c);
+  return c;
+}
+
+}  // namespace fixed
+
+using Q32 = fixed::Q32;
+
+}  // namespace mwd::algo
+
+namespace std {
+template <>
+class numeric_limits<mwd::algo::Q32> {
+ public:
+  static constexpr bool is_specialized = true;
+  static constexpr bool is_signed = true;
+  static constexpr bool is_integer = false;
+  static constexpr bool is_exact = true;
+  static constexpr bool has_infinity = false;
+  static constexpr bool has_quiet_NaN = false;
+  static constexpr bool has_signaling_NaN = false;
+  static constexpr int digits = 63;
+  static constexpr int digits10 = 18;
+  static constexpr int radix = 2;
+  static constexpr mwd::algo::Q32 min() { return mwd::algo::Q32::from_raw(1); }
+  static constexpr mwd::algo::Q32 lowest() { return -mwd::algo::Q32::max_value(); }
+  static constexpr mwd::algo::Q32 max() { return mwd::algo::Q32::max_value(); }
+  static constexpr mwd::algo::Q32 epsilon() { return mwd::algo::Q32::from_raw(1); }
+  static constexpr mwd::algo::Q32 round_error() { return mwd::algo::Q32(0.5); }
+  static constexpr mwd::algo::Q32 infinity() { return mwd::algo::Q32::rail(false); }
+  static constexpr mwd::algo::Q32 quiet_NaN() { return mwd::algo::Q32::rail(false); }
+  static constexpr mwd::algo::Q32 denorm_min() { return mwd::algo::Q32::from_raw(1); }
+};
+}  // namespace std
+
+namespace Eigen {
+template <>
+struct NumTraits<mwd::algo::Q32> : GenericNumTraits<mwd::algo::Q32> {
+  using Q = mwd::algo::Q32;
+  typedef Q Real;
+  typedef Q NonInteger;
+  typedef Q Literal;
+  typedef Q Nested;
+  enum {
+    IsComplex = 0,
+    IsInteger = 0,
+    IsSigned = 1,
+    RequireInitialization = 1,
+    ReadCost = 1,
+    AddCost = 2,
+    MulCost = 8
+  };
+  static constexpr Q epsilon() { return Q::from_raw(1); }
+  static constexpr Q dummy_precision() { return Q::from_raw(1 << 12); }  // ≈ 1e-6
+  static constexpr Q highest() { return Q::max_value(); }
+  static constexpr Q lowest() { return -Q::max_value(); }
+  static constexpr Q infinity() { return Q::rail(false); }
+  static constexpr Q quiet_NaN() { return Q::rail(false); }
+  static constexpr int digits10() { return 9; }
+  static constexpr int digits() { return 63; }
+};
+}  // namespace Eigen

@@ -1,0 +1,372 @@
+// The Q31.32 fixed-point scalar (S4): arithmetic edge cases (rails, saturation, rounding), the
+// portable uint64 paths against the __int128 fast paths, sqrt/atan2/sin/cos/hypot against double on
+// dense grids, the static solution over the sphere against double, and the degenerate inputs.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <limits>
+#include <random>
+
+#include "mwd/algo/calibration.hpp"
+#include "mwd/algo/conversion_track.hpp"
+#include "mwd/algo/dynamic.hpp"
+#include "mwd/algo/fixed.hpp"
+#include "mwd/algo/static_solution.hpp"
+
+using namespace mwd::algo;
+
+namespace {
+
+constexpr double kD2R = 0.017453292519943295769;
+constexpr double kR2D = 57.295779513082320876798;
+constexpr double kLsb = 1.0 / 4294967296.0;
+
+double d(Q32 q) { return static_cast<double>(q); }
+
+double ang_diff_deg(double a_deg, double b_deg) {
+  double x = std::fmod(a_deg - b_deg, 360.0);
+  if (x > 180.0) x -= 360.0;
+  if (x < -180.0) x += 360.0;
+  return std::fabs(x);
+}
+
+struct ErrStat {
+  double max = 0, sum_sq = 0;
+  long n = 0;
+  void add(double e) {
+    max = std::max(max, std::fabs(e));
+    sum_sq += e * e;
+    ++n;
+  }
+  double rms() const { return n ? std::sqrt(sum_sq / static_cast<double>(n)) : 0.0; }
+};
+
+// Compile-time construction: k<Q32>() is a constant expression.
+constexpr Q32 kHalf = k<Q32>(0.5);
+static_assert(kHalf.raw() == (std::int64_t{1} << 31), "0.5 is exact");
+static_assert(Q32(1).raw() == (std::int64_t{1} << 32), "1 is exact");
+static_assert(Q32(-3).raw() == -(std::int64_t{3} << 32), "-3 is exact");
+static_assert(k<Q32>(1e-12).raw() == 0, "below half an LSB rounds to 0");
+static_assert(k<Q32>(1.5 * kLsb).raw() == 2, "1.5 LSB rounds away from zero");
+static_assert(k<Q32>(-1.5 * kLsb).raw() == -2, "symmetric rounding");
+static_assert(Q32(1e300).saturated() && Q32(-1e300).saturated(), "out of range saturates");
+
+}  // namespace
+
+TEST(Fixed, ConversionsAndRounding) {
+  EXPECT_EQ(d(Q32(0.25)), 0.25);
+  EXPECT_EQ(d(Q32(-123456.75)), -123456.75);
+  EXPECT_NEAR(d(Q32(0.1)), 0.1, 0.5 * kLsb);
+  EXPECT_EQ(static_cast<int>(Q32(-2.75)), -2);
+  EXPECT_EQ(static_cast<int>(Q32(2.75)), 2);
+  EXPECT_FLOAT_EQ(static_cast<float>(Q32(1.25)), 1.25f);
+  EXPECT_TRUE(Q32(std::numeric_limits<double>::quiet_NaN()).saturated());
+  EXPECT_TRUE(Q32(std::numeric_limits<double>::infinity()).saturated());
+  EXPECT_TRUE(Q32(1 << 30).raw() > 0);
+  EXPECT_FALSE(Q32(2147483647).saturated());  // 2³¹ − 1 is the largest integer, still finite
+  EXPECT_TRUE(Q32(2147483648ll).saturated());
+  EXPECT_TRUE(Q32(-2147483647 - 1).saturated());
+  EXPECT_FALSE(isfinite(Q32(3e9)));
+  EXPECT_TRUE(isfinite(Q32(2e9)));
+  EXPECT_TRUE(isfinite_(Q32(2e9)));
+  EXPECT_FALSE(isfinite_(Q32::rail(true)));
+  EXPECT_EQ(Q32::from_raw(std::numeric_limits<std::int64_t>::min()), Q32::rail(true));
+  // Products and quotients round to nearest, ties away from zero.
+  const Q32 lsb = Q32::from_raw(1), half = Q32(0.5);
+  EXPECT_EQ((lsb * half).raw(), 1);   // 0.5 LSB → 1
+  EXPECT_EQ((-lsb * half).raw(), -1);
+  EXPECT_EQ((lsb * Q32(0.49)).raw(), 0);
+  EXPECT_EQ((Q32(1) / Q32(3)).raw(), 1431655765);  // 2³²/3 = 1431655765.33
+  EXPECT_EQ((Q32(2) / Q32(3)).raw(), 2863311531);  // 2863311530.67
+  EXPECT_EQ((Q32(-2) / Q32(3)).raw(), -2863311531);
+  EXPECT_EQ((Q32::from_raw(1) / Q32(2)).raw(), 1);  // 0.5 LSB → 1
+}
+
+TEST(Fixed, SaturationOnOverflow) {
+  const Q32 big = Q32(2e9), mx = Q32::max_value();
+  EXPECT_TRUE((big + big).saturated());
+  EXPECT_GT(big + big, Q32());
+  EXPECT_TRUE((-big - big).saturated());
+  EXPECT_LT(-big - big, Q32());
+  EXPECT_TRUE((mx + Q32::from_raw(1)).saturated());
+  EXPECT_FALSE((mx + Q32()).saturated());
+  EXPECT_TRUE((big * big).saturated());
+  EXPECT_TRUE((big * -big).saturated());
+  EXPECT_LT(big * -big, Q32());
+  EXPECT_TRUE((big / Q32(1e-3)).saturated());
+  EXPECT_TRUE((Q32(1) / Q32()).saturated());
+  EXPECT_GT(Q32(1) / Q32(), Q32());
+  EXPECT_LT(Q32(-1) / Q32(), Q32());
+  EXPECT_TRUE((Q32() / Q32()).saturated());
+  EXPECT_EQ(Q32(5) / Q32::rail(false), Q32());
+  // Sticky rails: nothing brings a saturated value back to finite.
+  const Q32 r = Q32::rail(false);
+  EXPECT_TRUE((r - big).saturated());
+  EXPECT_TRUE((r * Q32()).saturated());
+  EXPECT_TRUE((r / big).saturated());
+  EXPECT_TRUE(sqrt(r).saturated());
+  EXPECT_TRUE(atan2(r, Q32(1)).saturated());
+  EXPECT_TRUE(sin(r).saturated());
+  EXPECT_EQ(abs(Q32::rail(true)), Q32::rail(false));
+  EXPECT_EQ(abs(-mx), mx);
+  EXPECT_EQ(sqrt(Q32(-4)), Q32());
+  EXPECT_EQ(atan2(Q32(), Q32()), Q32());
+  // Compound assignment is the same arithmetic.
+  Q32 a = big;
+  a *= big;
+  EXPECT_TRUE(a.saturated());
+}
+
+TEST(Fixed, PortablePathsMatchFastPaths) {
+  std::mt19937_64 rng(12345);
+  long n = 0;
+  for (int i = 0; i < 200000; ++i) {
+    std::uint64_t a = rng(), b = rng();
+    const int sa = static_cast<int>(rng() % 64), sb = static_cast<int>(rng() % 64);
+    a >>= sa;
+    b >>= sb;
+    const auto p = fixed::detail::mul_u64_portable(a, b);
+    const auto f = fixed::detail::mul_u64(a, b);
+    ASSERT_EQ(p.hi, f.hi);
+    ASSERT_EQ(p.lo, f.lo);
+    if (b == 0) continue;
+    const std::uint64_t hi = a % b, lo = rng();
+    std::uint64_t r1 = 0, r2 = 0;
+    const std::uint64_t q1 = fixed::detail::div_u128_portable(hi, lo, b, r1);
+    const std::uint64_t q2 = fixed::detail::div_u128(hi, lo, b, r2);
+    ASSERT_EQ(q1, q2) << hi << ":" << lo << " / " << b;
+    ASSERT_EQ(r1, r2);
+    ++n;
+  }
+  EXPECT_GT(n, 100000);
+  // The fast square root (estimate + Newton + exact correction) against the bit-by-bit reference.
+  for (int i = 0; i < 200000; ++i) {
+    const int sh = static_cast<int>(rng() % 128);
+    fixed::detail::U128 v{rng(), rng()};
+    if (sh >= 64) {
+      v = {0, v.hi >> (sh - 64)};
+    } else if (sh > 0) {
+      v = {v.hi >> sh, (v.lo >> sh) | (v.hi << (64 - sh))};
+    }
+    ASSERT_EQ(fixed::detail::isqrt128(v), fixed::detail::isqrt128_bitwise(v)) << v.hi << ":" << v.lo;
+  }
+  for (std::uint64_t k : {0ull, 1ull, 2ull, 3ull, 4ull, 0xFFFFFFFFull, 0xFFFFFFFFFFFFFFFFull}) {
+    ASSERT_EQ(fixed::detail::isqrt128({0, k}), fixed::detail::isqrt128_bitwise({0, k}));
+    if (k == ~0ull) continue;  // roots ≥ 2⁶⁴ − ½ do not fit; see below
+    ASSERT_EQ(fixed::detail::isqrt128({k, 0}), fixed::detail::isqrt128_bitwise({k, 0}));
+    ASSERT_EQ(fixed::detail::isqrt128({k, k}), fixed::detail::isqrt128_bitwise({k, k}));
+  }
+  EXPECT_EQ(fixed::detail::isqrt128({~0ull, ~0ull}), ~0ull);
+  std::printf("fixed: fast path %s; portable == fast on %ld products and quotients\n",
+              fixed::detail::kHaveInt128 ? "__int128" : "none (portable only)", n);
+}
+
+TEST(Fixed, SqrtAndHypotAccuracy) {
+  ErrStat rel, hyp;
+  for (double v = 1e-6; v < 2e9; v *= 1.0007) {
+    const Q32 q(v);
+    const double want = std::sqrt(d(q));
+    const double got = d(sqrt(q));
+    ASSERT_LE(std::fabs(got - want), 0.5 * kLsb + 1e-9 * want) << v;
+    rel.add((got - want) / kLsb);
+  }
+  for (double a = -3.0; a <= 3.0; a += 0.0137) {
+    for (double b = -3.0; b <= 3.0; b += 0.0311) {
+      const Q32 qa(a), qb(b);
+      const double want = std::hypot(d(qa), d(qb));
+      hyp.add((d(hypot(qa, qb)) - want) / kLsb);
+    }
+  }
+  EXPECT_LE(rel.max, 0.5 + 1e-6);
+  EXPECT_LE(hyp.max, 0.5 + 1e-6);
+  std::printf("fixed sqrt: max %.3f LSB, rms %.3f LSB over %ld values; hypot max %.3f LSB rms %.3f LSB\n", rel.max,
+              rel.rms(), rel.n, hyp.max, hyp.rms());
+}
+
+TEST(Fixed, Atan2Accuracy) {
+  ErrStat e;
+  // The unit circle, densely, and radii from 1e-6 to 1e5 (nT-sized values).
+  for (double r : {1e-6, 1e-3, 0.3, 1.0, 3.9, 1e3, 1e5}) {
+    for (int i = 0; i < 20000; ++i) {
+      const double a = -kR2D * 0 + (static_cast<double>(i) / 20000.0 * 360.0 - 180.0) * kD2R;
+      const Q32 y(r * std::sin(a)), x(r * std::cos(a));
+      const double want = std::atan2(d(y), d(x));
+      const double got = d(atan2(y, x));
+      double err = got - want;
+      if (err > 3.14159) err -= 2 * 3.141592653589793;
+      if (err < -3.14159) err += 2 * 3.141592653589793;
+      e.add(err);
+    }
+  }
+  // Axes and the diagonal exactly.
+  EXPECT_NEAR(d(atan2(Q32(1), Q32(1))), 0.7853981633974483, 2 * kLsb);
+  EXPECT_NEAR(d(atan2(Q32(0), Q32(-1))), 3.141592653589793, kLsb);
+  EXPECT_NEAR(d(atan2(Q32(-1), Q32(0))), -1.5707963267948966, kLsb);
+  EXPECT_EQ(d(atan2(Q32(0), Q32(2))), 0.0);
+  EXPECT_LT(e.max, 1e-9);
+  std::printf("fixed atan2: max %.3e rad (%.3e deg), rms %.3e rad over %ld points\n", e.max, e.max * kR2D, e.rms(),
+              e.n);
+}
+
+TEST(Fixed, SinCosAccuracy) {
+  ErrStat es, ec;
+  for (double a = -100.0; a <= 100.0; a += 0.000731) {
+    const Q32 q(a);
+    const double x = d(q);
+    es.add(d(sin(q)) - std::sin(x));
+    ec.add(d(cos(q)) - std::cos(x));
+  }
+  EXPECT_LT(es.max, 1e-9);
+  EXPECT_LT(ec.max, 1e-9);
+  EXPECT_EQ(sin(Q32()), Q32());
+  EXPECT_EQ(cos(Q32()), Q32(1));
+  // Large angles stay accurate (range reduction in 128 bits).
+  const Q32 big(1e6);
+  EXPECT_NEAR(d(sin(big)), std::sin(d(big)), 1e-8);
+  std::printf("fixed sin: max %.3e rms %.3e; cos: max %.3e rms %.3e over %ld angles in [-100, 100] rad\n", es.max,
+              es.rms(), ec.max, ec.rms(), es.n);
+}
+
+TEST(Fixed, EigenOperations) {
+  Mat3<Q32> a = Mat3<Q32>::Identity();
+  a(0, 1) = Q32(0.01);
+  const Vec3<Q32> v(Q32(3), Q32(4), Q32(12));
+  EXPECT_NEAR(d(v.norm()), 13.0, 1e-9);
+  EXPECT_NEAR(d(v.dot(v)), 169.0, 1e-9);
+  const Vec3<Q32> w = a * v;
+  EXPECT_NEAR(d(w.x()), 3.04, 1e-9);
+  const Vec3<double> wd = w.cast<double>();
+  EXPECT_NEAR(wd.z(), 12.0, 1e-12);
+  const Vec3<Q32> back = wd.cast<Q32>();
+  EXPECT_EQ(back, w);
+  EXPECT_EQ(Vec3<Q32>::Zero().norm(), Q32());
+  const Mat3<Q32> aa = a * a;
+  EXPECT_NEAR(d(aa(0, 1)), 0.02, 1e-9);
+}
+
+TEST(Fixed, StaticSolutionOverTheSphereMatchesDouble) {
+  SolverConfig<Q32> cq;
+  SolverConfig<double> cd;
+  double max_inc = 0, max_azi = 0, max_tf = 0;
+  long n_checked = 0, n_flagged = 0;
+  std::vector<double> incs = {0.0, 0.001, 0.5, 1.0, 4.99, 5.0};
+  for (double i = 10.0; i < 180.0; i += 10.0) incs.push_back(i);
+  incs.insert(incs.end(), {89.0, 90.0, 91.0, 175.0, 179.0, 179.999, 180.0});
+  for (double dip = -89.0; dip <= 89.0; dip += 29.666666666666668) {
+    cq.dip_ref_rad = Q32(dip * kD2R);
+    cd.dip_ref_rad = dip * kD2R;
+    for (double inc : incs) {
+      for (double tf = 0.0; tf < 360.0; tf += 7.5) {
+        for (double azi = 0.0; azi < 360.0; azi += 7.5) {
+          Vec3<double> g, m;
+          forward_model<double>(inc * kD2R, azi * kD2R, tf * kD2R, dip * kD2R, g, m);
+          const Solution<double> sd = solve_static<double>(g, m, cd);
+          const Solution<Q32> sq = solve_static<Q32>(g.cast<Q32>(), m.cast<Q32>(), cq);
+          const std::uint32_t undef = kFlagAziUndefined | kFlagTfUndefined | kFlagGInvalid | kFlagMInvalid;
+          if ((sd.flags | sq.flags) & undef) {
+            ++n_flagged;
+            // The fixed solution flags what double flags (the same undefined set).
+            ASSERT_EQ(sd.flags & undef, sq.flags & undef) << inc << " " << azi << " " << tf << " " << dip;
+            continue;
+          }
+          ASSERT_EQ(sd.flags, sq.flags) << inc << " " << azi << " " << tf << " " << dip;
+          if (sd.tf_type != sq.tf_type) {
+            // Exactly at the GTF/MTF threshold (5°) the last bit decides; nowhere else.
+            ASSERT_EQ(inc, 5.0);
+            ++n_flagged;
+            continue;
+          }
+          ++n_checked;
+          max_inc = std::max(max_inc, ang_diff_deg(d(sq.inc_rad) * kR2D, sd.inc_rad * kR2D));
+          const double ea = ang_diff_deg(d(sq.azi_rad) * kR2D, sd.azi_rad * kR2D);
+          max_azi = std::max(max_azi, ea);
+          max_tf = std::max(max_tf, ang_diff_deg(d(sq.tf_rad) * kR2D, sd.tf_rad * kR2D));
+        }
+      }
+    }
+  }
+  std::printf("fixed vs double over the sphere (%ld poses, %ld flagged): max inc %.2e deg, azi %.2e deg, tf %.2e deg\n",
+              n_checked, n_flagged, max_inc, max_azi, max_tf);
+  EXPECT_GT(n_checked, 40000);
+  EXPECT_LE(max_inc, 0.005);
+  EXPECT_LE(max_azi, 0.005);
+  EXPECT_LE(max_tf, 0.005);
+}
+
+TEST(Fixed, DegenerateInputsAreFlaggedAndFinite) {
+  SolverConfig<Q32> cfg;
+  auto check = [&](const Vec3<Q32>& g, const Vec3<Q32>& m, std::uint32_t want) {
+    const Solution<Q32> s = solve_static<Q32>(g, m, cfg);
+    EXPECT_TRUE(s.flags & want) << std::hex << s.flags;
+    for (Q32 v : {s.inc_rad, s.azi_rad, s.tf_rad, s.gtf_rad, s.mtf_rad, s.gtotal_g, s.btotal_rel, s.dip_rad})
+      EXPECT_TRUE(isfinite(v));
+  };
+  const Vec3<Q32> g1(Q32(0.3), Q32(0.4), Q32(0.866)), m1(Q32(0.5), Q32(0.2), Q32(0.8));
+  check(Vec3<Q32>::Zero(), m1, kFlagGInvalid);
+  check(g1, Vec3<Q32>::Zero(), kFlagMInvalid);
+  check(Vec3<Q32>::Zero(), Vec3<Q32>::Zero(), kFlagGInvalid | kFlagMInvalid);
+  // Saturated (rail) and beyond-full-scale components.
+  check(Vec3<Q32>(Q32::rail(false), Q32(0), Q32(0)), m1, kFlagGInvalid);
+  check(g1, Vec3<Q32>(Q32(0), Q32::rail(true), Q32(0)), kFlagMInvalid);
+  check(Vec3<Q32>(Q32(2e9), Q32(2e9), Q32(2e9)), m1, kFlagGInvalid);
+  // Full-scale ADC codes through a calibration in nT: 2¹⁶ codes × a large gain stay finite.
+  Calibration<Q32> cal;
+  Vec3<Q32> g(Q32(65535) * Q32(4.0), Q32(65535) * Q32(4.0), Q32(65535) * Q32(4.0));
+  Vec3<Q32> m(Q32(1.2e5), Q32(-1.2e5), Q32(1.2e5));
+  (void)apply_calibration<Q32>(cal, g, m, Q32(200), true, Q32(24), true);
+  EXPECT_TRUE(all_finite(g));
+  EXPECT_TRUE(all_finite(m));
+  check(g, m * Q32(1.0 / 50000.0), kFlagGInvalid);
+}
+
+TEST(Fixed, CorrectionMethodsInstantiate) {
+  // Every correction method compiles and runs with Q32 (the system test checks the numbers).
+  TimedFrame<Q32> f;
+  f.g = Vec3<Q32>(Q32(0.3), Q32(0.4), Q32(0.866));
+  f.m = Vec3<Q32>(Q32(0.5), Q32(0.2), Q32(0.8));
+  PhaseResampler<Q32> rs;
+  ConversionTracker<Q32> tr;
+  SeedConfig<Q32> sc;
+  CorrectedFrame<Q32> c;
+  int out = 0;
+  for (int n = 0; n < 10; ++n) {
+    for (std::size_t i = 0; i < 6; ++i) f.t_ns[i] = n * 8000000 + static_cast<std::int64_t>(i) * 1000000;
+    f.t_ref_ns = f.t_ns[0];
+    f.seq = static_cast<std::uint32_t>(n);
+    c = correct_seed<Q32>(f, sc);
+    rs.push(f);
+    tr.push(f);
+    while (rs.pop(c)) ++out;
+    while (tr.pop(c)) ++out;
+  }
+  rs.finish();
+  tr.finish();
+  while (rs.pop(c)) ++out;
+  while (tr.pop(c)) ++out;
+  EXPECT_EQ(out, 20);
+}
+
+TEST(Fixed, OutputHash) {
+  // A hash of raw results over a grid: the same on every target (compared with an ARM build).
+  std::uint64_t h = 1469598103934665603ull;
+  auto mix = [&](Q32 v) {
+    for (int i = 0; i < 8; ++i) {
+      h ^= (static_cast<std::uint64_t>(v.raw()) >> (8 * i)) & 0xFFu;
+      h *= 1099511628211ull;
+    }
+  };
+  for (int i = -500; i <= 500; ++i) {
+    const Q32 a = Q32(i) * Q32(0.0123456789);
+    mix(sin(a));
+    mix(cos(a));
+    mix(sqrt(abs(a)));
+    mix(atan2(a, Q32(0.7) - a));
+    mix(a / Q32(0.37));
+  }
+  std::printf("fixed output hash: %016llx\n", static_cast<unsigned long long>(h));
+  // Recorded on x86-64 with the __int128 fast paths; the portable-only build and any other target
+  // must give the same bits.
+  EXPECT_EQ(h, 0xa7148756b147c754ull);
+}
