@@ -75,22 +75,10 @@ ProbeModel::ProbeModel(const Scenario& sc, const fw::BoardConfig& board, const S
   }
   sd_ = std::sin(sc.dip_deg * kD2R);
   cd_ = std::cos(sc.dip_deg * kD2R);
-  auto inverse = [](const algo::Mat3<double>& a) {
-    // Adjugate / determinant (the same inverse raw_from_true uses).
-    algo::Mat3<double> inv;
-    inv(0, 0) = a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1);
-    inv(0, 1) = a(0, 2) * a(2, 1) - a(0, 1) * a(2, 2);
-    inv(0, 2) = a(0, 1) * a(1, 2) - a(0, 2) * a(1, 1);
-    inv(1, 0) = a(1, 2) * a(2, 0) - a(1, 0) * a(2, 2);
-    inv(1, 1) = a(0, 0) * a(2, 2) - a(0, 2) * a(2, 0);
-    inv(1, 2) = a(0, 2) * a(1, 0) - a(0, 0) * a(1, 2);
-    inv(2, 0) = a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0);
-    inv(2, 1) = a(0, 1) * a(2, 0) - a(0, 0) * a(2, 1);
-    inv(2, 2) = a(0, 0) * a(1, 1) - a(0, 1) * a(1, 0);
-    return algo::Mat3<double>(inv / algo::det3(a));
-  };
-  accel_minv_ = inverse(sensors_.actual.accel.misalignment);
-  mag_minv_ = inverse(sensors_.actual.mag.misalignment);
+  // The sensor's raw reading is the exact inverse of the calibration model (raw_from_true), with
+  // the inverse misalignment computed once here.
+  if (!algo::inverse3(sensors_.actual.accel.misalignment, accel_minv_)) accel_minv_.setIdentity();
+  if (!algo::inverse3(sensors_.actual.mag.misalignment, mag_minv_)) mag_minv_.setIdentity();
 }
 
 double ProbeModel::gauss() {

@@ -103,6 +103,25 @@ T det3(const Mat3<T>& a) {
          a(0, 2) * (a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0));
 }
 
+/// Inverse of a 3×3 matrix (adjugate / determinant); false, `inv` untouched, if it is singular.
+template <class T>
+bool inverse3(const Mat3<T>& a, Mat3<T>& inv) {
+  const T det = det3(a);
+  if (!(det != T(0)) || !isfinite_(det)) return false;
+  Mat3<T> adj;
+  adj(0, 0) = a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1);
+  adj(0, 1) = a(0, 2) * a(2, 1) - a(0, 1) * a(2, 2);
+  adj(0, 2) = a(0, 1) * a(1, 2) - a(0, 2) * a(1, 1);
+  adj(1, 0) = a(1, 2) * a(2, 0) - a(1, 0) * a(2, 2);
+  adj(1, 1) = a(0, 0) * a(2, 2) - a(0, 2) * a(2, 0);
+  adj(1, 2) = a(0, 2) * a(1, 0) - a(0, 0) * a(1, 2);
+  adj(2, 0) = a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0);
+  adj(2, 1) = a(0, 1) * a(2, 0) - a(0, 0) * a(2, 1);
+  adj(2, 2) = a(0, 0) * a(1, 1) - a(0, 1) * a(1, 0);
+  inv = adj / det;
+  return true;
+}
+
 namespace detail {
 /// Applies one triad's model at dt; a non-finite result becomes the zero vector (flagged invalid by
 /// the solver), so that finite readings never turn into NaN.
@@ -169,22 +188,10 @@ std::uint32_t apply_calibration(const Calibration<T>& cal, Vec3<T>& g, Vec3<T>& 
 /// zero vector.
 template <class T>
 void raw_from_true(const TriadCal<T>& c, const Vec3<T>& calibrated, T dt, Vec3<T>& raw) {
-  const Mat3<T>& a = c.misalignment;
-  const T det = det3(a);
   raw = Vec3<T>::Zero();
-  if (!(det != T(0)) || !isfinite_(det)) return;
-  // Adjugate (transposed cofactors) / det.
   Mat3<T> inv;
-  inv(0, 0) = a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1);
-  inv(0, 1) = a(0, 2) * a(2, 1) - a(0, 1) * a(2, 2);
-  inv(0, 2) = a(0, 1) * a(1, 2) - a(0, 2) * a(1, 1);
-  inv(1, 0) = a(1, 2) * a(2, 0) - a(1, 0) * a(2, 2);
-  inv(1, 1) = a(0, 0) * a(2, 2) - a(0, 2) * a(2, 0);
-  inv(1, 2) = a(0, 2) * a(1, 0) - a(0, 0) * a(1, 2);
-  inv(2, 0) = a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0);
-  inv(2, 1) = a(0, 1) * a(2, 0) - a(0, 0) * a(2, 1);
-  inv(2, 2) = a(0, 0) * a(1, 1) - a(0, 1) * a(1, 0);
-  const Vec3<T> u = (inv * calibrated) / det;
+  if (!inverse3(c.misalignment, inv)) return;
+  const Vec3<T> u = inv * calibrated;
   Vec3<T> r;
   for (int i = 0; i < 3; ++i) {
     const auto ax = static_cast<std::size_t>(i);

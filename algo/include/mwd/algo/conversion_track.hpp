@@ -142,16 +142,6 @@ class ConversionTracker {
     ++q_tail_;
   }
 
-  static CorrectedFrame<T> uncorrected(const TimedFrame<T>& f) {
-    CorrectedFrame<T> c;
-    c.g = f.g;
-    c.m = f.m;
-    c.t_ref_ns = f.t_ref_ns;
-    c.flags = f.flags;
-    c.seq = f.seq;
-    return c;
-  }
-
   void flush() {
     while (pending_ > 0) emit_next();
     count_ = 0;

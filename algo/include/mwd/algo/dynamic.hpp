@@ -50,6 +50,18 @@ struct CorrectedFrame {
   std::uint32_t seq = 0;
 };
 
+/// A frame passed on as it was measured (no correction applied).
+template <class T>
+CorrectedFrame<T> uncorrected(const TimedFrame<T>& f) {
+  CorrectedFrame<T> c;
+  c.g = f.g;
+  c.m = f.m;
+  c.t_ref_ns = f.t_ref_ns;
+  c.flags = f.flags;
+  c.seq = f.seq;
+  return c;
+}
+
 /// Seconds between two instants, as T (differences are small, so fixed point copes).
 template <class T>
 T seconds(std::int64_t t1_ns, std::int64_t t0_ns) {
@@ -226,16 +238,6 @@ class PhaseResampler {
     } else {
       queue(correct_frame(count_ - 1));
     }
-  }
-
-  static CorrectedFrame<T> uncorrected(const TimedFrame<T>& f) {
-    CorrectedFrame<T> c;
-    c.g = f.g;
-    c.m = f.m;
-    c.t_ref_ns = f.t_ref_ns;
-    c.flags = f.flags;
-    c.seq = f.seq;
-    return c;
   }
 
   /// Phase of a transverse vector (Z = −x + i·y): gravity when the tool is off vertical enough,

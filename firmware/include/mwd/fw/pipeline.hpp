@@ -138,7 +138,7 @@ class Pipeline {
   void push(const algo::FrameSamples<T>& f, Emit&& emit) {
     const algo::TimedFrame<T> tf = timed(f);
     switch (cfg_.method) {
-      case Method::kNone: emit(solve(passthrough(tf))); break;
+      case Method::kNone: emit(solve(algo::uncorrected(tf))); break;
       case Method::kSeed: emit(solve(algo::correct_seed<T>(tf, seed_))); break;
       case Method::kResample: {
         resampler_.push(tf);
@@ -167,7 +167,7 @@ class Pipeline {
   }
 
   /// The static solution of one frame on its raw samples (method `none`), whatever the method.
-  FrameResult process(const algo::FrameSamples<T>& f) { return solve(passthrough(timed(f))); }
+  FrameResult process(const algo::FrameSamples<T>& f) { return solve(algo::uncorrected(timed(f))); }
 
  private:
   algo::TimedFrame<T> timed(const algo::FrameSamples<T>& f) const {
@@ -183,16 +183,6 @@ class Pipeline {
     tf.usable = (f.present & algo::kSensorMask) == algo::kSensorMask && algo::all_finite(tf.g) &&
                 algo::all_finite(tf.m) && !(tf.flags & (algo::kFlagSaturated | algo::kFlagSpike | algo::kFlagStuck));
     return tf;
-  }
-
-  static algo::CorrectedFrame<T> passthrough(const algo::TimedFrame<T>& tf) {
-    algo::CorrectedFrame<T> c;
-    c.g = tf.g;
-    c.m = tf.m;
-    c.t_ref_ns = tf.t_ref_ns;
-    c.flags = tf.flags;
-    c.seq = tf.seq;
-    return c;
   }
 
   FrameResult solve(const algo::CorrectedFrame<T>& c) const {
