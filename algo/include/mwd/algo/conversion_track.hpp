@@ -89,12 +89,7 @@ class ConversionTracker {
   /// End of data: the held frames come out (their windows end at the last frame).
   void finish() { flush(); }
 
-  bool pop(CorrectedFrame<T>& out) {
-    if (q_head_ == q_tail_) return false;
-    out = q_[q_head_ % kQueue];
-    ++q_head_;
-    return true;
-  }
+  bool pop(CorrectedFrame<T>& out) { return out_.pop(out); }
 
  private:
   static constexpr int kMaxFrames = kBack + 1 + kAhead;
@@ -137,10 +132,7 @@ class ConversionTracker {
   }
   T raw_phase(const TimedFrame<T>& f) const { return atan2_(py(f), -px(f)); }
 
-  void queue(const CorrectedFrame<T>& c) {
-    q_[q_tail_ % kQueue] = c;
-    ++q_tail_;
-  }
+  void queue(const CorrectedFrame<T>& c) { out_.push(c); }
 
   void flush() {
     while (pending_ > 0) emit_next();
@@ -481,8 +473,7 @@ class ConversionTracker {
   // The amplitude prior.
   int amp_n_ = 0;
   T amp_a_ = T(0), amp_r_ = T(0), amp_i_ = T(0);
-  CorrectedFrame<T> q_[kQueue]{};
-  unsigned q_head_ = 0, q_tail_ = 0;
+  FrameQueue<T, kQueue> out_{};
 };
 
 }  // namespace mwd::algo

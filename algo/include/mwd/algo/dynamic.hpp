@@ -62,6 +62,27 @@ CorrectedFrame<T> uncorrected(const TimedFrame<T>& f) {
   return c;
 }
 
+/// The in-order output of a correction method: a fixed ring of N ready frames. A method never
+/// holds more than N ready frames between two pops (the pipeline drains after every push).
+template <class T, unsigned N>
+class FrameQueue {
+ public:
+  void push(const CorrectedFrame<T>& c) {
+    buf_[tail_ % N] = c;
+    ++tail_;
+  }
+  bool pop(CorrectedFrame<T>& out) {
+    if (head_ == tail_) return false;
+    out = buf_[head_ % N];
+    ++head_;
+    return true;
+  }
+
+ private:
+  CorrectedFrame<T> buf_[N]{};
+  unsigned head_ = 0, tail_ = 0;
+};
+
 /// Seconds between two instants, as T (differences are small, so fixed point copes).
 template <class T>
 T seconds(std::int64_t t1_ns, std::int64_t t0_ns) {
@@ -206,12 +227,7 @@ class PhaseResampler {
     count_ = 0;
   }
 
-  bool pop(CorrectedFrame<T>& out) {
-    if (q_head_ == q_tail_) return false;
-    out = q_[q_head_ % kQueue];
-    ++q_head_;
-    return true;
-  }
+  bool pop(CorrectedFrame<T>& out) { return out_.pop(out); }
 
  private:
   static constexpr unsigned kQueue = 4;
@@ -224,10 +240,7 @@ class PhaseResampler {
     T phase() const { return rho + corr; }
   };
 
-  void queue(const CorrectedFrame<T>& c) {
-    q_[q_tail_ % kQueue] = c;
-    ++q_tail_;
-  }
+  void queue(const CorrectedFrame<T>& c) { out_.push(c); }
 
   void emit_held() {
     if (count_ == 0) return;
@@ -359,8 +372,7 @@ class PhaseResampler {
 
   Slot frames_[kWindow]{};
   int count_ = 0;
-  CorrectedFrame<T> q_[kQueue]{};
-  unsigned q_head_ = 0, q_tail_ = 0;
+  FrameQueue<T, kQueue> out_{};
 };
 
 }  // namespace mwd::algo
