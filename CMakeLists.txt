@@ -37,6 +37,14 @@ add_subdirectory(algo)
 add_subdirectory(hal)
 add_subdirectory(firmware)
 
+if(MWD_MCU)
+  # An MCU board: the firmware image and its QEMU tests only (no host tools, no GoogleTest).
+  add_subdirectory(firmware/app)
+  enable_testing()
+  add_subdirectory(tests/mcu)
+  return()
+endif()
+
 if(MWD_BUILD_HOST_TOOLS)
   find_package(CLI11 REQUIRED)
   find_package(nlohmann_json 3.10 REQUIRED)

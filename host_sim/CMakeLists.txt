@@ -7,3 +7,12 @@ target_link_libraries(mwd_hostsim PUBLIC mwd_firmware mwd_hal_sim CLI11::CLI11 T
 
 add_executable(mwd-sim src/main.cpp)
 target_link_libraries(mwd-sim PRIVATE mwd_hostsim CLI11::CLI11 mwd_warnings)
+
+# The MCU images' processing on the host (tests/mcu compares the images with it).
+add_executable(mwd-probe-host src/probe_host.cpp)
+target_include_directories(mwd-probe-host PRIVATE ${CMAKE_SOURCE_DIR}/firmware/app
+  ${CMAKE_SOURCE_DIR}/boards/cortex-m4f/include ${CMAKE_SOURCE_DIR}/boards/cortex-m0/include
+  ${CMAKE_SOURCE_DIR}/boards/common/include)
+target_link_libraries(mwd-probe-host PRIVATE mwd_firmware CLI11::CLI11 mwd_warnings)
+# Scalar Eigen, as on the MCU (no SIMD there): the same operation order, so the same float bits.
+target_compile_definitions(mwd-probe-host PRIVATE EIGEN_DONT_VECTORIZE)

@@ -1,7 +1,8 @@
 include(GoogleTest)
 
 add_executable(mwd_unit_tests unit/test_static_solution.cpp unit/test_sample_log.cpp unit/test_calibration.cpp
-  unit/test_sampler.cpp unit/test_dynamic.cpp unit/test_conversion_track.cpp unit/test_fixed.cpp)
+  unit/test_sampler.cpp unit/test_dynamic.cpp unit/test_conversion_track.cpp unit/test_fixed.cpp
+  unit/test_float_math.cpp)
 target_link_libraries(mwd_unit_tests PRIVATE mwd_hostsim GTest::gtest_main mwd_warnings)
 target_compile_definitions(mwd_unit_tests PRIVATE MWD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(mwd_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
@@ -72,3 +73,8 @@ if(MWD_FUZZ)
     set_tests_properties(fuzz_${target} PROPERTIES LABELS fuzz TIMEOUT 600)
   endforeach()
 endif()
+
+# The MCU images' code table is what the simulator produces today (tests/mcu/regen_code_table.sh).
+add_test(NAME mcu_code_table_current
+  COMMAND bash -c "bash ${CMAKE_SOURCE_DIR}/tests/mcu/regen_code_table.sh $<TARGET_FILE:mwd-sim> ${CMAKE_CURRENT_BINARY_DIR}/code_table.hpp && diff -q ${CMAKE_CURRENT_BINARY_DIR}/code_table.hpp ${CMAKE_SOURCE_DIR}/firmware/app/code_table.hpp && echo 'code table current'")
+set_tests_properties(mcu_code_table_current PROPERTIES LABELS system)

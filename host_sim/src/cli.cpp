@@ -193,6 +193,8 @@ CLI::App* add_run_subcommand(CLI::App& app, RunCli& rc) {
                   "Inject a fault kind:channel[:t0_s[:t1_s]]; kinds stuck drop saturate spike late brownout (repeatable)");
   run->add_option("--samples", rc.samples, "Write the sample log (t_s,channel,value,flags) here (- = stdout)");
   run->add_option("--frames-out", rc.frames_out, "Write the frames CSV here (- = stdout)");
+  run->add_option("--raw-out", rc.raw_out,
+                  "Write the raw frames (ADC codes, instants, sampler flags; the MCU images' raw log) here (- = stdout)");
   run->add_option("--truth", rc.truth, "Write the truth (JSON: scenario, phi(t), sensors) here");
   run->add_option("--calib-blob", rc.calib_blob, "Boot with this calibration blob instead of the lab calibration");
   run->add_option("--write-calib-blob", rc.write_calib_blob, "Write the simulated sensor's lab calibration blob here");
@@ -282,7 +284,11 @@ int run_main(RunCli& rc) {
     std::fprintf(stderr, "%s: %s\n", me, why);
     return 2;
   }
-  FileHandle samples, frames, truth;
+  FileHandle samples, frames, truth, raw;
+  if (!rc.raw_out.empty() && !raw.open_out(rc.raw_out)) {
+    std::fprintf(stderr, "%s: cannot create --raw-out '%s'\n", me, rc.raw_out.c_str());
+    return 2;
+  }
   if (!rc.samples.empty() && !samples.open_out(rc.samples)) {
     std::fprintf(stderr, "%s: cannot create --samples '%s'\n", me, rc.samples.c_str());
     return 2;
@@ -305,6 +311,7 @@ int run_main(RunCli& rc) {
   }
   rc.cfg.samples_out = samples.f;
   rc.cfg.frames_out = frames.f;
+  rc.cfg.raw_out = raw.f;
   const bool table = rc.format == "table";
   if (table) write_table_header(stdout);
   RunResult result;

@@ -8,6 +8,7 @@
 #include "mwd/algo/fixed.hpp"
 #include "mwd/fw/calib_blob.hpp"
 #include "mwd/fw/front_end.hpp"
+#include "mwd/fw/raw_log.hpp"
 #include "mwd/hal/sim/sim_adc.hpp"
 #include "mwd/sim/calib_json.hpp"
 #include "mwd/sim/sample_log.hpp"
@@ -71,6 +72,11 @@ const char* run_typed(const RunConfig& cfg, RunResult& out, const FrameObserver&
 
   if (cfg.samples_out) write_samples_header(cfg.samples_out);
   if (cfg.frames_out) write_frames_header(cfg.frames_out);
+  fw::Line<400> raw_line;
+  if (cfg.raw_out) {
+    fw::format_raw_header(raw_line);
+    std::fputs(raw_line.c_str(), cfg.raw_out);
+  }
 
   ErrorStats& es = out.err;
   auto emit = [&](const fw::FrameResult& r) {
@@ -101,6 +107,11 @@ const char* run_typed(const RunConfig& cfg, RunResult& out, const FrameObserver&
         for (auto& t : raw.t_ns) t = t0;
       }
       front.process(raw, cf);
+      if (cfg.raw_out) {
+        raw_line.clear();
+        fw::format_raw_row(raw, raw_line);
+        std::fputs(raw_line.c_str(), cfg.raw_out);
+      }
       if (cfg.samples_out) {
         for (std::uint8_t k = 0; k < cfg.seq.count; ++k) {
           const algo::Channel c = cfg.seq.slot[k];

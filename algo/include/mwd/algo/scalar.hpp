@@ -12,6 +12,8 @@
 
 #include <Eigen/Core>
 
+#include "mwd/algo/float_math.hpp"
+
 namespace mwd::algo {
 
 template <class T>
@@ -40,6 +42,14 @@ template <class T>
 T do_sin(T v) { return sin(v); }
 template <class T>
 T do_cos(T v) { return cos(v); }
+// float: our own portable sin/cos/atan2 (float_math.hpp): faster on the M4F than libm, and the
+// same bits on every target.
+template <>
+inline float do_atan2<float>(float y, float x) { return fmath::atan2(y, x); }
+template <>
+inline float do_sin<float>(float v) { return fmath::sin(v); }
+template <>
+inline float do_cos<float>(float v) { return fmath::cos(v); }
 template <class T>
 T do_abs(T v) { return abs(v); }
 // Built-in floating point: √(x² + y²) as written (the magnitudes here cannot overflow or underflow,

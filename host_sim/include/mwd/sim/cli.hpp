@@ -32,7 +32,7 @@ struct RunCli {
   RunConfig cfg;
   int variant = 1;
   std::string order, method = "auto", scalar = "double", profile = "sine", scenario_file;
-  std::string samples, frames_out, truth, calib_blob, write_calib_blob, format = "summary", plot;
+  std::string samples, frames_out, raw_out, truth, calib_blob, write_calib_blob, format = "summary", plot;
   std::vector<std::string> faults;
   std::string can_log, can_iface = "can0";  ///< --can-log: the CAN bus as a candump -l log
   int can_node = 0;

@@ -33,6 +33,7 @@ struct RunConfig {
   bool use_calib_blob = false;
   std::FILE* samples_out = nullptr;  ///< sample log (t_s,channel,value,flags)
   std::FILE* frames_out = nullptr;   ///< frames CSV
+  std::FILE* raw_out = nullptr;      ///< raw-frame log (codes, instants; fw/raw_log.hpp)
   fw::SamplerCounters* live_counters = nullptr;  ///< if set: the sampler's counters after every frame
 };
 

@@ -1,0 +1,13 @@
+# Cortex-M0 image (QEMU microbit, nRF51822: 256 KiB flash, 16 KiB RAM): fixed-point pipeline,
+# semihosting output, SysTick clock. Preset `cortex-m0` (toolchain boards/cortex-m0/toolchain.cmake).
+set(MWD_HAL_BACKEND cortex_m)
+set(MWD_BOARD_INCLUDE ${CMAKE_CURRENT_LIST_DIR}/include ${CMAKE_CURRENT_LIST_DIR}/../common/include)
+set(MWD_MCU ON)
+set(MWD_MCU_CORE cortex-m0)
+set(MWD_MCU_QEMU_MACHINE microbit)
+set(MWD_MCU_FLASH_ORIGIN 0x00000000)
+set(MWD_MCU_FLASH_LIMIT 96K)         # issue S6: ≤ 96 KiB flash
+set(MWD_MCU_RAM_ORIGIN 0x20000000)
+set(MWD_MCU_RAM_SIZE 16K)            # the whole RAM: data + bss + stack
+set(MWD_MCU_DATA_BSS_LIMIT 12K)      # issue S6: ≤ 12 KiB RAM (data + bss)
+set(MWD_MCU_STACK_SIZE 0x1800)       # 6 KiB; the checked worst case must fit (stack_budget.py)

@@ -1,0 +1,26 @@
+// Cortex-M0 probe board (emulated as QEMU's microbit: nRF51822, 16 MHz, 256 KiB flash, 16 KiB
+// RAM). No FPU and no divide instruction, so the pipeline runs in fixed point (algo::Q32). The
+// analogue front end is the probe's AD7689 (boards/common).
+#pragma once
+
+#include <cstdint>
+
+#include "mwd/algo/fixed.hpp"
+#include "mwd/board/front_end_ad7689.hpp"
+
+namespace mwd::board::cortex_m0 {
+
+using Scalar = algo::Q32;
+inline constexpr const char* kCoreName = "cortex-m0";
+inline constexpr fw::BoardConfig kBoard = ad7689_board("cortex-m0");
+static_assert(fw::board_is_valid(kBoard));
+
+inline constexpr std::uint32_t kCoreHz = 16'000'000;
+/// SysTick counts → ns: 62.5 ns per count at 16 MHz.
+inline constexpr std::uint32_t kNsNum = 125, kNsDen = 2;
+/// Scheduling tick of the sampling loop: 50 µs.
+inline constexpr std::uint32_t kTickCounts = kCoreHz / 20'000;
+/// Memory limits of the image (checked by the linker script), bytes.
+inline constexpr std::uint32_t kFlashLimit = 96u * 1024u, kRamLimit = 12u * 1024u;
+
+}  // namespace mwd::board::cortex_m0

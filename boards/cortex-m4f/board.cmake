@@ -1,0 +1,13 @@
+# Cortex-M4F image (QEMU mps2-an386): float pipeline, semihosting output, SysTick clock.
+# Preset `cortex-m4f` (toolchain boards/cortex-m4f/toolchain.cmake).
+set(MWD_HAL_BACKEND cortex_m)
+set(MWD_BOARD_INCLUDE ${CMAKE_CURRENT_LIST_DIR}/include ${CMAKE_CURRENT_LIST_DIR}/../common/include)
+set(MWD_MCU ON)
+set(MWD_MCU_CORE cortex-m4f)
+set(MWD_MCU_QEMU_MACHINE mps2-an386)
+set(MWD_MCU_FLASH_ORIGIN 0x00000000)
+set(MWD_MCU_FLASH_LIMIT 128K)        # issue S6: ≤ 128 KiB flash
+set(MWD_MCU_RAM_ORIGIN 0x20000000)
+set(MWD_MCU_RAM_SIZE 40K)            # data + bss (≤ 32 KiB) + the stack
+set(MWD_MCU_DATA_BSS_LIMIT 32K)      # issue S6: ≤ 32 KiB RAM (data + bss)
+set(MWD_MCU_STACK_SIZE 0x1800)       # 6 KiB; the checked worst case must fit (stack_budget.py)

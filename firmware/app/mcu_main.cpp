@@ -1,0 +1,279 @@
+// The probe firmware on a Cortex-M image (boards/cortex-m4f, boards/cortex-m0), run under QEMU.
+//
+// The sampling loop is the firmware's Sampler on the SysTick clock (a 50 µs scheduling tick;
+// the loop sleeps in WFI between ticks) with a simulated ADC: a table of codes in flash
+// (code_table.hpp, made by the host simulator). Behind it the Probe (front end, pipeline, CAN
+// telemetry) in the board's scalar. For each method of kMethods the whole table is run once and
+// written over semihosting to the host's working directory:
+//     frames_<method>.csv  the frames CSV (README format)
+//     can_<method>.log     the CAN frames, candump -L
+//     raw_<method>.csv     the raw frames the probe processed (fw/raw_log.hpp), for the host
+// and one console line per method:
+//     insns_per_frame <core> <method> <N>   (QEMU -icount shift=0: one instruction per ns)
+//     result_hash <core> <method> <hex>     (FNV-1a over every result's bits)
+// The instructions per frame are the SysTick counts spent in Probe::process for one frame
+// (front end, correction, solution, QC, CAN packing), converted with the instructions per count
+// measured at boot on a loop of known length; output formatting is outside the measurement.
+#include <cstdint>
+#include <new>
+
+#include "code_table.hpp"
+#include "mwd/board/mcu_board.hpp"
+#include "mwd/fw/calib_blob.hpp"
+#include "mwd/fw/probe.hpp"
+#include "mwd/fw/raw_log.hpp"
+#include "mwd/fw/ring_buffer.hpp"
+#include "mwd/fw/sampler.hpp"
+#include "mwd/hal/cortex_m/semihost.hpp"
+#include "mwd/hal/cortex_m/systick_clock.hpp"
+#include "mwd/hal/sim/table_adc.hpp"
+
+extern "C" std::uint32_t __stack_bottom[], __stack_top[];
+
+namespace {
+
+namespace bd = mwd::board::mcu;
+namespace fw = mwd::fw;
+namespace sh = mwd::hal::cortex_m::semihost;
+using Scalar = bd::Scalar;
+
+constexpr fw::Method kDefaultMethods[] = {fw::Method::kNone, fw::Method::kSeed, fw::Method::kAuto};
+
+sh::File<256> g_console;
+sh::File<512> g_frames, g_can, g_raw;
+
+void say(const char* s) {
+  g_console.put(s);
+  g_console.flush();
+}
+
+/// What one Probe::process call released, kept until the measurement window is closed.
+struct Captured {
+  static constexpr std::size_t kMaxFrames = 4, kMaxCan = 32;
+  fw::FrameResult frames[kMaxFrames];
+  mwd::fw::can::Frame can_frames[kMaxCan];
+  std::int64_t can_t_ns[kMaxCan];
+  std::size_t nframes = 0, ncan = 0, lost = 0;
+
+  void frame(const fw::FrameResult& r) {
+    if (nframes < kMaxFrames) frames[nframes++] = r;
+    else ++lost;
+  }
+  void can(std::int64_t t_ns, const mwd::fw::can::Frame& f) {
+    if (ncan < kMaxCan) {
+      can_t_ns[ncan] = t_ns;
+      can_frames[ncan++] = f;
+    } else {
+      ++lost;
+    }
+  }
+  void write_out() {
+    fw::Line<192> l;
+    for (std::size_t i = 0; i < nframes; ++i) {
+      l.clear();
+      fw::format_frame_row(frames[i], l);
+      g_frames.put(l.c_str(), l.size());
+    }
+    for (std::size_t i = 0; i < ncan; ++i) {
+      l.clear();
+      fw::format_candump(can_t_ns[i], "can0", can_frames[i], l);
+      g_can.put(l.c_str(), l.size());
+    }
+    nframes = ncan = 0;
+  }
+};
+
+/// Instructions per SysTick count ×1024, from a loop of known length (2 instructions per pass).
+std::uint32_t calibrate(mwd::hal::cortex_m::SysTickClock& clk, std::uint64_t& counts_out) {
+  constexpr std::uint32_t kPasses = 1000000;
+  const std::uint64_t c0 = clk.counts();
+  std::uint32_t n = kPasses;
+  __asm__ volatile(
+      ".syntax unified\n"
+      "1: subs %0, #1\n\t"
+      "bne 1b\n"
+#if __ARM_ARCH_ISA_THUMB == 1
+      ".syntax divided\n"  // GCC's own Thumb-1 output is in divided syntax
+#endif
+      : "+l"(n)
+      :
+      : "cc");
+  const std::uint64_t c1 = clk.counts();
+  counts_out = c1 - c0;
+  const std::uint64_t d = counts_out == 0 ? 1 : counts_out;
+  return static_cast<std::uint32_t>((2ull * kPasses * 1024ull + d / 2) / d);
+}
+
+std::uint32_t g_frames_to_run = mwd::app::table::kFrames;
+alignas(8) unsigned char g_probe_storage[sizeof(fw::Probe<Scalar>)];
+fw::RingBuffer<fw::RawFrame, 4> g_ring;
+
+bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool calibrated, std::uint32_t ipc_x1024) {
+  using namespace mwd::app;
+  std::uint8_t mux_order[table::kOrderLen];
+  mwd::fw::PollSequence seq{};
+  seq.count = static_cast<std::uint8_t>(table::kOrderLen);
+  for (std::size_t k = 0; k < table::kOrderLen; ++k) {
+    seq.slot[k] = static_cast<mwd::algo::Channel>(table::kOrder[k]);
+    mux_order[k] = bd::kBoard.mux_address[table::kOrder[k]];
+  }
+  mwd::hal::sim::TableAdc adc(table::kCodes, table::kConversions, mux_order, table::kOrderLen, bd::kBoard.code_max);
+  mwd::hal::cortex_m::SysTickClock clk(bd::kTickCounts, bd::kNsNum, bd::kNsDen);
+  clk.start();
+  fw::Sampler<4> sampler(adc, clk, bd::kBoard, seq, table::kSlotNs, g_ring);
+
+  fw::ProbeSetup setup;
+  setup.pipe.method = m;
+  setup.pipe.ref.btotal_nT = table::kBtotalNt;
+  setup.pipe.ref.dip_deg = table::kDipDeg;
+  setup.pipe.ref.gtotal_g = table::kGtotalG;
+  setup.pipe.expected_mask = seq.mask();
+  setup.front.b_ref_nT = table::kBtotalNt;
+  setup.front.g_ref = table::kGtotalG;
+  setup.frame_ns = table::kSlotNs * static_cast<std::int64_t>(seq.count);
+  auto* probe = new (g_probe_storage) fw::Probe<Scalar>(bd::kBoard, cal, calibrated, setup);
+
+  const char* name = fw::to_string(m).data();
+  fw::Line<48> path;
+  path.str("frames_").str(name).str(".csv");
+  bool ok = g_frames.open(path.c_str());
+  path.clear();
+  path.str("can_").str(name).str(".log");
+  ok = g_can.open(path.c_str()) && ok;
+  path.clear();
+  path.str("raw_").str(name).str(".csv");
+  ok = g_raw.open(path.c_str()) && ok;
+  if (!ok) {
+    say("FATAL: cannot open output files on the host (semihosting target=native?)\n");
+    return false;
+  }
+  g_frames.put(fw::kFramesCsvHeader);
+  static fw::Line<400> l;
+  l.clear();
+  fw::format_raw_header(l);
+  g_raw.put(l.c_str(), l.size());
+
+  static Captured cap;  // static: keeps the main path's stack small (stack_budget.py)
+  cap = Captured{};
+  std::uint64_t counts = 0, frames = 0;
+  fw::RawFrame raw;
+  for (std::uint32_t n = 0; n < g_frames_to_run; ++n) {
+    sampler.run_frame();
+    while (g_ring.pop(raw)) {
+      const std::uint64_t c0 = clk.counts();
+      probe->process(raw, sampler.counters(), cap);
+      counts += clk.counts() - c0;
+      ++frames;
+      l.clear();
+      fw::format_raw_row(raw, l);
+      g_raw.put(l.c_str(), l.size());
+      cap.write_out();
+    }
+  }
+  probe->finish(cap);
+  cap.write_out();
+  g_frames.close();
+  g_can.close();
+  g_raw.close();
+
+  const std::uint64_t insns = (counts * ipc_x1024 + 512u) / 1024u;
+  l.clear();
+  l.str("insns_per_frame ").str(bd::kCoreName).ch(' ').str(name).ch(' ').u64(frames ? insns / frames : 0).ch('\n');
+  l.str("result_hash ").str(bd::kCoreName).ch(' ').str(name).ch(' ').hex(probe->hash(), 16).ch('\n');
+  l.str("frames ").str(bd::kCoreName).ch(' ').str(name).ch(' ').u64(probe->frames_out());
+  l.str(" late ").u64(sampler.counters().late).str(" dropped ").u64(sampler.counters().dropped);
+  l.str(" overruns ").u64(sampler.counters().overruns).str(" lost ").u64(cap.lost).ch('\n');
+  say(l.c_str());
+  const bool clean = probe->frames_out() == g_frames_to_run && sampler.counters().dropped == 0 &&
+                     sampler.counters().overruns == 0 && cap.lost == 0 && g_frames.ok() && g_can.ok() && g_raw.ok();
+  probe->~Probe();
+  return clean;
+}
+
+}  // namespace
+
+/// Fills the unused stack with a pattern, so that the high-water mark can be read at the end.
+static __attribute__((noinline)) void paint_stack() {
+  std::uint32_t here = 0;
+  __asm__ volatile("mov %0, sp" : "=r"(here));
+  for (std::uint32_t* p = __stack_bottom; reinterpret_cast<std::uintptr_t>(p) + 64u < here; ++p) *p = 0xA5A5A5A5u;
+}
+
+static std::uint32_t stack_high_water() {
+  const std::uint32_t* p = __stack_bottom;
+  while (p < __stack_top && *p == 0xA5A5A5A5u) ++p;
+  return static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(__stack_top) - reinterpret_cast<std::uintptr_t>(p));
+}
+
+extern "C" int mwd_firmware_main() {
+  paint_stack();
+  g_console.open(":tt");
+  mwd::hal::cortex_m::SysTickClock clk(bd::kTickCounts, bd::kNsNum, bd::kNsDen);
+  clk.start();
+  std::uint64_t cal_counts = 0;
+  const std::uint32_t ipc_x1024 = calibrate(clk, cal_counts);
+  fw::Line<160> l;
+  l.str("mwd-probe ").str(bd::kCoreName).str(": calibration loop 2000000 instructions = ").u64(cal_counts);
+  l.str(" SysTick counts; instructions per count x1024 = ").u64(ipc_x1024).ch('\n');
+  say(l.c_str());
+
+  mwd::algo::Calibration<Scalar> cal = mwd::algo::Calibration<Scalar>::identity();
+  const fw::BlobStatus st =
+      fw::deserialize_calibration<Scalar>(mwd::app::table::kCalibBlob, sizeof(mwd::app::table::kCalibBlob), cal);
+  const bool calibrated = st == fw::BlobStatus::kOk;
+  if (!calibrated) cal = mwd::algo::Calibration<Scalar>::identity();
+  l.clear();
+  l.str("calibration blob: ").str(fw::to_string(st)).ch('\n');
+  say(l.c_str());
+
+  // Methods to run: the words of the semihosting command line after the program name (QEMU:
+  // -append "none auto"), else all of kDefaultMethods.
+  fw::Method methods[8];
+  std::size_t nmethods = 0;
+  char cmdline[96] = {};
+  if (sh::command_line(cmdline, sizeof cmdline)) {
+    const char* p = cmdline;
+    while (*p != '\0' && *p != ' ') ++p;  // the program name
+    while (*p != '\0' && nmethods < 8) {
+      while (*p == ' ') ++p;
+      const char* w = p;
+      while (*p != '\0' && *p != ' ') ++p;
+      if (p == w) break;
+      fw::Method m{};
+      const std::string_view word(w, static_cast<std::size_t>(p - w));
+      // (no string_view::substr: its range check would link abort() and, through it, malloc)
+      if (word.size() > 7 && __builtin_memcmp(w, "frames=", 7) == 0) {
+        std::uint32_t v = 0;
+        for (std::size_t i = 7; i < word.size(); ++i) {
+          const char c = w[i];
+          v = (c >= '0' && c <= '9' && v < 100000u) ? v * 10u + static_cast<std::uint32_t>(c - '0') : 0xFFFFFFFFu;
+        }
+        if (v == 0 || v > mwd::app::table::kFrames) {
+          say("FATAL: frames=N must be 1..the table's frames\n");
+          return 1;
+        }
+        g_frames_to_run = v;
+        continue;
+      }
+      if (fw::method_from_name(std::string_view(w, static_cast<std::size_t>(p - w)), m)) {
+        methods[nmethods++] = m;
+      } else {
+        say("FATAL: unknown method on the command line (none seed resample track auto)\n");
+        return 1;
+      }
+    }
+  }
+  if (nmethods == 0) {
+    for (fw::Method m : kDefaultMethods) methods[nmethods++] = m;
+  }
+  bool ok = true;
+  for (std::size_t i = 0; i < nmethods; ++i) ok = run_method(methods[i], cal, calibrated, ipc_x1024) && ok;
+  l.clear();
+  l.str("stack_used ").str(bd::kCoreName).ch(' ').u64(stack_high_water()).str(" of ")
+      .u64(static_cast<std::uint64_t>(reinterpret_cast<std::uintptr_t>(__stack_top) - reinterpret_cast<std::uintptr_t>(__stack_bottom)))
+      .ch('\n');
+  say(l.c_str());
+  say(ok ? "mwd-probe: done\n" : "mwd-probe: FAILED\n");
+  g_console.close();
+  return ok ? 0 : 1;
+}

@@ -1,0 +1,159 @@
+// The probe's frame processing after the sampler, as one object: raw frame → front end
+// (calibration, per-channel checks) → pipeline (correction, solution, QC) → CAN telemetry
+// (scheduler, packers, transmit queue). The MCU images run it behind their sampling loop;
+// `mwd-probe-host` runs the very same object on a raw-frame log, which is how the images are
+// checked against the host build. Templated on the scalar; no heap, no exceptions, no I/O: the
+// results go to an output object with
+//     void frame(const FrameResult&);                     // every frame, in order
+//     void can(std::int64_t t_ns, const can::Frame&);     // each CAN frame at its bus end time
+// CAN frames are put on a simulated bus of the default bitrate (each taking its worst-case
+// length), at the instant the frame's data is complete (its reference instant + one frame).
+#pragma once
+
+#include <cstdint>
+
+#include "mwd/algo/calibration.hpp"
+#include "mwd/fw/board.hpp"
+#include "mwd/fw/can/schedule.hpp"
+#include "mwd/fw/can/telemetry.hpp"
+#include "mwd/fw/front_end.hpp"
+#include "mwd/fw/pipeline.hpp"
+#include "mwd/fw/sampler.hpp"
+#include "mwd/fw/text.hpp"
+
+namespace mwd::fw {
+
+struct ProbeSetup {
+  PipelineConfig pipe{};
+  FrontEndConfig front{};
+  std::uint8_t node = 0;
+  std::int64_t frame_ns = 8'000'000;  ///< frame period, for the CAN timing
+};
+
+/// FNV-1a over the bits of every FrameResult field: equal hashes ⇔ bit-identical results.
+class ResultHash {
+ public:
+  void add(const FrameResult& r) {
+    for (double v : {r.t_s, r.inc_deg, r.azi_deg, r.tf_deg, r.gtotal_g, r.btotal_nT, r.dip_deg}) {
+      std::uint64_t b = 0;
+      static_assert(sizeof(b) == sizeof(v));
+      __builtin_memcpy(&b, &v, sizeof(b));
+      mix(b);
+    }
+    mix(static_cast<std::uint64_t>(r.tf_type) | (static_cast<std::uint64_t>(r.flags) << 8) |
+        (static_cast<std::uint64_t>(r.seq) << 40));
+  }
+  std::uint64_t value() const { return h_; }
+
+ private:
+  void mix(std::uint64_t b) {
+    for (int i = 0; i < 8; ++i) {
+      h_ ^= (b >> (8 * i)) & 0xFFu;
+      h_ *= 0x100000001B3ull;
+    }
+  }
+  std::uint64_t h_ = 0xCBF29CE484222325ull;
+};
+
+template <class T>
+class Probe {
+ public:
+  Probe(const BoardConfig& board, const algo::Calibration<T>& cal, bool calibrated, const ProbeSetup& setup)
+      : setup_(setup),
+        calibrated_(calibrated),
+        front_(board, cal, calibrated, setup.front),
+        pipe_(setup.pipe),
+        sched_(setup.node, can::Rates{}) {}
+
+  /// One raw frame in; its results (and those it releases, for a method with a lag) out.
+  template <class Out>
+  void process(const RawFrame& raw, const SamplerCounters& counters, Out& out) {
+    front_.process(raw, cf_);
+    using algo::Channel;
+    if (cf_.s.has(Channel::vsup)) supply_v_ = static_cast<double>(cf_.s[Channel::vsup]);
+    if (cf_.s.has(Channel::temp)) temp_c_ = static_cast<double>(cf_.s[Channel::temp]);
+    counters_ = counters;
+    pipe_.push(cf_.s, [&](const FrameResult& r) { emit(r, out); });
+  }
+
+  /// End of input: the frames a method still holds.
+  template <class Out>
+  void finish(Out& out) {
+    pipe_.finish([&](const FrameResult& r) { emit(r, out); });
+  }
+
+  const CalibratedFrame<T>& last_calibrated() const { return cf_; }
+  std::uint64_t frames_out() const { return frames_out_; }
+  std::uint64_t hash() const { return hash_.value(); }
+  std::uint64_t tx_dropped() const { return q_.dropped(); }
+
+ private:
+  template <class Out>
+  void emit(const FrameResult& r, Out& out) {
+    ++frames_out_;
+    hash_.add(r);
+    out.frame(r);
+    // The frame's data is complete one frame after its reference instant.
+    const double t = r.t_s * 1e9;
+    const std::int64_t now_ns =
+        (t == t && t > -9e18 && t < 9e18 ? static_cast<std::int64_t>(t < 0 ? t - 0.5 : t + 0.5) : 0) + setup_.frame_ns;
+    can::Health h;
+    h.state = can::ProbeState::kSampling;
+    h.calibrated = calibrated_;
+    h.supply_v = supply_v_;
+    h.temp_c = temp_c_;
+    h.overruns = counters_.overruns;
+    h.dropped_conversions = counters_.dropped;
+    sched_.tick(now_ns, &r, h, nullptr, q_);
+    constexpr std::int64_t kBitNs = 1000000000LL / can::kDefaultBitrate;
+    can::Frame f;
+    while (q_.pop(f)) {
+      const std::int64_t start = bus_free_ns_ > now_ns ? bus_free_ns_ : now_ns;
+      bus_free_ns_ = start + static_cast<std::int64_t>(can::frame_bits_worst(f.dlc, f.extended)) * kBitNs;
+      out.can(bus_free_ns_, f);
+    }
+  }
+
+  ProbeSetup setup_;
+  bool calibrated_;
+  FrontEnd<T> front_;
+  Pipeline<T> pipe_;
+  can::TxQueue<32> q_;
+  can::Scheduler<32> sched_;
+  CalibratedFrame<T> cf_{};
+  SamplerCounters counters_{};
+  double supply_v_ = 0, temp_c_ = 0;
+  std::int64_t bus_free_ns_ = 0;
+  std::uint64_t frames_out_ = 0;
+  ResultHash hash_;
+};
+
+/// The frames CSV header and one row (README "Frames CSV"), as the host tools write them.
+inline constexpr const char* kFramesCsvHeader =
+    "t_s,inc_deg,azi_deg,tf_deg,gtotal_g,btotal_nT,dip_deg,tf_type,flags,seq,flag_names\n";
+
+template <std::size_t N>
+void format_frame_row(const FrameResult& r, Line<N>& l) {
+  l.fixed(r.t_s, 9).ch(',').fixed(r.inc_deg, 6).ch(',').fixed(r.azi_deg, 6).ch(',').fixed(r.tf_deg, 6).ch(',');
+  l.fixed(r.gtotal_g, 7).ch(',').fixed(r.btotal_nT, 3).ch(',').fixed(r.dip_deg, 6).ch(',');
+  l.str(algo::to_string(r.tf_type)).ch(',').u64(r.flags).ch(',').u64(r.seq).ch(',').flag_names(r.flags).ch('\n');
+}
+
+/// candump -L: "(sec.usec) IFACE ID#DATA", time 0 at kCandumpEpochUs.
+inline constexpr std::int64_t kCandumpEpochUs = 1700000000LL * 1000000LL;
+
+template <std::size_t N>
+void format_candump(std::int64_t t_ns, const char* iface, const can::Frame& f, Line<N>& l) {
+  const std::int64_t t_us = kCandumpEpochUs + t_ns / 1000;
+  l.ch('(').i64(t_us / 1000000).ch('.');
+  const std::int64_t frac = t_us % 1000000;
+  for (std::int64_t d = 100000; d > 0; d /= 10) l.ch(static_cast<char>('0' + (frac / d) % 10));
+  l.str(") ").str(iface).ch(' ');
+  if (f.extended) l.hex(f.id, 8);
+  else l.hex(f.id, 3);
+  l.ch('#');
+  for (std::size_t i = 0; i < f.dlc && i < can::kMaxDlc; ++i) l.hex(f.data[i], 2);
+  l.ch('\n');
+}
+
+}  // namespace mwd::fw

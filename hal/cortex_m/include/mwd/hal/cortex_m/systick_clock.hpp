@@ -1,0 +1,74 @@
+// hal::Clock on the Cortex-M SysTick: the core clock counted down from a reload of one
+// scheduling tick; the interrupt counts ticks, now = ticks·reload + (reload − current value).
+// wait_until_ns() sleeps (WFI) until the tick before the deadline, then spins the rest, so the
+// sampler's conversions start on time without burning the whole slot. Nanoseconds are
+// core-clock counts × ns_num / ns_den (25 MHz: 40/1; 16 MHz: 125/2).
+#pragma once
+
+#include <cstdint>
+
+#include "mwd/hal/clock.hpp"
+
+namespace mwd::hal::cortex_m {
+
+struct SysTickRegs {
+  volatile std::uint32_t csr;
+  volatile std::uint32_t rvr;
+  volatile std::uint32_t cvr;
+  volatile std::uint32_t calib;
+};
+
+inline SysTickRegs& systick() { return *reinterpret_cast<SysTickRegs*>(0xE000E010u); }
+
+/// Incremented by SysTick_Handler (startup.cpp); read only through SysTickClock.
+extern volatile std::uint32_t g_systick_ticks;
+
+class SysTickClock final : public Clock {
+ public:
+  /// `reload_counts`: core-clock counts per scheduling tick (≤ 2^24).
+  SysTickClock(std::uint32_t reload_counts, std::uint32_t ns_num, std::uint32_t ns_den)
+      : reload_(reload_counts), ns_num_(ns_num), ns_den_(ns_den) {}
+
+  void start() {
+    SysTickRegs& s = systick();
+    s.csr = 0;
+    s.rvr = reload_ - 1u;
+    s.cvr = 0;
+    g_systick_ticks = 0;
+    s.csr = 0x7u;  // ENABLE | TICKINT | CLKSOURCE = core clock
+    // The counter reads 0 until its first reload from RVR: wait for it, so that counts() starts
+    // from 0 rather than from a full period.
+    while (s.cvr == 0u) {
+    }
+  }
+
+  /// Core-clock counts since start(), 64-bit.
+  std::uint64_t counts() const {
+    std::uint32_t t1, v, t2;
+    do {
+      t1 = g_systick_ticks;
+      v = systick().cvr;
+      t2 = g_systick_ticks;
+    } while (t1 != t2);
+    return static_cast<std::uint64_t>(t1) * reload_ + (reload_ - 1u - v);
+  }
+
+  std::int64_t now_ns() override {
+    return static_cast<std::int64_t>(counts() * ns_num_ / ns_den_);
+  }
+
+  void wait_until_ns(std::int64_t deadline_ns) override {
+    const std::int64_t tick_ns = static_cast<std::int64_t>(static_cast<std::uint64_t>(reload_) * ns_num_ / ns_den_);
+    for (;;) {
+      const std::int64_t now = now_ns();
+      if (now >= deadline_ns) return;
+      if (deadline_ns - now > tick_ns) __asm__ volatile("wfi");  // woken by the next tick
+    }
+  }
+
+ private:
+  std::uint32_t reload_;
+  std::uint32_t ns_num_, ns_den_;
+};
+
+}  // namespace mwd::hal::cortex_m

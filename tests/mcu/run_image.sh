@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# Runs an MCU image under QEMU and checks it against the host build fed the same codes.
+#   run_image.sh --machine mps2-an386 --elf build/cortex-m4f/bin/mwd-probe.elf --core cortex-m4f \
+#                --host-tool build/host/bin/mwd-probe-host --workdir DIR --mode float|fixed \
+#                [--stack-report FILE] [--append "none seed auto"] [--timeout S]
+# The image writes frames_<m>.csv, can_<m>.log, raw_<m>.csv into DIR over semihosting and prints
+# insns_per_frame / result_hash / stack_used lines. For every method the host tool replays the
+# image's raw frames; the results must be bit-identical (result hash over every value's bits,
+# frames CSV, CAN log), which is stronger than the 1e-3 deg asked of float (also printed).
+set -euo pipefail
+machine="" elf="" core="" tool="" work="" mode="" append="" timeout_s=600 stack_report=""
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --machine) machine=$2; shift 2 ;;
+    --elf) elf=$2; shift 2 ;;
+    --core) core=$2; shift 2 ;;
+    --host-tool) tool=$2; shift 2 ;;
+    --workdir) work=$2; shift 2 ;;
+    --mode) mode=$2; shift 2 ;;
+    --append) append=$2; shift 2 ;;
+    --timeout) timeout_s=$2; shift 2 ;;
+    --stack-report) stack_report=$2; shift 2 ;;
+    *) echo "run_image.sh: unknown option $1" >&2; exit 2 ;;
+  esac
+done
+here=$(cd "$(dirname "$0")" && pwd)
+for f in "$elf" "$tool"; do
+  [ -x "$f" ] || [ -f "$f" ] || { echo "run_image.sh: $f not found (build the host and $core presets first: scripts/test.sh)" >&2; exit 2; }
+done
+elf=$(realpath "$elf"); tool=$(realpath "$tool")
+[ -z "$stack_report" ] || stack_report=$(realpath "$stack_report")
+rm -rf "$work"
+mkdir -p "$work"
+cd "$work"
+set +e
+timeout "$timeout_s" qemu-system-arm -M "$machine" -nographic -monitor none -serial none \
+  -semihosting-config enable=on,target=native -icount shift=0,sleep=off \
+  -kernel "$elf" ${append:+-append "$append"} > console.txt 2>&1
+rc=$?
+set -e
+cat console.txt
+if [ $rc -ne 0 ] || ! grep -q '^mwd-probe: done$' console.txt; then
+  echo "run_image.sh: FAIL: the image exited with status $rc (124 = timeout) without 'mwd-probe: done'"
+  exit 1
+fi
+fail=0
+for m in $(awk -v c="$core" '$1=="insns_per_frame" && $2==c {print $3}' console.txt); do
+  "$tool" --board "$core" --method "$m" --raw "raw_$m.csv" --frames-out "host_frames_$m.csv" \
+    --can-log "host_can_$m.log" > "host_$m.txt"
+  mcu_hash=$(awk -v c="$core" -v m="$m" '$1=="result_hash" && $2==c && $3==m {print $4}' console.txt)
+  host_hash=$(awk -v c="$core" -v m="$m" '$1=="result_hash" && $2==c && $3==m {print $4}' "host_$m.txt")
+  # Fixed point is integer arithmetic; float is IEEE-754 single with no fused multiply-add
+  # (-ffp-contract=off), our own sin/cos/atan2 (algo/float_math.hpp) and scalar Eigen on both
+  # sides: either way the image must give the host's bits exactly.
+  echo "== $m ($mode): result hash image $mcu_hash, host $host_hash"
+  [ -n "$mcu_hash" ] && [ "$mcu_hash" = "$host_hash" ] || { echo "FAIL: $m result hash differs"; fail=1; }
+  /usr/bin/python3 "$here/compare_frames.py" "frames_$m.csv" "host_frames_$m.csv" --angle-tol-deg 1e-3 || fail=1
+  cmp -s "frames_$m.csv" "host_frames_$m.csv" || { echo "FAIL: $m frames CSV not byte-identical"; fail=1; }
+  if cmp -s "can_$m.log" "host_can_$m.log"; then
+    echo "   frames CSV byte-identical; CAN log: $(wc -l < "can_$m.log") frames, byte-identical"
+  else
+    echo "FAIL: $m CAN log differs"; fail=1
+  fi
+done
+used=$(awk -v c="$core" '$1=="stack_used" && $2==c {print $3}' console.txt)
+if [ -n "$stack_report" ]; then
+  worst=$(awk '/^worst-case stack:/ {print $3}' "$stack_report")
+  echo "== stack: used $used bytes at run time, static worst case $worst bytes"
+  [ -n "$used" ] && [ "$used" -le "$worst" ] || { echo "FAIL: run-time stack above the static worst case"; fail=1; }
+fi
+[ $fail -eq 0 ] && echo "run_image.sh: PASS ($core)" || echo "run_image.sh: FAIL ($core)"
+exit $fail

@@ -1,0 +1,69 @@
+// The float sin/cos/atan2 of algo/float_math.hpp against double: accuracy in ulp and radians on
+// dense grids, the quadrants and the special values.
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include <gtest/gtest.h>
+
+#include "mwd/algo/float_math.hpp"
+
+namespace fm = mwd::algo::fmath;
+
+namespace {
+/// Distance in units in the last place of the float nearest to `want`.
+double ulp_error(float got, double want) {
+  const float w = static_cast<float>(want);
+  const double ulp = static_cast<double>(std::nextafter(std::fabs(w), std::numeric_limits<float>::infinity()) - std::fabs(w));
+  return std::fabs(static_cast<double>(got) - want) / ulp;
+}
+}  // namespace
+
+TEST(FloatMath, SinCosWithinTwoUlpOrTinyAbsoluteError) {
+  double worst_s = 0, worst_c = 0, worst_abs = 0;
+  for (int i = -2000000; i <= 2000000; ++i) {
+    const float x = static_cast<float>(i) * 5e-5f;  // −100 .. 100 rad
+    const double xd = static_cast<double>(x);
+    const double s = std::sin(xd), c = std::cos(xd);
+    const float fs = fm::sin(x), fc = fm::cos(x);
+    worst_abs = std::max({worst_abs, std::fabs(static_cast<double>(fs) - s), std::fabs(static_cast<double>(fc) - c)});
+    // Near a zero of sin/cos the relative measure is meaningless: judge those absolutely.
+    if (std::fabs(s) > 1e-3) worst_s = std::max(worst_s, ulp_error(fs, s));
+    if (std::fabs(c) > 1e-3) worst_c = std::max(worst_c, ulp_error(fc, c));
+  }
+  std::printf("float sin max %.2f ulp, cos max %.2f ulp, max absolute error %.2e over |x| <= 100\n", worst_s, worst_c,
+              worst_abs);
+  EXPECT_LE(worst_s, 2.0);
+  EXPECT_LE(worst_c, 2.0);
+  EXPECT_LE(worst_abs, 1.2e-7);
+}
+
+TEST(FloatMath, SinCosLargeAndSpecialArguments) {
+  for (float x : {1e4f, -1e4f, 9999.5f, 3.1415927f, -1.5707964f, 0.0f, -0.0f, 1e-30f}) {
+    EXPECT_NEAR(fm::sin(x), std::sin(static_cast<double>(x)), 2e-7) << x;
+    EXPECT_NEAR(fm::cos(x), std::cos(static_cast<double>(x)), 2e-7) << x;
+  }
+  EXPECT_NEAR(fm::sin(1e6f), std::sin(1e6), 1e-6);  // beyond the reduction: std:: fallback
+  EXPECT_TRUE(std::isnan(fm::sin(std::numeric_limits<float>::quiet_NaN())));
+  EXPECT_TRUE(std::isnan(fm::cos(std::numeric_limits<float>::infinity())));
+}
+
+TEST(FloatMath, Atan2AllQuadrantsWithin3e7Rad) {
+  double worst = 0;
+  for (int i = 0; i < 200000; ++i) {
+    const double a = -3.14159 + 6.28318 * i / 200000.0;
+    for (double r : {1e-20, 1e-3, 1.0, 5e4}) {
+      const float y = static_cast<float>(r * std::sin(a)), x = static_cast<float>(r * std::cos(a));
+      const double want = std::atan2(static_cast<double>(y), static_cast<double>(x));
+      worst = std::max(worst, std::fabs(static_cast<double>(fm::atan2(y, x)) - want));
+    }
+  }
+  std::printf("float atan2 max error %.2e rad\n", worst);
+  EXPECT_LE(worst, 3e-7);  // 1.3 ulp of a result near π (float ulp there: 2.4e-7)
+  // Axes, signed zeros, infinities, NaN: as libm.
+  const float inf = std::numeric_limits<float>::infinity();
+  for (float y : {0.0f, -0.0f, 1.0f, -1.0f, inf, -inf})
+    for (float x : {0.0f, -0.0f, 1.0f, -1.0f, inf, -inf})
+      EXPECT_NEAR(fm::atan2(y, x), std::atan2(y, x), 2e-7) << y << "," << x;
+  EXPECT_TRUE(std::isnan(fm::atan2(std::numeric_limits<float>::quiet_NaN(), 1.0f)));
+}
