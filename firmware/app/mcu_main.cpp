@@ -11,9 +11,11 @@
 // and one console line per method:
 //     insns_per_frame <core> <method> <N>   (QEMU -icount shift=0: one instruction per ns)
 //     result_hash <core> <method> <hex>     (FNV-1a over every result's bits)
-// The instructions per frame are the SysTick counts spent in Probe::process for one frame
-// (front end, correction, solution, QC, CAN packing), converted with the instructions per count
-// measured at boot on a loop of known length; output formatting is outside the measurement.
+// The instructions per frame are the SysTick counts spent in Probe::process for one frame up to
+// its result (front end, correction, solution, QC), converted with the instructions per count
+// measured at boot on a loop of known length; the CAN packing of the result that follows is
+//     insns_per_frame_telemetry <core> <method> <N>
+// and output formatting (semihosting) is outside both.
 #include <cstdint>
 #include <new>
 
@@ -54,8 +56,13 @@ struct Captured {
   mwd::fw::can::Frame can_frames[kMaxCan];
   std::int64_t can_t_ns[kMaxCan];
   std::size_t nframes = 0, ncan = 0, lost = 0;
+  /// The clock, and its count when the first result of a process() call came out (before the
+  /// CAN packing of that result): splits the work into processing and telemetry.
+  const mwd::hal::cortex_m::SysTickClock* clock = nullptr;
+  std::uint64_t first_result_counts = 0;
 
   void frame(const fw::FrameResult& r) {
+    if (nframes == 0 && clock) first_result_counts = clock->counts();
     if (nframes < kMaxFrames) frames[nframes++] = r;
     else ++lost;
   }
@@ -155,14 +162,18 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
 
   static Captured cap;  // static: keeps the main path's stack small (stack_budget.py)
   cap = Captured{};
-  std::uint64_t counts = 0, frames = 0;
+  cap.clock = &clk;
+  std::uint64_t counts = 0, tele_counts = 0, frames = 0;
   fw::RawFrame raw;
   for (std::uint32_t n = 0; n < g_frames_to_run; ++n) {
     sampler.run_frame();
     while (g_ring.pop(raw)) {
       const std::uint64_t c0 = clk.counts();
       probe->process(raw, sampler.counters(), cap);
-      counts += clk.counts() - c0;
+      const std::uint64_t c1 = clk.counts();
+      const std::uint64_t split = cap.nframes > 0 ? cap.first_result_counts : c1;
+      counts += split - c0;
+      tele_counts += c1 - split;
       ++frames;
       l.clear();
       fw::format_raw_row(raw, l);
@@ -177,8 +188,10 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
   g_raw.close();
 
   const std::uint64_t insns = (counts * ipc_x1024 + 512u) / 1024u;
+  const std::uint64_t tele = (tele_counts * ipc_x1024 + 512u) / 1024u;
   l.clear();
   l.str("insns_per_frame ").str(bd::kCoreName).ch(' ').str(name).ch(' ').u64(frames ? insns / frames : 0).ch('\n');
+  l.str("insns_per_frame_telemetry ").str(bd::kCoreName).ch(' ').str(name).ch(' ').u64(frames ? tele / frames : 0).ch('\n');
   l.str("result_hash ").str(bd::kCoreName).ch(' ').str(name).ch(' ').hex(probe->hash(), 16).ch('\n');
   l.str("frames ").str(bd::kCoreName).ch(' ').str(name).ch(' ').u64(probe->frames_out());
   l.str(" late ").u64(sampler.counters().late).str(" dropped ").u64(sampler.counters().dropped);

@@ -25,9 +25,12 @@
 // derotate_pair (gz, mz untouched; the output format is that of PhaseResampler).
 //
 // Latency: kAhead = 2 frames. Memory: kBack + 1 + kAhead = 6 frames. Work per frame (the 6-frame
-// window, 24 conversions): kIterations = 3 Gauss–Newton iterations, each 24 sin + 24 cos and one
-// 9×9 Cholesky solve (kDegree + 4 unknowns); then 8 sin/cos for the de-rotation and 1 atan2 for
-// the newest frame's raw phase: 152 sin/cos + 1 atan2 (a cold start: kColdIterations = 6).
+// window, 24 conversions): kIterations = 2 Gauss–Newton iterations (a third only when the second
+// still moved a phase by > kStepTol; always running three changed nothing measurable in
+// mwd-bench dynamic, one alone lost the track at 5 ms slots), each 24 sin + 24 cos,
+// normal equations from moments (the Hankel structure of the polynomial block) and one 9×9
+// Cholesky solve (kDegree + 4 unknowns); then 8 sin/cos for the de-rotation and 1 atan2 for the
+// newest frame's raw phase: 104 sin/cos + 1 atan2 (a cold start: kColdIterations = 6).
 // The window and degree were chosen by measurement (mwd-bench dynamic): a degree above the
 // number of frames − 1 follows the noise of the pairs inside a frame; a shorter window or a lower
 // degree leaves model error at 5 Hz torsion. Lag 1 (n−4..n+1, degree 5) reached 1.26× the
@@ -63,7 +66,8 @@ class ConversionTracker {
   static constexpr int kBack = 3;    ///< frames before the target in the window
   static constexpr int kAhead = 2;   ///< frames after it: the latency, frames
   static constexpr int kDegree = 5;  ///< polynomial degree of φ(t) (lower for short windows)
-  static constexpr int kIterations = 3;
+  static constexpr int kIterations = 2;  ///< warm start; one more if the last step > kStepTol
+  static constexpr double kStepTol = 1e-5;  ///< rad
   static constexpr int kColdIterations = 6;
   static constexpr int kAmpFrames = 16;  ///< memory of the amplitude prior, frames
   static constexpr int kColdPrior = 4;   ///< weight (frames) of the axial-channel prior on a at a start
@@ -328,36 +332,91 @@ class ConversionTracker {
 
     const int iters = warm ? kIterations : kColdIterations;
     bool ok = true;
-    for (int it = 0; it < iters && ok; ++it) {
-      T h[kMaxParams][kMaxParams] = {};
-      T b[kMaxParams] = {};
+    T last_step = T(0);
+    for (int it = 0; it < iters + 1 && ok; ++it) {
+      // One more iteration than kIterations only if the last one still moved a phase by more
+      // than kStepTol: Gauss–Newton converges quadratically, so after a step that small the
+      // next would change nothing that matters.
+      if (it == iters && !(last_step > k<T>(kStepTol))) break;
+      // Normal equations. A row of the Jacobian is (hφ·s^0..hφ·s^deg, ga, gr, gi) and each
+      // conversion has either ga (primary) or gr, gi (secondary), so the polynomial block is a
+      // Hankel matrix of the moments Σ w hφ² s^m (m = 0..2·deg), and its coupling to the
+      // amplitudes is Σ w hφ g s^k: O(deg) work per conversion instead of O(np²).
+      T mom[2 * kDegree + 1] = {}, bp[kDegree + 1] = {}, ca[kDegree + 1] = {}, cr[kDegree + 1] = {},
+        ci[kDegree + 1] = {};
+      T aa = T(0), rr = T(0), ii = T(0), ri = T(0), ba = T(0), br = T(0), bi = T(0);
       for (int n = 0; n < nc; ++n) {
         const Conv& c = cv[n];
         const T cp = cos_(c.phi), sn = sin_(c.phi);
-        T hphi, ga = T(0), gr = T(0), gi = T(0), w;
-        switch (c.ch) {
-          case 0: hphi = amp_a * sn; ga = -cp; w = T(1); break;
-          case 1: hphi = amp_a * cp; ga = sn; w = T(1); break;
-          case 2: hphi = amp_r * sn + amp_i * cp; gr = -cp; gi = sn; w = ws; break;
-          default: hphi = amp_r * cp - amp_i * sn; gr = sn; gi = cp; w = ws; break;
-        }
         // Linearised: y ≈ hφ·(P(s) − φ) + g·amp  ⇒  z = y + hφ·φ = hφ·Σ c_k s^k + g·amp.
-        const T z = c.y + hphi * c.phi;
-        T jrow[kMaxParams];
-        T sk = T(1);
-        for (int kk = 0; kk <= deg; ++kk) {
-          jrow[kk] = hphi * sk;
-          sk *= c.s;
-        }
-        jrow[deg + 1] = ga;
-        jrow[deg + 2] = gr;
-        jrow[deg + 3] = gi;
-        for (int r = 0; r < np; ++r) {
-          const T wj = w * jrow[r];
-          b[r] += wj * z;
-          for (int q = 0; q <= r; ++q) h[r][q] += wj * jrow[q];
+        if (c.ch < 2) {
+          const T hphi = c.ch == 0 ? amp_a * sn : amp_a * cp;
+          const T ga = c.ch == 0 ? -cp : sn;
+          const T z = c.y + hphi * c.phi;
+          const T whh = hphi * hphi, whz = hphi * z, wha = hphi * ga;  // w = 1
+          T sk = T(1);
+          for (int kk = 0; kk <= deg; ++kk) {
+            mom[kk] += whh * sk;
+            bp[kk] += whz * sk;
+            ca[kk] += wha * sk;
+            sk *= c.s;
+          }
+          for (int kk = deg + 1; kk <= 2 * deg; ++kk) {
+            mom[kk] += whh * sk;
+            sk *= c.s;
+          }
+          aa += ga * ga;
+          ba += ga * z;
+        } else {
+          T hphi, gr, gi;
+          if (c.ch == 2) {
+            hphi = amp_r * sn + amp_i * cp;
+            gr = -cp;
+            gi = sn;
+          } else {
+            hphi = amp_r * cp - amp_i * sn;
+            gr = sn;
+            gi = cp;
+          }
+          const T z = c.y + hphi * c.phi;
+          const T wh = ws * hphi;
+          const T whh = wh * hphi, whz = wh * z, whr = wh * gr, whi = wh * gi;
+          T sk = T(1);
+          for (int kk = 0; kk <= deg; ++kk) {
+            mom[kk] += whh * sk;
+            bp[kk] += whz * sk;
+            cr[kk] += whr * sk;
+            ci[kk] += whi * sk;
+            sk *= c.s;
+          }
+          for (int kk = deg + 1; kk <= 2 * deg; ++kk) {
+            mom[kk] += whh * sk;
+            sk *= c.s;
+          }
+          const T wgr = ws * gr, wgi = ws * gi;
+          rr += wgr * gr;
+          ii += wgi * gi;
+          ri += wgr * gi;
+          br += wgr * z;
+          bi += wgi * z;
         }
       }
+      T h[kMaxParams][kMaxParams] = {};
+      T b[kMaxParams] = {};
+      for (int r = 0; r <= deg; ++r) {
+        b[r] = bp[r];
+        for (int q = 0; q <= r; ++q) h[r][q] = mom[r + q];
+        h[deg + 1][r] = ca[r];
+        h[deg + 2][r] = cr[r];
+        h[deg + 3][r] = ci[r];
+      }
+      h[deg + 1][deg + 1] = aa;
+      h[deg + 2][deg + 2] = rr;
+      h[deg + 3][deg + 2] = ri;
+      h[deg + 3][deg + 3] = ii;
+      b[deg + 1] = ba;
+      b[deg + 2] = br;
+      b[deg + 3] = bi;
       h[deg + 1][deg + 1] += prior_p;
       b[deg + 1] += prior_p * mean_a;
       h[deg + 2][deg + 2] += prior_s;
@@ -383,9 +442,12 @@ class ConversionTracker {
       amp_a = x[deg + 1];
       amp_r = x[deg + 2];
       amp_i = x[deg + 3];
+      last_step = T(0);
       for (int n = 0; n < nc; ++n) {
         T v = T(0);
         for (int kk = deg; kk >= 0; --kk) v = v * cv[n].s + x[kk];
+        const T step = abs_(v - cv[n].phi);
+        if (step > last_step) last_step = step;
         cv[n].phi = v;
       }
     }
