@@ -58,6 +58,12 @@ struct TrackConfig {
   T sigma_g = k<T>(1e-4);         ///< accelerometer, g (ISCWSA-size white noise)
   T sigma_m = k<T>(30.0 / 50000.0);  ///< magnetometer, × B-total (30 nT of 50 000 nT)
   T gtotal_ref = k<T>(1.0);          ///< G-total (g), for the cold-start prior on |Zg|
+  /// Incremental mode (method `auto`): each conversion is linearised once, when it arrives,
+  /// about the previous fit's phase, into a phase measurement with a weight; a warm frame's fit
+  /// is then a linear least-squares fit of the polynomial to the stored measurements (no
+  /// sin/cos per conversion and iteration). Cold starts and frames whose newest conversions
+  /// disagree with the prediction (more than kRelinRad) take the full Gauss–Newton path.
+  bool incremental = false;
 };
 
 template <class T>
@@ -68,6 +74,9 @@ class ConversionTracker {
   static constexpr int kDegree = 5;  ///< polynomial degree of φ(t) (lower for short windows)
   static constexpr int kIterations = 2;  ///< warm start; one more if the last step > kStepTol
   static constexpr double kStepTol = 1e-5;  ///< rad
+  /// Incremental mode: a well-conditioned new conversion this far (rad) from the prediction
+  /// sends the frame through the full Gauss–Newton fit.
+  static constexpr double kRelinRad = 0.02;
   static constexpr int kColdIterations = 6;
   static constexpr int kAmpFrames = 16;  ///< memory of the amplitude prior, frames
   static constexpr int kColdPrior = 4;   ///< weight (frames) of the axial-channel prior on a at a start
@@ -105,6 +114,10 @@ class ConversionTracker {
     TimedFrame<T> f;
     T rho = T(0);  ///< raw phase of the primary pair, unwrapped along the track
     T raw = T(0);  ///< the same, wrapped (atan2)
+    // Incremental mode: each conversion as a phase measurement (px py sx sy).
+    T pm_phi[4] = {};  ///< the measured phase (linearised once), same origin as rho
+    T pm_w[4] = {};    ///< its weight: (channel weight)·hφ²
+    bool pm_valid = false;
   };
 
   /// One conversion in the window: channel 0 px, 1 py, 2 sx, 3 sy.
@@ -151,7 +164,7 @@ class ConversionTracker {
       --count_;
       // Re-base the unwrapped phases (keeps them small for float and fixed point).
       const T base = frames_[0].rho - wrap_pi(frames_[0].rho);
-      for (int i = 0; i < count_; ++i) frames_[i].rho -= base;
+      for (int i = 0; i < count_; ++i) rebase(frames_[i], base);
       prev_c_[0] -= base;  // the previous fit shares the phase origin
     }
     Slot s;
@@ -175,6 +188,97 @@ class ConversionTracker {
     }
     frames_[count_++] = s;
     ++pending_;
+  }
+
+  /// Incremental mode: the polynomial fitted linearly to the window's stored phase measurements
+  /// (frames not measured yet are linearised now, about the previous fit). False if a new
+  /// conversion disagrees with the prediction by more than kRelinRad, or the solve fails: the
+  /// caller then runs the full Gauss–Newton fit.
+  bool fit_incremental(int lo, int hi, int deg, std::int64_t t0, T inv_span, T (&x)[kMaxParams]) {
+    const T sp = use_m_ ? cfg_.sigma_m : cfg_.sigma_g, ss = use_m_ ? cfg_.sigma_g : cfg_.sigma_m;
+    const T ws = (sp * sp) / (ss * ss);
+    const T relin = k<T>(kRelinRad);
+    for (int i = lo; i <= hi; ++i) {
+      Slot& sl = frames_[i];
+      if (sl.pm_valid) continue;
+      for (int ch = 0; ch < 4; ++ch) {
+        const T ph = eval_prev(tc(sl.f, ch));
+        const T cp = cos_(ph), sn = sin_(ph);
+        T model, hphi, w, amp2;
+        switch (ch) {
+          case 0: model = -amp_a_ * cp; hphi = amp_a_ * sn; w = T(1); amp2 = amp_a_ * amp_a_; break;
+          case 1: model = amp_a_ * sn; hphi = amp_a_ * cp; w = T(1); amp2 = amp_a_ * amp_a_; break;
+          case 2:
+            model = amp_i_ * sn - amp_r_ * cp;
+            hphi = amp_r_ * sn + amp_i_ * cp;
+            w = ws;
+            amp2 = amp_r_ * amp_r_ + amp_i_ * amp_i_;
+            break;
+          default:
+            model = amp_r_ * sn + amp_i_ * cp;
+            hphi = amp_r_ * cp - amp_i_ * sn;
+            w = ws;
+            amp2 = amp_r_ * amp_r_ + amp_i_ * amp_i_;
+            break;
+        }
+        const T h2 = hphi * hphi;
+        T d = T(0), wt = T(0);
+        if (h2 > k<T>(1e-4) * amp2) {
+          d = (value(sl.f, ch) - model) / hphi;
+          if (abs_(d) > relin) {
+            if (h2 > k<T>(0.25) * amp2) return false;  // the prediction is off: relinearise all
+            d = T(0);                                   // ill-conditioned and far: no information
+          } else {
+            wt = w * h2;
+          }
+        }
+        sl.pm_phi[ch] = ph + d;
+        sl.pm_w[ch] = wt;
+      }
+      sl.pm_valid = true;
+    }
+    // The fit is of the measurements minus the predicted phase at the target instant: the ridge
+    // below then pulls towards the prediction, not towards phase 0 (a static tool stays exact).
+    const T ref = eval_prev(t0);
+    T mom[2 * kDegree + 1] = {}, bp[kDegree + 1] = {};
+    for (int i = lo; i <= hi; ++i) {
+      const Slot& sl = frames_[i];
+      for (int ch = 0; ch < 4; ++ch) {
+        const T w = sl.pm_w[ch];
+        if (!(w > T(0))) continue;
+        const T sc = seconds<T>(tc(sl.f, ch), t0) * inv_span;
+        const T wp = w * (sl.pm_phi[ch] - ref);
+        T sk = T(1);
+        for (int kk = 0; kk <= deg; ++kk) {
+          mom[kk] += w * sk;
+          bp[kk] += wp * sk;
+          sk *= sc;
+        }
+        for (int kk = deg + 1; kk <= 2 * deg; ++kk) {
+          mom[kk] += w * sk;
+          sk *= sc;
+        }
+      }
+    }
+    T h[kMaxParams][kMaxParams] = {};
+    T b[kMaxParams] = {};
+    const int np = deg + 1;
+    T tr = T(0);
+    for (int r = 0; r < np; ++r) tr += mom[2 * r];
+    const T ridge = tr * k<T>(1e-9) + k<T>(1e-12);
+    for (int r = 0; r < np; ++r) {
+      b[r] = bp[r];
+      for (int q = 0; q < np; ++q) h[r][q] = mom[r + q];
+      h[r][r] += ridge;
+    }
+    if (!solve_spd(h, b, np, x)) return false;
+    x[0] += ref;
+    return true;
+  }
+
+  static void rebase(Slot& sl, T by) {
+    sl.rho -= by;
+    for (T& p : sl.pm_phi) p -= by;
   }
 
   /// The previous fit's φ at an instant.
@@ -260,203 +364,215 @@ class ConversionTracker {
     }
     const T inv_span = T(1) / span;
 
+    // Incremental mode, warm: the linear fit to the stored phase measurements.
+    T x[kMaxParams] = {};
+    bool have_fit = false;
+    if (cfg_.incremental && prev_valid_ && amp_n_ > 0) have_fit = fit_incremental(lo, hi, deg, t0, inv_span, x);
+
     // Initial phases: the previous fit (warm) or the raw frame phases and their rates (cold).
     const bool warm = prev_valid_;
-    for (int i = lo; i <= hi; ++i) {
-      const Slot& sl = frames_[i];
-      T base = sl.rho, rate = T(0);
-      bool from_prev = false;
-      if (warm) {
-        // Frames the previous fit covered are taken from it; the newest from its raw phase.
-        if (sl.f.t_ref_ns <= prev_last_ns_) from_prev = true;
-        else rate = eval_prev_rate(sl.f.t_ref_ns);
-      } else {
-        const int a = i > lo ? i - 1 : i, b = i < hi ? i + 1 : i;
-        const T dtab = seconds<T>(frames_[b].f.t_ref_ns, frames_[a].f.t_ref_ns);
-        if (dtab > T(0)) rate = (frames_[b].rho - frames_[a].rho) / dtab;
-      }
-      for (int ch = 0; ch < 4; ++ch) {
-        Conv& c = cv[nc++];
-        const std::int64_t t = tc(sl.f, ch);
-        c.s = seconds<T>(t, t0) * inv_span;
-        c.y = value(sl.f, ch);
-        c.ch = ch;
-        c.phi = from_prev ? eval_prev(t) : base + rate * seconds<T>(t, sl.f.t_ref_ns);
-        if (!isfinite_(c.phi)) c.phi = base;
-      }
-    }
-
-    // Weights (relative): primary 1, secondary (σp/σs)².
-    const T sp = use_m_ ? cfg_.sigma_m : cfg_.sigma_g, ss = use_m_ ? cfg_.sigma_g : cfg_.sigma_m;
-    const T ws = (sp * sp) / (ss * ss);
-    // The amplitude prior: information of amp_n_ frames (one frame gives about 1/σ² per amplitude
-    // component: two conversions with unit sensitivity² summed).
-    T prior_p = static_cast<T>(amp_n_), prior_s = static_cast<T>(amp_n_) * ws;
-    T mean_a = amp_a_, mean_r = amp_r_, mean_i = amp_i_;
-
-    T x[kMaxParams] = {};
-    T amp_a = amp_a_, amp_r = amp_r_, amp_i = amp_i_;
-    if (amp_n_ == 0) {
-      // No prior: start from the raw transverse magnitudes of the window.
-      T sa = T(0), sr = T(0), si = T(0);
+    if (!have_fit) {
       for (int i = lo; i <= hi; ++i) {
-        const TimedFrame<T>& g = frames_[i].f;
-        const T zx = -px(g), zy = py(g);
-        const T mag = sqrt_(zx * zx + zy * zy);
-        sa += mag;
-        if (mag > T(0)) {
-          // S ≈ Zs · conj(Zp) / |Zp|
-          const T wx = -sx(g), wy = sy(g);
-          sr += (wx * zx + wy * zy) / mag;
-          si += (wy * zx - wx * zy) / mag;
-        }
-      }
-      const T inv = T(1) / static_cast<T>(nf);
-      amp_a = sa * inv;
-      amp_r = sr * inv;
-      amp_i = si * inv;
-      // The transverse magnitude also follows from the axial channel, which the rotation does not
-      // touch: a = √(ref² − pz²) (ref = G-total, or 1 for the magnetometer in units of B-total).
-      // A weak prior; it keeps the short first windows from trading a against the phase.
-      T az = T(0);
-      const T ref = use_m_ ? T(1) : cfg_.gtotal_ref;
-      for (int i = lo; i <= hi; ++i) {
-        const T pz = use_m_ ? frames_[i].f.m.z() : frames_[i].f.g.z();
-        const T r2 = ref * ref - pz * pz;
-        az += r2 > T(0) ? sqrt_(r2) : T(0);
-      }
-      mean_a = az * inv;
-      if (mean_a > T(0)) amp_a = mean_a;
-      prior_p = static_cast<T>(kColdPrior);
-    }
-
-    const int iters = warm ? kIterations : kColdIterations;
-    bool ok = true;
-    T last_step = T(0);
-    for (int it = 0; it < iters + 1 && ok; ++it) {
-      // One more iteration than kIterations only if the last one still moved a phase by more
-      // than kStepTol: Gauss–Newton converges quadratically, so after a step that small the
-      // next would change nothing that matters.
-      if (it == iters && !(last_step > k<T>(kStepTol))) break;
-      // Normal equations. A row of the Jacobian is (hφ·s^0..hφ·s^deg, ga, gr, gi) and each
-      // conversion has either ga (primary) or gr, gi (secondary), so the polynomial block is a
-      // Hankel matrix of the moments Σ w hφ² s^m (m = 0..2·deg), and its coupling to the
-      // amplitudes is Σ w hφ g s^k: O(deg) work per conversion instead of O(np²).
-      T mom[2 * kDegree + 1] = {}, bp[kDegree + 1] = {}, ca[kDegree + 1] = {}, cr[kDegree + 1] = {},
-        ci[kDegree + 1] = {};
-      T aa = T(0), rr = T(0), ii = T(0), ri = T(0), ba = T(0), br = T(0), bi = T(0);
-      for (int n = 0; n < nc; ++n) {
-        const Conv& c = cv[n];
-        const T cp = cos_(c.phi), sn = sin_(c.phi);
-        // Linearised: y ≈ hφ·(P(s) − φ) + g·amp  ⇒  z = y + hφ·φ = hφ·Σ c_k s^k + g·amp.
-        if (c.ch < 2) {
-          const T hphi = c.ch == 0 ? amp_a * sn : amp_a * cp;
-          const T ga = c.ch == 0 ? -cp : sn;
-          const T z = c.y + hphi * c.phi;
-          const T whh = hphi * hphi, whz = hphi * z, wha = hphi * ga;  // w = 1
-          T sk = T(1);
-          for (int kk = 0; kk <= deg; ++kk) {
-            mom[kk] += whh * sk;
-            bp[kk] += whz * sk;
-            ca[kk] += wha * sk;
-            sk *= c.s;
-          }
-          for (int kk = deg + 1; kk <= 2 * deg; ++kk) {
-            mom[kk] += whh * sk;
-            sk *= c.s;
-          }
-          aa += ga * ga;
-          ba += ga * z;
+        const Slot& sl = frames_[i];
+        T base = sl.rho, rate = T(0);
+        bool from_prev = false;
+        if (warm) {
+          // Frames the previous fit covered are taken from it; the newest from its raw phase.
+          if (sl.f.t_ref_ns <= prev_last_ns_) from_prev = true;
+          else rate = eval_prev_rate(sl.f.t_ref_ns);
         } else {
-          T hphi, gr, gi;
-          if (c.ch == 2) {
-            hphi = amp_r * sn + amp_i * cp;
-            gr = -cp;
-            gi = sn;
-          } else {
-            hphi = amp_r * cp - amp_i * sn;
-            gr = sn;
-            gi = cp;
-          }
-          const T z = c.y + hphi * c.phi;
-          const T wh = ws * hphi;
-          const T whh = wh * hphi, whz = wh * z, whr = wh * gr, whi = wh * gi;
-          T sk = T(1);
-          for (int kk = 0; kk <= deg; ++kk) {
-            mom[kk] += whh * sk;
-            bp[kk] += whz * sk;
-            cr[kk] += whr * sk;
-            ci[kk] += whi * sk;
-            sk *= c.s;
-          }
-          for (int kk = deg + 1; kk <= 2 * deg; ++kk) {
-            mom[kk] += whh * sk;
-            sk *= c.s;
-          }
-          const T wgr = ws * gr, wgi = ws * gi;
-          rr += wgr * gr;
-          ii += wgi * gi;
-          ri += wgr * gi;
-          br += wgr * z;
-          bi += wgi * z;
+          const int a = i > lo ? i - 1 : i, b = i < hi ? i + 1 : i;
+          const T dtab = seconds<T>(frames_[b].f.t_ref_ns, frames_[a].f.t_ref_ns);
+          if (dtab > T(0)) rate = (frames_[b].rho - frames_[a].rho) / dtab;
+        }
+        for (int ch = 0; ch < 4; ++ch) {
+          Conv& c = cv[nc++];
+          const std::int64_t t = tc(sl.f, ch);
+          c.s = seconds<T>(t, t0) * inv_span;
+          c.y = value(sl.f, ch);
+          c.ch = ch;
+          c.phi = from_prev ? eval_prev(t) : base + rate * seconds<T>(t, sl.f.t_ref_ns);
+          if (!isfinite_(c.phi)) c.phi = base;
         }
       }
-      T h[kMaxParams][kMaxParams] = {};
-      T b[kMaxParams] = {};
-      for (int r = 0; r <= deg; ++r) {
-        b[r] = bp[r];
-        for (int q = 0; q <= r; ++q) h[r][q] = mom[r + q];
-        h[deg + 1][r] = ca[r];
-        h[deg + 2][r] = cr[r];
-        h[deg + 3][r] = ci[r];
-      }
-      h[deg + 1][deg + 1] = aa;
-      h[deg + 2][deg + 2] = rr;
-      h[deg + 3][deg + 2] = ri;
-      h[deg + 3][deg + 3] = ii;
-      b[deg + 1] = ba;
-      b[deg + 2] = br;
-      b[deg + 3] = bi;
-      h[deg + 1][deg + 1] += prior_p;
-      b[deg + 1] += prior_p * mean_a;
-      h[deg + 2][deg + 2] += prior_s;
-      b[deg + 2] += prior_s * mean_r;
-      h[deg + 3][deg + 3] += prior_s;
-      b[deg + 3] += prior_s * mean_i;
-      // A trace-relative ridge towards the previous iterate (Levenberg) keeps the solve defined
-      // when a source carries no information; at convergence it vanishes, so the fixed point is
-      // the least-squares solution itself.
-      T tr = T(0);
-      for (int r = 0; r < np; ++r) tr += h[r][r];
-      const T ridge = tr * k<T>(1e-9) + k<T>(1e-12);
-      x[deg + 1] = amp_a;
-      x[deg + 2] = amp_r;
-      x[deg + 3] = amp_i;
-      for (int r = 0; r < np; ++r) {
-        h[r][r] += ridge;
-        b[r] += ridge * x[r];
-        for (int q = r + 1; q < np; ++q) h[r][q] = h[q][r];
-      }
-      ok = solve_spd(h, b, np, x);
-      if (!ok) break;
-      amp_a = x[deg + 1];
-      amp_r = x[deg + 2];
-      amp_i = x[deg + 3];
-      last_step = T(0);
-      for (int n = 0; n < nc; ++n) {
-        T v = T(0);
-        for (int kk = deg; kk >= 0; --kk) v = v * cv[n].s + x[kk];
-        const T step = abs_(v - cv[n].phi);
-        if (step > last_step) last_step = step;
-        cv[n].phi = v;
-      }
-    }
-    if (ok && !(amp_a > T(0))) ok = false;
 
-    if (!ok) {
-      out.flags |= kFlagCorrection;
-      prev_valid_ = false;
-      return out;
+      // Weights (relative): primary 1, secondary (σp/σs)².
+      const T sp = use_m_ ? cfg_.sigma_m : cfg_.sigma_g, ss = use_m_ ? cfg_.sigma_g : cfg_.sigma_m;
+      const T ws = (sp * sp) / (ss * ss);
+      // The amplitude prior: information of amp_n_ frames (one frame gives about 1/σ² per amplitude
+      // component: two conversions with unit sensitivity² summed).
+      T prior_p = static_cast<T>(amp_n_), prior_s = static_cast<T>(amp_n_) * ws;
+      T mean_a = amp_a_, mean_r = amp_r_, mean_i = amp_i_;
+
+      T amp_a = amp_a_, amp_r = amp_r_, amp_i = amp_i_;
+      if (amp_n_ == 0) {
+        // No prior: start from the raw transverse magnitudes of the window.
+        T sa = T(0), sr = T(0), si = T(0);
+        for (int i = lo; i <= hi; ++i) {
+          const TimedFrame<T>& g = frames_[i].f;
+          const T zx = -px(g), zy = py(g);
+          const T mag = sqrt_(zx * zx + zy * zy);
+          sa += mag;
+          if (mag > T(0)) {
+            // S ≈ Zs · conj(Zp) / |Zp|
+            const T wx = -sx(g), wy = sy(g);
+            sr += (wx * zx + wy * zy) / mag;
+            si += (wy * zx - wx * zy) / mag;
+          }
+        }
+        const T inv = T(1) / static_cast<T>(nf);
+        amp_a = sa * inv;
+        amp_r = sr * inv;
+        amp_i = si * inv;
+        // The transverse magnitude also follows from the axial channel, which the rotation does not
+        // touch: a = √(ref² − pz²) (ref = G-total, or 1 for the magnetometer in units of B-total).
+        // A weak prior; it keeps the short first windows from trading a against the phase.
+        T az = T(0);
+        const T ref = use_m_ ? T(1) : cfg_.gtotal_ref;
+        for (int i = lo; i <= hi; ++i) {
+          const T pz = use_m_ ? frames_[i].f.m.z() : frames_[i].f.g.z();
+          const T r2 = ref * ref - pz * pz;
+          az += r2 > T(0) ? sqrt_(r2) : T(0);
+        }
+        mean_a = az * inv;
+        if (mean_a > T(0)) amp_a = mean_a;
+        prior_p = static_cast<T>(kColdPrior);
+      }
+
+      const int iters = warm ? kIterations : kColdIterations;
+      bool ok = true;
+      T last_step = T(0);
+      for (int it = 0; it < iters + 1 && ok; ++it) {
+        // One more iteration than kIterations only if the last one still moved a phase by more
+        // than kStepTol: Gauss–Newton converges quadratically, so after a step that small the
+        // next would change nothing that matters.
+        if (it == iters && !(last_step > k<T>(kStepTol))) break;
+        // Normal equations. A row of the Jacobian is (hφ·s^0..hφ·s^deg, ga, gr, gi) and each
+        // conversion has either ga (primary) or gr, gi (secondary), so the polynomial block is a
+        // Hankel matrix of the moments Σ w hφ² s^m (m = 0..2·deg), and its coupling to the
+        // amplitudes is Σ w hφ g s^k: O(deg) work per conversion instead of O(np²).
+        T mom[2 * kDegree + 1] = {}, bp[kDegree + 1] = {}, ca[kDegree + 1] = {}, cr[kDegree + 1] = {},
+          ci[kDegree + 1] = {};
+        T aa = T(0), rr = T(0), ii = T(0), ri = T(0), ba = T(0), br = T(0), bi = T(0);
+        for (int n = 0; n < nc; ++n) {
+          const Conv& c = cv[n];
+          const T cp = cos_(c.phi), sn = sin_(c.phi);
+          // Linearised: y ≈ hφ·(P(s) − φ) + g·amp  ⇒  z = y + hφ·φ = hφ·Σ c_k s^k + g·amp.
+          if (c.ch < 2) {
+            const T hphi = c.ch == 0 ? amp_a * sn : amp_a * cp;
+            const T ga = c.ch == 0 ? -cp : sn;
+            const T z = c.y + hphi * c.phi;
+            const T whh = hphi * hphi, whz = hphi * z, wha = hphi * ga;  // w = 1
+            T sk = T(1);
+            for (int kk = 0; kk <= deg; ++kk) {
+              mom[kk] += whh * sk;
+              bp[kk] += whz * sk;
+              ca[kk] += wha * sk;
+              sk *= c.s;
+            }
+            for (int kk = deg + 1; kk <= 2 * deg; ++kk) {
+              mom[kk] += whh * sk;
+              sk *= c.s;
+            }
+            aa += ga * ga;
+            ba += ga * z;
+          } else {
+            T hphi, gr, gi;
+            if (c.ch == 2) {
+              hphi = amp_r * sn + amp_i * cp;
+              gr = -cp;
+              gi = sn;
+            } else {
+              hphi = amp_r * cp - amp_i * sn;
+              gr = sn;
+              gi = cp;
+            }
+            const T z = c.y + hphi * c.phi;
+            const T wh = ws * hphi;
+            const T whh = wh * hphi, whz = wh * z, whr = wh * gr, whi = wh * gi;
+            T sk = T(1);
+            for (int kk = 0; kk <= deg; ++kk) {
+              mom[kk] += whh * sk;
+              bp[kk] += whz * sk;
+              cr[kk] += whr * sk;
+              ci[kk] += whi * sk;
+              sk *= c.s;
+            }
+            for (int kk = deg + 1; kk <= 2 * deg; ++kk) {
+              mom[kk] += whh * sk;
+              sk *= c.s;
+            }
+            const T wgr = ws * gr, wgi = ws * gi;
+            rr += wgr * gr;
+            ii += wgi * gi;
+            ri += wgr * gi;
+            br += wgr * z;
+            bi += wgi * z;
+          }
+        }
+        T h[kMaxParams][kMaxParams] = {};
+        T b[kMaxParams] = {};
+        for (int r = 0; r <= deg; ++r) {
+          b[r] = bp[r];
+          for (int q = 0; q <= r; ++q) h[r][q] = mom[r + q];
+          h[deg + 1][r] = ca[r];
+          h[deg + 2][r] = cr[r];
+          h[deg + 3][r] = ci[r];
+        }
+        h[deg + 1][deg + 1] = aa;
+        h[deg + 2][deg + 2] = rr;
+        h[deg + 3][deg + 2] = ri;
+        h[deg + 3][deg + 3] = ii;
+        b[deg + 1] = ba;
+        b[deg + 2] = br;
+        b[deg + 3] = bi;
+        h[deg + 1][deg + 1] += prior_p;
+        b[deg + 1] += prior_p * mean_a;
+        h[deg + 2][deg + 2] += prior_s;
+        b[deg + 2] += prior_s * mean_r;
+        h[deg + 3][deg + 3] += prior_s;
+        b[deg + 3] += prior_s * mean_i;
+        // A trace-relative ridge towards the previous iterate (Levenberg) keeps the solve defined
+        // when a source carries no information; at convergence it vanishes, so the fixed point is
+        // the least-squares solution itself.
+        T tr = T(0);
+        for (int r = 0; r < np; ++r) tr += h[r][r];
+        const T ridge = tr * k<T>(1e-9) + k<T>(1e-12);
+        x[deg + 1] = amp_a;
+        x[deg + 2] = amp_r;
+        x[deg + 3] = amp_i;
+        for (int r = 0; r < np; ++r) {
+          h[r][r] += ridge;
+          b[r] += ridge * x[r];
+          for (int q = r + 1; q < np; ++q) h[r][q] = h[q][r];
+        }
+        ok = solve_spd(h, b, np, x);
+        if (!ok) break;
+        amp_a = x[deg + 1];
+        amp_r = x[deg + 2];
+        amp_i = x[deg + 3];
+        last_step = T(0);
+        for (int n = 0; n < nc; ++n) {
+          T v = T(0);
+          for (int kk = deg; kk >= 0; --kk) v = v * cv[n].s + x[kk];
+          const T step = abs_(v - cv[n].phi);
+          if (step > last_step) last_step = step;
+          cv[n].phi = v;
+        }
+      }
+      if (ok && !(amp_a > T(0))) ok = false;
+
+      if (!ok) {
+        out.flags |= kFlagCorrection;
+        prev_valid_ = false;
+        return out;
+      }
+
+      // The window's conversions as phase measurements about this fit, for the incremental
+      // frames that follow.
+      if (cfg_.incremental) {
+        for (int i = lo; i <= hi; ++i) frames_[i].pm_valid = false;
+      }
     }
 
     // δ for the target's conversions: P(s_c) − P(0).
@@ -487,7 +603,7 @@ class ConversionTracker {
     for (int kk = 0; kk <= deg; ++kk) prev_c_[kk] = x[kk];
     const T shift = prev_c_[0] - wrap_pi(prev_c_[0]);
     prev_c_[0] -= shift;
-    for (int i = 0; i < count_; ++i) frames_[i].rho -= shift;
+    for (int i = 0; i < count_; ++i) rebase(frames_[i], shift);
     prev_deg_ = deg;
     prev_t0_ns_ = t0;
     prev_inv_scale_ = inv_span;

@@ -89,6 +89,16 @@ T seconds(std::int64_t t1_ns, std::int64_t t0_ns) {
   return static_cast<T>(static_cast<double>(t1_ns - t0_ns) * 1e-9);
 }
 
+/// float: without the double detour, which a single-precision FPU (Cortex-M4F) does in software
+/// (~130 instructions a call); differences within ±1 s go through int32 → float (exact to 2^24 ns,
+/// i.e. 17 ms, then rounded to 24 bits: 6e-8 relative, far below the timestamps' own accuracy).
+template <>
+inline float seconds<float>(std::int64_t t1_ns, std::int64_t t0_ns) {
+  const std::int64_t d = t1_ns - t0_ns;
+  if (d > -1000000000LL && d < 1000000000LL) return static_cast<float>(static_cast<std::int32_t>(d)) * 1e-9f;
+  return static_cast<float>(static_cast<double>(d) * 1e-9);
+}
+
 /// Exact de-rotation of one triad's transverse pair to the reference instant; returns false when
 /// the pair is degenerate (|cos(δx − δy)| small: the body turned by nearly 90° between them).
 template <class T>

@@ -128,6 +128,9 @@ class Pipeline {
         vsup_min_(static_cast<T>(cfg.vsup_min_v)) {
     seed_.gtotal_ref = static_cast<T>(cfg.ref.gtotal_g);
     seed_.btotal_ref = T(1);
+    algo::TrackConfig<T> tc;
+    tc.incremental = cfg.method == Method::kAuto;
+    tracker_ = algo::ConversionTracker<T>(tc);
   }
 
   const PipelineConfig& config() const { return cfg_; }
