@@ -10,4 +10,4 @@ set(MWD_MCU_FLASH_LIMIT 96K)         # issue S6: ≤ 96 KiB flash
 set(MWD_MCU_RAM_ORIGIN 0x20000000)
 set(MWD_MCU_RAM_SIZE 16K)            # the whole RAM: data + bss + stack
 set(MWD_MCU_DATA_BSS_LIMIT 12K)      # issue S6: ≤ 12 KiB RAM (data + bss)
-set(MWD_MCU_STACK_SIZE 0x1800)       # 6 KiB; the checked worst case must fit (stack_budget.py)
+set(MWD_MCU_STACK_SIZE 0x1C00)       # 7 KiB; the checked worst case must fit (stack_budget.py)
