@@ -42,7 +42,7 @@ using Scalar = bd::Scalar;
 constexpr fw::Method kDefaultMethods[] = {fw::Method::kNone, fw::Method::kSeed, fw::Method::kAuto};
 
 sh::File<256> g_console;
-sh::File<512> g_frames, g_can, g_raw;
+sh::File<256> g_frames, g_can, g_raw;
 
 void say(const char* s) {
   g_console.put(s);
@@ -51,7 +51,7 @@ void say(const char* s) {
 
 /// What one Probe::process call released, kept until the measurement window is closed.
 struct Captured {
-  static constexpr std::size_t kMaxFrames = 4, kMaxCan = 32;
+  static constexpr std::size_t kMaxFrames = 4, kMaxCan = 16;  // a frame releases at most 9 CAN frames
   fw::FrameResult frames[kMaxFrames];
   mwd::fw::can::Frame can_frames[kMaxCan];
   std::int64_t can_t_ns[kMaxCan];
@@ -113,7 +113,7 @@ std::uint32_t calibrate(mwd::hal::cortex_m::SysTickClock& clk, std::uint64_t& co
 
 std::uint32_t g_frames_to_run = mwd::app::table::kFrames;
 alignas(8) unsigned char g_probe_storage[sizeof(fw::Probe<Scalar>)];
-fw::RingBuffer<fw::RawFrame, 4> g_ring;
+fw::RingBuffer<fw::RawFrame, 2> g_ring;  // the loop drains it after every frame
 
 bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool calibrated, std::uint32_t ipc_x1024) {
   using namespace mwd::app;
@@ -127,7 +127,7 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
   mwd::hal::sim::TableAdc adc(table::kCodes, table::kConversions, mux_order, table::kOrderLen, bd::kBoard.code_max);
   mwd::hal::cortex_m::SysTickClock clk(bd::kTickCounts, bd::kNsNum, bd::kNsDen);
   clk.start();
-  fw::Sampler<4> sampler(adc, clk, bd::kBoard, seq, table::kSlotNs, g_ring);
+  fw::Sampler<2> sampler(adc, clk, bd::kBoard, seq, table::kSlotNs, g_ring);
 
   fw::ProbeSetup setup;
   setup.pipe.method = m;
