@@ -36,6 +36,12 @@
 // degree leaves model error at 5 Hz torsion. Lag 1 (n−4..n+1, degree 5) reached 1.26× the
 // simultaneous-sampling toolface RMS at sine 45° 5 Hz, 2 ms slots; lag 2 stays below 1.1×.
 //
+// Incremental mode (TrackConfig::incremental, the pipeline's `auto`): once warm, each conversion
+// is linearised once about the previous fit into a phase measurement with a weight, and a frame's
+// polynomial is the linear least-squares fit to the window's measurements (fit_incremental);
+// 4 sin/cos per frame for the new conversions instead of 24 per iteration. Cold starts and
+// mispredictions (kRelinRad) take the Gauss–Newton path above. docs/dynamic-correction.md.
+//
 // Unusable frames pass through uncorrected and restart the track (like PhaseResampler); a change
 // of the primary triad restarts it too and clears the amplitude prior. A degenerate or non-finite
 // fit gives the frame uncorrected with kFlagCorrection; nothing non-finite is ever emitted.
@@ -241,22 +247,26 @@ class ConversionTracker {
     // below then pulls towards the prediction, not towards phase 0 (a static tool stays exact).
     const T ref = eval_prev(t0);
     T mom[2 * kDegree + 1] = {}, bp[kDegree + 1] = {};
-    for (int i = lo; i <= hi; ++i) {
-      const Slot& sl = frames_[i];
-      for (int ch = 0; ch < 4; ++ch) {
-        const T w = sl.pm_w[ch];
-        if (!(w > T(0))) continue;
-        const T sc = seconds<T>(tc(sl.f, ch), t0) * inv_span;
-        const T wp = w * (sl.pm_phi[ch] - ref);
-        T sk = T(1);
-        for (int kk = 0; kk <= deg; ++kk) {
-          mom[kk] += w * sk;
-          bp[kk] += wp * sk;
-          sk *= sc;
-        }
-        for (int kk = deg + 1; kk <= 2 * deg; ++kk) {
-          mom[kk] += w * sk;
-          sk *= sc;
+    if (deg == kDegree) {
+      accumulate_moments<kDegree>(lo, hi, t0, inv_span, ref, mom, bp);  // unrolled: the usual case
+    } else {
+      for (int i = lo; i <= hi; ++i) {
+        const Slot& sl = frames_[i];
+        for (int ch = 0; ch < 4; ++ch) {
+          const T w = sl.pm_w[ch];
+          if (!(w > T(0))) continue;
+          const T sc = seconds<T>(tc(sl.f, ch), t0) * inv_span;
+          const T wp = w * (sl.pm_phi[ch] - ref);
+          T sk = T(1);
+          for (int kk = 0; kk <= deg; ++kk) {
+            mom[kk] += w * sk;
+            bp[kk] += wp * sk;
+            sk *= sc;
+          }
+          for (int kk = deg + 1; kk <= 2 * deg; ++kk) {
+            mom[kk] += w * sk;
+            sk *= sc;
+          }
         }
       }
     }
@@ -274,6 +284,27 @@ class ConversionTracker {
     if (!solve_spd(h, b, np, x)) return false;
     x[0] += ref;
     return true;
+  }
+
+  /// Σ w·s^m (m = 0..2D) and Σ w·(φ − ref)·s^k (k = 0..D) over the window's measurements, for a
+  /// degree known at compile time.
+  template <int D>
+  void accumulate_moments(int lo, int hi, std::int64_t t0, T inv_span, T ref, T (&mom)[2 * kDegree + 1],
+                          T (&bp)[kDegree + 1]) const {
+    for (int i = lo; i <= hi; ++i) {
+      const Slot& sl = frames_[i];
+      for (int ch = 0; ch < 4; ++ch) {
+        const T w = sl.pm_w[ch];
+        if (!(w > T(0))) continue;
+        const T sc = seconds<T>(tc(sl.f, ch), t0) * inv_span;
+        T pw[static_cast<std::size_t>(2 * D + 1)];
+        pw[0] = T(1);
+        for (int kk = 1; kk <= 2 * D; ++kk) pw[kk] = pw[kk - 1] * sc;
+        const T wp = w * (sl.pm_phi[ch] - ref);
+        for (int kk = 0; kk <= 2 * D; ++kk) mom[kk] += w * pw[kk];
+        for (int kk = 0; kk <= D; ++kk) bp[kk] += wp * pw[kk];
+      }
+    }
   }
 
   static void rebase(Slot& sl, T by) {
@@ -349,8 +380,6 @@ class ConversionTracker {
     const std::int64_t t0 = f.t_ref_ns;
 
     // Conversions of the window, normalised times.
-    Conv cv[kMaxConv];
-    int nc = 0;
     T span = T(0);
     for (int i = lo; i <= hi; ++i) {
       for (int ch = 0; ch < 4; ++ch) {
@@ -372,6 +401,8 @@ class ConversionTracker {
     // Initial phases: the previous fit (warm) or the raw frame phases and their rates (cold).
     const bool warm = prev_valid_;
     if (!have_fit) {
+      Conv cv[kMaxConv];
+      int nc = 0;
       for (int i = lo; i <= hi; ++i) {
         const Slot& sl = frames_[i];
         T base = sl.rho, rate = T(0);

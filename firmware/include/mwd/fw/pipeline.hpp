@@ -26,7 +26,9 @@ using algo::Channel;
 ///   track:    conversion tracker: the toolface fitted (weighted Gauss–Newton, quintic over frames
 ///             n−3..n+2) to every transverse conversion at its own instant, then the same
 ///             de-rotation (algo/conversion_track.hpp). Latency two frames.
-///   auto:     the best of ours (the firmware default): `track` (mwd-bench dynamic, README).
+///   auto:     the best of ours (the firmware default): `track` in incremental mode (each
+///             conversion linearised once; same accuracy in mwd-bench dynamic, a quarter of the
+///             cost on an MCU; TrackConfig::incremental). Latency two frames.
 enum class Method : std::uint8_t { kNone = 0, kSeed = 1, kResample = 2, kAuto = 3, kTrack = 4 };
 
 inline constexpr struct {
