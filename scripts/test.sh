@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
 # The README's test command: installs dependencies, builds the host preset and both MCU images,
-# runs every test: the host suite, then each image under QEMU against the host build (label mcu).
+# runs every test: the host suite, then each image under QEMU against the host build (label mcu);
+# then the Linux board: linux-sbc (aarch64 cross build, unit and Linux HAL tests under
+# qemu-aarch64) and linux-host (the Linux HAL tests and the kernel-level tests in the QEMU VM of
+# tests/kernel/vm: labels linux and kernel).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -11,4 +14,9 @@ for core in cortex-m4f cortex-m0; do
   cmake --preset "$core"
   cmake --build --preset "$core"
   ctest --preset "$core"
+done
+for preset in linux-sbc linux-host; do
+  cmake --preset "$preset"
+  nice cmake --build --preset "$preset"
+  ctest --preset "$preset"
 done

@@ -1,0 +1,50 @@
+# Kernel test: surface commands on vcan0 (cansend and canplayer) to a running mwd-probe-linux.
+# Sequence (node 0): SET_MODE IDLE → ACCEPTED, telemetry stops; SET_METHOD NONE while IDLE →
+# ACCEPTED; SET_MODE SAMPLING → ACCEPTED, telemetry again; SET_METHOD SEED while SAMPLING →
+# UNSAFE_STATE; malformed ones: bad CRC → BAD_CRC, 4 bytes → BAD_LENGTH, unknown code 42 →
+# UNKNOWN_COMMAND, a repeated counter → REPEATED; a command for node 5 → ignored, no ack. Each
+# rejected command leaves the probe's state unchanged (method none, SAMPLING at exit).
+. ./lib.sh
+candump -L vcan0 > /tmp/cap.log 2>/dev/null &
+dump=$!
+wait_rcv vcan0 1
+mwd-probe-linux --adc sim --gpiochip "$MWD_GPIO_SIM_LABEL" --can vcan0 > /tmp/probe.out 2> /tmp/probe.err &
+probe=$!
+wait_rcv vcan0 2
+sleep 1
+send() { cansend vcan0 "$(mwd-can-command "$@")"; sleep 0.4; }
+send 0 1 8 0                 # SET_MODE IDLE
+sleep 0.6
+lines_idle0=$(wc -l < /tmp/cap.log); sleep 1; lines_idle1=$(wc -l < /tmp/cap.log)
+send 0 2 2 0                 # SET_METHOD NONE (idle: allowed)
+send 0 3 8 1                 # SET_MODE SAMPLING
+sleep 0.5
+lines_s0=$(wc -l < /tmp/cap.log); sleep 0.5; lines_s1=$(wc -l < /tmp/cap.log)
+send 0 4 2 1                 # SET_METHOD SEED while sampling: UNSAFE_STATE
+send 0 5 8 1 --bad-crc       # BAD_CRC
+send 0 6 8 1 --dlc 4         # BAD_LENGTH
+send 0 7 42                  # UNKNOWN_COMMAND
+# canplayer: two frames with the same counter (the second one REPEATED), and one for node 5
+c8=$(mwd-can-command 0 8 6); c5=$(mwd-can-command 5 9 8 0)
+printf '(0.000000) vcan0 %s\n(0.100000) vcan0 %s\n(0.200000) vcan0 %s\n' "$c8" "$c8" "$c5" > /tmp/play.log
+canplayer -I /tmp/play.log
+sleep 1
+stop "$probe"; sleep 0.3; stop "$dump"
+cat /tmp/probe.out /tmp/probe.err
+mwd-decode --candump /tmp/cap.log --format jsonl > /tmp/dec.jsonl
+grep MWD_CommandAck /tmp/dec.jsonl | sed 's/.*"AckCommandCode":\([0-9]*\).*"AckResult":\([0-9]*\).*/\1:\2/' > /tmp/acks.txt
+grep MWD_CommandAck /tmp/dec.jsonl | head -3
+acks=$(tr '\n' ' ' < /tmp/acks.txt)
+echo "acks (command:result): $acks"
+# expected: 8:0 2:0 8:0 2:3 8:4 ?:5 42:1 6:0 6:7
+check "acks = SET_MODE ok, SET_METHOD ok, SET_MODE ok, UNSAFE_STATE, BAD_CRC, BAD_LENGTH, UNKNOWN_COMMAND, REQUEST_SURVEY ok, REPEATED" \
+    [ "$(awk -F: '{ printf "%s ", $2 }' /tmp/acks.txt)" = "0 0 0 3 4 5 1 0 7 " ]
+check "no ack for the command to node 5 (9 acks in all)" [ "$(wc -l < /tmp/acks.txt)" = 9 ]
+check "telemetry stopped while IDLE (no frame in 1 s)" [ "$lines_idle0" = "$lines_idle1" ]
+check "telemetry back after SET_MODE SAMPLING" [ "$lines_s1" -gt "$lines_s0" ]
+check "probe state after the rejected commands: method none, SAMPLING" \
+    [ "$(val method /tmp/probe.out)/$(val state /tmp/probe.out)" = none/SAMPLING ]
+check "probe counted 9 commands, 9 acks, 1 CRC error, 4 applied" \
+    [ "$(val commands /tmp/probe.out)/$(val acks /tmp/probe.out)/$(val rx_crc_errors /tmp/probe.out)/$(val applied /tmp/probe.out)" = 9/9/1/4 ]
+check "probe lost nothing meanwhile" [ "$(val lost_by_seq /tmp/probe.out)/$(val dropped_conversions /tmp/probe.out)/$(val overruns /tmp/probe.out)" = 0/0/0 ]
+finish
