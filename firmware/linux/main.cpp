@@ -443,6 +443,9 @@ struct App {
       // (Configuration commands are only accepted while IDLE, so no frame is in flight here.)
       if (resample) build_sampler();
       if (reprobe) build_probe();
+      // Rates (SET_RATES, SET_RAW_DIAG) apply in any state; a rebuilt Probe gets them too.
+      if (reprobe || !(probe->rates() == cfg.rates)) probe->set_rates(cfg.rates);
+      if (out.survey_requested) probe->request_survey();
     }
   }
 

@@ -69,6 +69,8 @@ class Probe {
   template <class Out>
   void process(const RawFrame& raw, const SamplerCounters& counters, Out& out) {
     front_.process(raw, cf_);
+    raw_codes_.code = raw.code;  // for the raw diagnostics messages (off unless raw_ms is set)
+    raw_codes_.seq = raw.seq;
     using algo::Channel;
     if (cf_.s.has(Channel::vsup)) supply_v_ = static_cast<double>(cf_.s[Channel::vsup]);
     if (cf_.s.has(Channel::temp)) temp_c_ = static_cast<double>(cf_.s[Channel::temp]);
@@ -81,6 +83,12 @@ class Probe {
   void finish(Out& out) {
     pipe_.finish([&](const FrameResult& r) { emit(r, out); });
   }
+
+  /// Telemetry rates (a SET_RATES / SET_RAW_DIAG command); the phases restart at the next frame.
+  void set_rates(const can::Rates& r) { sched_.set_rates(r); }
+  const can::Rates& rates() const { return sched_.rates(); }
+  /// A REQUEST_SURVEY command: the survey messages go out with the next frame.
+  void request_survey() { sched_.request_survey(); }
 
   const CalibratedFrame<T>& last_calibrated() const { return cf_; }
   std::uint64_t frames_out() const { return frames_out_; }
@@ -104,7 +112,7 @@ class Probe {
     h.temp_c = temp_c_;
     h.overruns = counters_.overruns;
     h.dropped_conversions = counters_.dropped;
-    sched_.tick(now_ns, &r, h, nullptr, q_);
+    sched_.tick(now_ns, &r, h, &raw_codes_, q_);
     constexpr std::int64_t kBitNs = 1000000000LL / can::kDefaultBitrate;
     can::Frame f;
     while (q_.pop(f)) {
@@ -121,6 +129,7 @@ class Probe {
   can::TxQueue<32> q_;
   can::Scheduler<32> sched_;
   CalibratedFrame<T> cf_{};
+  can::RawCodes raw_codes_{};
   SamplerCounters counters_{};
   double supply_v_ = 0, temp_c_ = 0;
   std::int64_t bus_free_ns_ = 0;

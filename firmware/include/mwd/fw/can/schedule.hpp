@@ -30,6 +30,11 @@ struct Rates {
   std::uint16_t raw_ms = 0;       ///< 0 = off, else 20..10000
 };
 
+constexpr bool operator==(const Rates& a, const Rates& b) {
+  return a.fast_tf_ms == b.fast_tf_ms && a.survey_ms == b.survey_ms && a.health_s == b.health_s &&
+         a.raw_ms == b.raw_ms;
+}
+
 /// Checks the rates' ranges; nullptr if fine, else what is wrong. `param` gets the 1-based index
 /// of the offending field (fast_tf, survey, health, raw).
 constexpr const char* validate(const Rates& r, std::uint8_t* param = nullptr) {
