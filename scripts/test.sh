@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The README's test command: installs dependencies, builds the host preset and both MCU images,
-# runs every test: the host suite, then each image under QEMU against the host build (label mcu);
+# runs every test: the host suite (also under ASan + UBSan: preset host-asan), then each image under QEMU against the host build (label mcu);
 # then the Linux board: linux-sbc (aarch64 cross build, unit and Linux HAL tests under
 # qemu-aarch64) and linux-host (the Linux HAL tests and the kernel-level tests in the QEMU VM of
 # tests/kernel/vm: labels linux and kernel).
@@ -10,6 +10,10 @@ bash scripts/setup.sh
 cmake --preset host
 cmake --build --preset host
 ctest --preset host
+# The same suite under AddressSanitizer + UndefinedBehaviorSanitizer.
+cmake --preset host-asan
+cmake --build --preset host-asan
+ctest --preset host-asan
 for core in cortex-m4f cortex-m0; do
   cmake --preset "$core"
   cmake --build --preset "$core"
