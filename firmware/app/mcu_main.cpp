@@ -20,6 +20,7 @@
 #include <new>
 
 #include "code_table.hpp"
+#include "table_setup.hpp"
 #include "mwd/board/mcu_board.hpp"
 #include "mwd/fw/calib_blob.hpp"
 #include "mwd/fw/probe.hpp"
@@ -118,26 +119,14 @@ fw::RingBuffer<fw::RawFrame, 2> g_ring;  // the loop drains it after every frame
 bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool calibrated, std::uint32_t ipc_x1024) {
   using namespace mwd::app;
   std::uint8_t mux_order[table::kOrderLen];
-  mwd::fw::PollSequence seq{};
-  seq.count = static_cast<std::uint8_t>(table::kOrderLen);
-  for (std::size_t k = 0; k < table::kOrderLen; ++k) {
-    seq.slot[k] = static_cast<mwd::algo::Channel>(table::kOrder[k]);
-    mux_order[k] = bd::kBoard.mux_address[table::kOrder[k]];
-  }
+  const mwd::fw::PollSequence seq = table::poll_sequence();
+  for (std::size_t k = 0; k < table::kOrderLen; ++k) mux_order[k] = bd::kBoard.mux_address[table::kOrder[k]];
   mwd::hal::sim::TableAdc adc(table::kCodes, table::kConversions, mux_order, table::kOrderLen, bd::kBoard.code_max);
   mwd::hal::cortex_m::SysTickClock clk(bd::kTickCounts, bd::kNsNum, bd::kNsDen);
   clk.start();
   fw::Sampler<2> sampler(adc, clk, bd::kBoard, seq, table::kSlotNs, g_ring);
 
-  fw::ProbeSetup setup;
-  setup.pipe.method = m;
-  setup.pipe.ref.btotal_nT = table::kBtotalNt;
-  setup.pipe.ref.dip_deg = table::kDipDeg;
-  setup.pipe.ref.gtotal_g = table::kGtotalG;
-  setup.pipe.expected_mask = seq.mask();
-  setup.front.b_ref_nT = table::kBtotalNt;
-  setup.front.g_ref = table::kGtotalG;
-  setup.frame_ns = table::kSlotNs * static_cast<std::int64_t>(seq.count);
+  const fw::ProbeSetup setup = table::probe_setup(m);
   auto* probe = new (g_probe_storage) fw::Probe<Scalar>(bd::kBoard, cal, calibrated, setup);
 
   const char* name = fw::to_string(m).data();

@@ -12,6 +12,7 @@
 #include <CLI/CLI.hpp>
 
 #include "code_table.hpp"
+#include "table_setup.hpp"
 #include "mwd/board/cortex_m0.hpp"
 #include "mwd/board/cortex_m4f.hpp"
 #include "mwd/fw/calib_blob.hpp"
@@ -81,18 +82,7 @@ int run(const fw::BoardConfig& board, const char* core, fw::Method method, std::
     cal = mwd::algo::Calibration<T>::identity();
     std::fprintf(stderr, "mwd-probe-host: calibration blob refused (%s): running uncalibrated\n", fw::to_string(st));
   }
-  fw::PollSequence seq{};
-  seq.count = static_cast<std::uint8_t>(table::kOrderLen);
-  for (std::size_t k = 0; k < table::kOrderLen; ++k) seq.slot[k] = static_cast<mwd::algo::Channel>(table::kOrder[k]);
-  fw::ProbeSetup setup;
-  setup.pipe.method = method;
-  setup.pipe.ref.btotal_nT = table::kBtotalNt;
-  setup.pipe.ref.dip_deg = table::kDipDeg;
-  setup.pipe.ref.gtotal_g = table::kGtotalG;
-  setup.pipe.expected_mask = seq.mask();
-  setup.front.b_ref_nT = table::kBtotalNt;
-  setup.front.g_ref = table::kGtotalG;
-  setup.frame_ns = table::kSlotNs * static_cast<std::int64_t>(seq.count);
+  const fw::ProbeSetup setup = table::probe_setup(method);
   fw::Probe<T> probe(board, cal, calibrated, setup);
   if (out.frames_file) std::fputs(fw::kFramesCsvHeader, out.frames_file);
 
