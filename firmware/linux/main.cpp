@@ -577,11 +577,12 @@ struct App {
     const fw::SamplerCounters& s = sampler->counters();
     const std::uint64_t tx_dropped = n.tx_dropped_app + probe_tx_dropped_before + probe->tx_dropped();
     std::printf("%s: frames=%llu frames_out=%llu lost_by_seq=%llu late=%llu dropped_conversions=%llu overruns=%llu "
-                "resyncs=%llu idle_frames=%llu\n",
+                "resyncs=%llu clock_jumps=%llu idle_frames=%llu\n",
                 kMe, static_cast<unsigned long long>(s.frames), static_cast<unsigned long long>(n.frames_out),
                 static_cast<unsigned long long>(n.lost_by_seq), static_cast<unsigned long long>(s.late),
                 static_cast<unsigned long long>(s.dropped), static_cast<unsigned long long>(s.overruns),
-                static_cast<unsigned long long>(s.resyncs), static_cast<unsigned long long>(n.idle_frames));
+                static_cast<unsigned long long>(s.resyncs), static_cast<unsigned long long>(s.clock_jumps),
+                static_cast<unsigned long long>(n.idle_frames));
     std::printf("%s: can=%s tx_sent=%llu tx_busy=%llu tx_down=%llu tx_dropped=%llu tx_queue_max=%llu "
                 "bus_off_events=%llu down_events=%llu error_passive_events=%llu error_frames=%llu reopens=%llu\n",
                 kMe, o.use_can ? o.can_iface.c_str() : "-", static_cast<unsigned long long>(n.tx_sent),

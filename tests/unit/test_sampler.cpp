@@ -16,6 +16,7 @@
 #include "mwd/board/host_board.hpp"
 #include "mwd/fw/board.hpp"
 #include "mwd/fw/front_end.hpp"
+#include "mwd/fw/pipeline.hpp"
 #include "mwd/fw/poll_sequence.hpp"
 #include "mwd/fw/ring_buffer.hpp"
 #include "mwd/fw/sampler.hpp"
@@ -258,6 +259,142 @@ TEST(Sampler, FullRingIsAnOverrunAndTheNextFrameThroughCarriesIt) {
   EXPECT_EQ(f.seq, 4u);
   EXPECT_EQ(f.flags & algo::kFlagOverrun, 0u);  // only the first frame after the loss
   EXPECT_EQ(rig.sampler.counters().overruns, 1u);
+}
+
+TEST(Sampler, ClockJumpForwardIsLateThenTheScheduleRestartsFromNow) {
+  const fw::PollSequence& seq = fw::kTable1[0];
+  Rig<16> rig(seq);
+  const fw::RawFrame f0 = rig.frame();
+  constexpr std::int64_t kJump = 50'000'000;  // 50 ms: more than six 8 ms frames
+  rig.clock.advance_ns(kJump);
+  const std::int64_t t_jump = rig.clock.now_ns();
+  const fw::RawFrame f1 = rig.frame();
+  const fw::RawFrame f2 = rig.frame();
+  const auto& ct = rig.sampler.counters();
+  EXPECT_EQ(ct.resyncs, 1u);
+  EXPECT_EQ(ct.late, 1u);  // the first conversion after the jump, converted at once
+  EXPECT_EQ(ct.clock_jumps, 0u);
+  const std::size_t first = idx(seq.slot[0]);
+  EXPECT_NE(f1.ch_flags[first] & algo::kFlagLate, 0u);
+  EXPECT_EQ(f1.t_ns[first], t_jump);
+  EXPECT_EQ(f1.flags & algo::kFlagTimeOrder, 0u);  // later, not out of order
+  // After the late one the schedule restarts from now (the end of that conversion), then runs slot
+  // by slot, and the next frame is clean.
+  EXPECT_EQ(f1.t_ns[idx(seq.slot[1])] - f1.t_ns[first], kTestBoard.conversion_ns + kSlot);
+  for (std::uint8_t k = 2; k < seq.count; ++k)
+    EXPECT_EQ(f1.t_ns[idx(seq.slot[k])] - f1.t_ns[idx(seq.slot[k - 1])], kSlot) << "slot " << int(k);
+  EXPECT_EQ(f2.t_ns[first] - f1.t_ns[idx(seq.slot[seq.count - 1])], kSlot);
+  for (std::size_t i = 0; i < algo::kNumChannels; ++i) {
+    EXPECT_EQ(f2.ch_flags[i], 0u);
+    if (i != first) {
+      EXPECT_EQ(f1.ch_flags[i], 0u);
+    }
+  }
+  EXPECT_EQ(f0.present, 0xFF);
+  EXPECT_EQ(f1.present, 0xFF);
+  EXPECT_EQ(f2.flags, 0u);
+}
+
+TEST(Sampler, ClockJumpBackwardIsTimeOrderAndTheSamplerDoesNotSleepItOut) {
+  const fw::PollSequence& seq = fw::kTable1[1];
+  Rig<16> rig(seq);
+  const fw::RawFrame f0 = rig.frame();
+  const std::int64_t last = f0.t_ns[idx(seq.slot[seq.count - 1])];
+  constexpr std::int64_t kBack = 3'600'000'000'000;  // an hour back
+  rig.clock.advance_ns(-kBack);
+  const std::int64_t t_back = rig.clock.now_ns();
+  const fw::RawFrame f1 = rig.frame();
+  const fw::RawFrame f2 = rig.frame();
+  const auto& ct = rig.sampler.counters();
+  EXPECT_EQ(ct.clock_jumps, 1u);
+  EXPECT_EQ(ct.resyncs + ct.late + ct.dropped, 0u);
+  EXPECT_NE(f1.flags & algo::kFlagTimeOrder, 0u);
+  EXPECT_EQ(f2.flags, 0u);  // only the frame that saw the jump
+  // The new schedule starts one slot after the jump: the sampler did not wait an hour.
+  EXPECT_EQ(f1.t_ns[idx(seq.slot[0])], t_back + kSlot);
+  EXPECT_LT(f1.t_ns[idx(seq.slot[0])], last);
+  EXPECT_LT(rig.clock.now_ns(), t_back + 3 * seq.count * kSlot);
+  for (std::uint8_t k = 0; k < seq.count; ++k)
+    EXPECT_EQ(f2.t_ns[idx(seq.slot[k])], t_back + (seq.count + k + 1) * kSlot) << "slot " << int(k);
+  EXPECT_EQ(f1.present, seq.mask());
+  EXPECT_EQ(f2.present, seq.mask());
+  // The next deadline on a monotonic clock is at most a slot ahead: a clean run never sees a jump.
+  Rig<16> clean(seq);
+  for (int n = 0; n < 50; ++n) EXPECT_EQ(clean.frame().flags, 0u);
+  EXPECT_EQ(clean.sampler.counters().clock_jumps, 0u);
+}
+
+namespace {
+/// A still tool seen by every channel at its own instant, for the pipeline tests.
+algo::FrameSamples<double> still_frame(std::uint32_t seq_no, std::int64_t t0_ns) {
+  algo::FrameSamples<double> f;
+  const double g[3] = {0.5, -0.5, 0.70710678118654752};
+  const double m[3] = {12000.0, 21000.0, 42000.0};
+  for (int i = 0; i < 3; ++i) {
+    f.value[static_cast<std::size_t>(i)] = g[i];
+    f.value[static_cast<std::size_t>(i + 3)] = m[i];
+  }
+  f.value[idx(Channel::vsup)] = 24.0;
+  f.value[idx(Channel::temp)] = 85.0;
+  for (std::size_t i = 0; i < algo::kNumChannels; ++i) f.t_ns[i] = t0_ns + static_cast<std::int64_t>(i) * kSlot;
+  f.present = 0xFF;
+  f.seq = seq_no;
+  return f;
+}
+
+std::vector<fw::FrameResult> run_pipeline(fw::Method m, const std::vector<algo::FrameSamples<double>>& in) {
+  fw::PipelineConfig pc;
+  pc.method = m;
+  pc.ref.btotal_nT = std::sqrt(12000.0 * 12000.0 + 21000.0 * 21000.0 + 42000.0 * 42000.0);
+  pc.ref.dip_deg = 0;   // QC is not what this is about: wide tolerances
+  pc.dip_tol_deg = 90;
+  fw::Pipeline<double> p(pc);
+  std::vector<fw::FrameResult> out;
+  auto emit = [&](const fw::FrameResult& r) { out.push_back(r); };
+  for (const auto& f : in) p.push(f, emit);
+  p.finish(emit);
+  return out;
+}
+}  // namespace
+
+TEST(Pipeline, ABreakInTimeRestartsTheTrackAndFlagsThatFrameOnly) {
+  constexpr std::int64_t kFrame = 8 * kSlot;
+  std::vector<algo::FrameSamples<double>> in;
+  std::int64_t t = 0;
+  std::uint32_t n = 0;
+  for (int i = 0; i < 10; ++i, t += kFrame) in.push_back(still_frame(n++, t));
+  const std::uint32_t after_gap = n;
+  t += 3 * kFrame;  // a 4-frame spacing: a stall or frames lost (> 2.5 spacings)
+  for (int i = 0; i < 10; ++i, t += kFrame) in.push_back(still_frame(n++, t));
+  const std::uint32_t jitter = n;
+  t += kFrame / 2;  // a 1.5-frame spacing: within 2.5, no break
+  for (int i = 0; i < 10; ++i, t += kFrame) in.push_back(still_frame(n++, t));
+  const std::uint32_t back = n;
+  t -= 100 * kFrame;  // the clock went backwards (the sampler would also flag TIME_ORDER)
+  for (int i = 0; i < 10; ++i, t += kFrame) in.push_back(still_frame(n++, t));
+  const std::uint32_t flagged = n;
+  in.push_back(still_frame(n++, t));
+  in.back().flags |= algo::kFlagTimeOrder;  // as the sampler raises it; spacing regular
+  t += kFrame;
+  for (int i = 0; i < 10; ++i, t += kFrame) in.push_back(still_frame(n++, t));
+
+  for (fw::Method m : {fw::Method::kAuto, fw::Method::kTrack, fw::Method::kResample}) {
+    const auto out = run_pipeline(m, in);
+    ASSERT_EQ(out.size(), in.size()) << fw::to_string(m);
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      const auto s = out[i].seq;
+      EXPECT_EQ(s, static_cast<std::uint32_t>(i)) << "in order, none lost";
+      const bool brk = s == after_gap || s == back || s == flagged;
+      EXPECT_EQ((out[i].flags & algo::kFlagCorrection) != 0, brk) << fw::to_string(m) << " frame " << s;
+      if (s == jitter) {
+        EXPECT_EQ(out[i].flags & algo::kFlagCorrection, 0u);
+      }
+      EXPECT_TRUE(std::isfinite(out[i].tf_deg) && std::isfinite(out[i].azi_deg));
+    }
+  }
+  // Without a dynamic correction there is nothing to restart and nothing to flag.
+  const auto none = run_pipeline(fw::Method::kNone, in);
+  for (const auto& r : none) EXPECT_EQ(r.flags & algo::kFlagCorrection, 0u) << "frame " << r.seq;
 }
 
 TEST(PollSequence, Table1MatchesTheThesis) {

@@ -141,7 +141,8 @@ class Pipeline {
   /// methods with a lag, an earlier frame). Frames come out in order, one per frame in.
   template <class Emit>
   void push(const algo::FrameSamples<T>& f, Emit&& emit) {
-    const algo::TimedFrame<T> tf = timed(f);
+    algo::TimedFrame<T> tf = timed(f);
+    mark_time_break(tf);
     switch (cfg_.method) {
       case Method::kNone: emit(solve(algo::uncorrected(tf))); break;
       case Method::kSeed: emit(solve(algo::correct_seed<T>(tf, seed_))); break;
@@ -188,6 +189,35 @@ class Pipeline {
     tf.usable = (f.present & algo::kSensorMask) == algo::kSensorMask && algo::all_finite(tf.g) &&
                 algo::all_finite(tf.m) && !(tf.flags & (algo::kFlagSaturated | algo::kFlagSpike | algo::kFlagStuck));
     return tf;
+  }
+
+  /// No phase track across a break in time: the frame passes through uncorrected (flagged: under
+  /// rotation its error is that of `none`) and the track starts again after it.
+  void mark_time_break(algo::TimedFrame<T>& tf) {
+    if (time_break(tf.t_ref_ns, tf.flags) && is_dynamic(cfg_.method)) {
+      tf.usable = false;
+      tf.flags |= algo::kFlagCorrection;
+    }
+  }
+
+  static constexpr bool is_dynamic(Method m) {
+    return m == Method::kResample || m == Method::kTrack || m == Method::kAuto;
+  }
+
+  /// A break in time: the clock went backwards (TIME_ORDER, from the sampler or the sample-log
+  /// reader), the reference instant did not advance, or the frame came more than 2.5 frame
+  /// spacings after the previous one (a stall, a forward clock jump, lost frames). The spacing
+  /// is learnt from the frames themselves: slot jitter (±30 % tested) stays far below 2.5×.
+  bool time_break(std::int64_t t_ref_ns, std::uint32_t flags) {
+    bool brk = (flags & algo::kFlagTimeOrder) != 0;
+    if (have_prev_t_) {
+      const std::int64_t dt = t_ref_ns - prev_t_ref_ns_;
+      if (dt <= 0 || (prev_dt_ns_ > 0 && 2 * dt > 5 * prev_dt_ns_)) brk = true;
+      prev_dt_ns_ = brk ? 0 : dt;
+    }
+    prev_t_ref_ns_ = t_ref_ns;
+    have_prev_t_ = true;
+    return brk;
   }
 
   FrameResult solve(const algo::CorrectedFrame<T>& c) const {
@@ -244,6 +274,9 @@ class Pipeline {
   algo::SeedConfig<T> seed_{};
   algo::PhaseResampler<T> resampler_{};
   algo::ConversionTracker<T> tracker_{};
+  std::int64_t prev_t_ref_ns_ = 0;
+  std::int64_t prev_dt_ns_ = 0;  ///< spacing of the last two frames; 0 = not known (start, after a break)
+  bool have_prev_t_ = false;
 };
 
 }  // namespace mwd::fw

@@ -6,7 +6,12 @@
 // settles during the rest of the slot. A conversion later than its deadline + the board's late
 // tolerance is flagged LATE (it keeps its true timestamp); a conversion that fails is a dropped
 // channel (absent from the frame); a code at either rail is SATURATED; a full ring is an overrun,
-// and the next frame that gets through carries OVERRUN. Nothing here allocates.
+// and the next frame that gets through carries OVERRUN. Clock jumps: a jump forward (or a stall)
+// of more than a frame makes the late conversion LATE and restarts the schedule from now (counted
+// as a resync); a jump backwards (impossible on a monotonic clock, so a fault of the clock: a
+// timer reset, a bad 64-bit extension) is seen before the wait, which would otherwise sleep the
+// jump out: the frame is flagged TIME_ORDER, the schedule restarts from now and it is counted.
+// Nothing here allocates.
 #pragma once
 
 #include <array>
@@ -39,6 +44,7 @@ struct SamplerCounters {
   std::uint64_t saturated = 0;    ///< codes at a rail
   std::uint64_t overruns = 0;     ///< frames lost because the ring was full
   std::uint64_t resyncs = 0;      ///< schedule restarted after falling a whole frame behind
+  std::uint64_t clock_jumps = 0;  ///< schedule restarted after the clock went backwards
 };
 
 template <std::size_t N>
@@ -64,6 +70,14 @@ class Sampler {
     const std::int64_t frame_ns = slot_ns_ * seq_.count;
     for (std::uint8_t k = 0; k < seq_.count; ++k) {
       const auto c = static_cast<std::size_t>(algo::index(seq_.slot[k]));
+      // On a monotonic clock the next deadline is never more than one slot ahead of now (it is the
+      // previous deadline, at most the previous conversion's instant, plus a slot).
+      const std::int64_t before = clock_.now_ns();
+      if (deadline_ns_ - before > slot_ns_) {
+        deadline_ns_ = before + slot_ns_;
+        f.flags |= algo::kFlagTimeOrder;
+        ++counters_.clock_jumps;
+      }
       clock_.wait_until_ns(deadline_ns_);
       const std::int64_t t = clock_.now_ns();
       if (t > deadline_ns_ + board_.late_tolerance_ns) {
