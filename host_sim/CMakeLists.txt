@@ -16,3 +16,7 @@ target_include_directories(mwd-probe-host PRIVATE ${CMAKE_SOURCE_DIR}/firmware/a
 target_link_libraries(mwd-probe-host PRIVATE mwd_firmware CLI11::CLI11 mwd_warnings)
 # Scalar Eigen, as on the MCU (no SIMD there): the same operation order, so the same float bits.
 target_compile_definitions(mwd-probe-host PRIVATE EIGEN_DONT_VECTORIZE)
+
+# The long soak of the whole firmware loop (README "Soak"; ctest runs a short one).
+add_executable(mwd-soak src/soak.cpp)
+target_link_libraries(mwd-soak PRIVATE mwd_hostsim CLI11::CLI11 mwd_warnings)

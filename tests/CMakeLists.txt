@@ -78,3 +78,13 @@ endif()
 add_test(NAME mcu_code_table_current
   COMMAND bash -c "bash ${CMAKE_SOURCE_DIR}/tests/mcu/regen_code_table.sh $<TARGET_FILE:mwd-sim> ${CMAKE_CURRENT_BINARY_DIR}/code_table.hpp && diff -q ${CMAKE_CURRENT_BINARY_DIR}/code_table.hpp ${CMAKE_SOURCE_DIR}/firmware/app/code_table.hpp && echo 'code table current'")
 set_tests_properties(mcu_code_table_current PROPERTIES LABELS system)
+
+# Soak (S8): the whole firmware loop for 2e5 frames (README quotes the 1e8-frame run): memory flat,
+# counters as the injected faults predict, no flag outside a fault window, every angle finite.
+add_test(NAME soak_short COMMAND mwd-soak --frames 200000)
+add_test(NAME soak_short_fixed COMMAND mwd-soak --frames 40000 --scalar fixed --profile stick_slip)
+# ...and it can fail: a wrong reference field raises B_TOTAL with no fault behind it.
+add_test(NAME soak_reports_a_flag_without_a_cause COMMAND mwd-soak --frames 20000 --ref-btotal-error-nT 2000)
+set_tests_properties(soak_reports_a_flag_without_a_cause PROPERTIES
+  PASS_REGULAR_EXPRESSION "FAIL frame [0-9]+ at t [0-9.]+ s: flag B_TOTAL without a cause")
+set_tests_properties(soak_short soak_short_fixed soak_reports_a_flag_without_a_cause PROPERTIES LABELS system TIMEOUT 900)
