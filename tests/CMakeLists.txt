@@ -88,3 +88,8 @@ add_test(NAME soak_reports_a_flag_without_a_cause COMMAND mwd-soak --frames 2000
 set_tests_properties(soak_reports_a_flag_without_a_cause PROPERTIES
   PASS_REGULAR_EXPRESSION "FAIL frame [0-9]+ at t [0-9.]+ s: flag B_TOTAL without a cause")
 set_tests_properties(soak_short soak_short_fixed soak_reports_a_flag_without_a_cause PROPERTIES LABELS system TIMEOUT 900)
+
+# S8: every row of the fault catalogue (docs/fault-catalogue.md) names tests that exist.
+add_test(NAME fault_catalogue_rows_have_tests
+  COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_fault_catalogue.py ${CMAKE_SOURCE_DIR})
+set_tests_properties(fault_catalogue_rows_have_tests PROPERTIES LABELS unit)
