@@ -11,3 +11,4 @@ set(MWD_MCU_RAM_ORIGIN 0x20000000)
 set(MWD_MCU_RAM_SIZE 16K)            # the whole RAM: data + bss + stack
 set(MWD_MCU_DATA_BSS_LIMIT 12K)      # issue S6: ≤ 12 KiB RAM (data + bss)
 set(MWD_MCU_STACK_SIZE 0x1C00)       # 7 KiB; the checked worst case must fit (stack_budget.py)
+set(MWD_MCU_WATCHDOG nrf51_timer0)    # nRF51 TIMER0 as the watchdog: QEMU microbit has no nRF51 WDT (hal/cortex_m/include/mwd/hal/cortex_m/watchdog.hpp)

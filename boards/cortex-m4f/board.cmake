@@ -11,3 +11,4 @@ set(MWD_MCU_RAM_ORIGIN 0x20000000)
 set(MWD_MCU_RAM_SIZE 40K)            # data + bss (≤ 32 KiB) + the stack
 set(MWD_MCU_DATA_BSS_LIMIT 32K)      # issue S6: ≤ 32 KiB RAM (data + bss)
 set(MWD_MCU_STACK_SIZE 0x1800)       # 6 KiB; the checked worst case must fit (stack_budget.py)
+set(MWD_MCU_WATCHDOG cmsdk_apb)    # the CMSDK APB watchdog (NMI), modelled by QEMU mps2-an386 (hal/cortex_m/include/mwd/hal/cortex_m/watchdog.hpp)

@@ -16,6 +16,16 @@
 // measured at boot on a loop of known length; the CAN packing of the result that follows is
 //     insns_per_frame_telemetry <core> <method> <N>
 // and output formatting (semihosting) is outside both.
+//
+// Deadline and watchdog (docs/mcu-watchdog.md): a frame's work (Probe::process and its output)
+// must be done within one frame period of the frame's last conversion, else the sampler is told
+// (Sampler::note_deadline_miss: counted as an overrun, the next frame carries OVERRUN); per method
+//     deadline <core> <method> budget_us <B> worst_us <W> misses <M>
+// The loop kicks the board's watchdog (hal/cortex_m/watchdog.hpp) once per completed frame; an
+// expiry prints `WATCHDOG <core> frame=<n> pc=0x<stacked pc>` and ends the run with exit status 3
+// (a real probe resets). At the end: `watchdog <core> timeout_us <T> max_kick_gap_us <G>`.
+// Fault injection, words of the command line: slow=N (frame N's work busy-waits kSlowUs more:
+// a missed deadline) and hang=N (frame N's work never returns: the watchdog).
 #include <cstdint>
 #include <new>
 
@@ -29,6 +39,7 @@
 #include "mwd/fw/sampler.hpp"
 #include "mwd/hal/cortex_m/semihost.hpp"
 #include "mwd/hal/cortex_m/systick_clock.hpp"
+#include "mwd/hal/cortex_m/watchdog.hpp"
 #include "mwd/hal/sim/table_adc.hpp"
 
 extern "C" std::uint32_t __stack_bottom[], __stack_top[];
@@ -38,6 +49,7 @@ namespace {
 namespace bd = mwd::board::mcu;
 namespace fw = mwd::fw;
 namespace sh = mwd::hal::cortex_m::semihost;
+namespace wdt = mwd::hal::cortex_m::watchdog;
 using Scalar = bd::Scalar;
 
 constexpr fw::Method kDefaultMethods[] = {fw::Method::kNone, fw::Method::kSeed, fw::Method::kAuto};
@@ -113,8 +125,46 @@ std::uint32_t calibrate(mwd::hal::cortex_m::SysTickClock& clk, std::uint64_t& co
 }
 
 std::uint32_t g_frames_to_run = mwd::app::table::kFrames;
+
+// --- deadline, watchdog, fault injection ---
+constexpr std::uint32_t kNoFrame = 0xFFFFFFFFu;
+/// Watchdog timeout: 8 frame periods of the table (8 ms). A normal run's longest gap between kicks
+/// is one frame period by SysTick, which QEMU's watchdog clock sees as about two (it runs ahead of
+/// SysTick while the core sleeps in WFI, docs/mcu-watchdog.md); the `watchdog` line prints it.
+constexpr std::uint32_t kWatchdogTimeoutUs = 64000;
+/// slow=N: extra busy-wait in frame N's work, 1.5 frame periods: past the one-frame deadline
+/// whatever the processing took, well inside the watchdog timeout.
+constexpr std::uint32_t kSlowUs = 12000;
+constexpr std::uint32_t kWatchdogExitStatus = 3;
+constexpr std::uint32_t kResetWatchdog = 0x57444F47u;  // "WDOG"
+std::uint32_t g_slow_frame = kNoFrame, g_hang_frame = kNoFrame;
+volatile std::uint32_t g_wdt_frame = 0;  // the frame the loop is working on
+std::uint32_t g_max_kick_gap_us = 0;
+/// The cause of the last reset, kept across a reset (.noinit): a real probe reads it at boot.
+struct ResetRecord {
+  std::uint32_t magic, frame, pc;
+};
+__attribute__((section(".noinit"))) volatile ResetRecord g_reset_record;
 alignas(8) unsigned char g_probe_storage[sizeof(fw::Probe<Scalar>)];
 fw::RingBuffer<fw::RawFrame, 2> g_ring;  // the loop drains it after every frame
+
+/// hang=N: never returns (its own function, so that the watchdog's stacked pc names it).
+extern "C" [[noreturn]] __attribute__((noinline)) void mwd_inject_hang() {
+  for (;;) __asm__ volatile("");
+}
+
+/// `key=N` (decimal, N < 100000): true and v = N, or v = kNoFrame if N is malformed; false if the
+/// word is not key=….
+bool word_value(const char* w, std::size_t len, const char* key, std::size_t klen, std::uint32_t& v) {
+  // (no string_view::substr: its range check would link abort() and, through it, malloc)
+  if (len <= klen || __builtin_memcmp(w, key, klen) != 0) return false;
+  v = 0;
+  for (std::size_t i = klen; i < len; ++i) {
+    const char c = w[i];
+    v = (c >= '0' && c <= '9' && v < 100000u) ? v * 10u + static_cast<std::uint32_t>(c - '0') : kNoFrame;
+  }
+  return true;
+}
 
 bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool calibrated, std::uint32_t ipc_x1024) {
   using namespace mwd::app;
@@ -153,13 +203,24 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
   cap = Captured{};
   cap.clock = &clk;
   std::uint64_t counts = 0, tele_counts = 0, frames = 0;
+  std::int64_t worst_ns = 0;
+  std::uint32_t misses = 0;
+  const std::int64_t budget_ns = setup.frame_ns;
   fw::RawFrame raw;
   for (std::uint32_t n = 0; n < g_frames_to_run; ++n) {
+    g_wdt_frame = n;
     sampler.run_frame();
+    const std::int64_t released = clk.now_ns();
     while (g_ring.pop(raw)) {
       const std::uint64_t c0 = clk.counts();
       probe->process(raw, sampler.counters(), cap);
       const std::uint64_t c1 = clk.counts();
+      if (n == g_slow_frame) {
+        const std::int64_t until = clk.now_ns() + std::int64_t{kSlowUs} * 1000;
+        while (clk.now_ns() < until) {
+        }
+      }
+      if (n == g_hang_frame) mwd_inject_hang();
       const std::uint64_t split = cap.nframes > 0 ? cap.first_result_counts : c1;
       counts += split - c0;
       tele_counts += c1 - split;
@@ -169,6 +230,14 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
       g_raw.put(l.c_str(), l.size());
       cap.write_out();
     }
+    const std::int64_t took = clk.now_ns() - released;
+    if (took > worst_ns) worst_ns = took;
+    if (took > budget_ns) {
+      sampler.note_deadline_miss();
+      ++misses;
+    }
+    const std::uint32_t gap = wdt::kick();
+    if (gap > g_max_kick_gap_us) g_max_kick_gap_us = gap;
   }
   probe->finish(cap);
   cap.write_out();
@@ -185,9 +254,14 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
   l.str("frames ").str(bd::kCoreName).ch(' ').str(name).ch(' ').u64(probe->frames_out());
   l.str(" late ").u64(sampler.counters().late).str(" dropped ").u64(sampler.counters().dropped);
   l.str(" overruns ").u64(sampler.counters().overruns).str(" lost ").u64(cap.lost).ch('\n');
+  l.str("deadline ").str(bd::kCoreName).ch(' ').str(name).str(" budget_us ").u64(static_cast<std::uint64_t>(budget_ns / 1000));
+  l.str(" worst_us ").u64(static_cast<std::uint64_t>(worst_ns / 1000)).str(" misses ").u64(misses).ch('\n');
   say(l.c_str());
+  // Clean: no overrun but the one slow=N asks for.
+  const std::uint64_t expected_overruns = g_slow_frame != kNoFrame ? 1u : 0u;
   const bool clean = probe->frames_out() == g_frames_to_run && sampler.counters().dropped == 0 &&
-                     sampler.counters().overruns == 0 && cap.lost == 0 && g_frames.ok() && g_can.ok() && g_raw.ok();
+                     sampler.counters().overruns == expected_overruns && cap.lost == 0 && g_frames.ok() &&
+                     g_can.ok() && g_raw.ok();
   probe->~Probe();
   return clean;
 }
@@ -242,19 +316,25 @@ extern "C" int mwd_firmware_main() {
       while (*p != '\0' && *p != ' ') ++p;
       if (p == w) break;
       fw::Method m{};
-      const std::string_view word(w, static_cast<std::size_t>(p - w));
-      // (no string_view::substr: its range check would link abort() and, through it, malloc)
-      if (word.size() > 7 && __builtin_memcmp(w, "frames=", 7) == 0) {
-        std::uint32_t v = 0;
-        for (std::size_t i = 7; i < word.size(); ++i) {
-          const char c = w[i];
-          v = (c >= '0' && c <= '9' && v < 100000u) ? v * 10u + static_cast<std::uint32_t>(c - '0') : 0xFFFFFFFFu;
-        }
+      const auto len = static_cast<std::size_t>(p - w);
+      std::uint32_t v = 0;
+      if (word_value(w, len, "frames=", 7, v)) {
         if (v == 0 || v > mwd::app::table::kFrames) {
           say("FATAL: frames=N must be 1..the table's frames\n");
           return 1;
         }
         g_frames_to_run = v;
+        continue;
+      }
+      std::uint32_t* fault = word_value(w, len, "slow=", 5, v)   ? &g_slow_frame
+                             : word_value(w, len, "hang=", 5, v) ? &g_hang_frame
+                                                                 : nullptr;
+      if (fault != nullptr) {
+        if (v >= mwd::app::table::kFrames) {
+          say("FATAL: slow=N / hang=N must be 0..frames-1\n");
+          return 1;
+        }
+        *fault = v;
         continue;
       }
       if (fw::method_from_name(std::string_view(w, static_cast<std::size_t>(p - w)), m)) {
@@ -268,6 +348,19 @@ extern "C" int mwd_firmware_main() {
   if (nmethods == 0) {
     for (fw::Method m : kDefaultMethods) methods[nmethods++] = m;
   }
+  for (const std::uint32_t f : {g_slow_frame, g_hang_frame}) {
+    if (f != kNoFrame && f >= g_frames_to_run) {
+      say("FATAL: slow=N / hang=N must be 0..frames-1\n");
+      return 1;
+    }
+  }
+  if (g_slow_frame != kNoFrame || g_hang_frame != kNoFrame) {
+    l.clear();
+    if (g_slow_frame != kNoFrame) l.str("fault slow frame=").u64(g_slow_frame).str(" busy_us ").u64(kSlowUs).ch('\n');
+    if (g_hang_frame != kNoFrame) l.str("fault hang frame=").u64(g_hang_frame).ch('\n');
+    say(l.c_str());
+  }
+  wdt::start(kWatchdogTimeoutUs);
   bool ok = true;
   for (std::size_t i = 0; i < nmethods; ++i) ok = run_method(methods[i], cal, calibrated, ipc_x1024) && ok;
   l.clear();
@@ -275,7 +368,25 @@ extern "C" int mwd_firmware_main() {
       .u64(static_cast<std::uint64_t>(reinterpret_cast<std::uintptr_t>(__stack_top) - reinterpret_cast<std::uintptr_t>(__stack_bottom)))
       .ch('\n');
   say(l.c_str());
+  l.clear();
+  l.str("watchdog ").str(bd::kCoreName).ch(' ').str(wdt::kName).str(" timeout_us ").u64(kWatchdogTimeoutUs);
+  l.str(" max_kick_gap_us ").u64(g_max_kick_gap_us).ch('\n');
+  say(l.c_str());
   say(ok ? "mwd-probe: done\n" : "mwd-probe: FAILED\n");
   g_console.close();
   return ok ? 0 : 1;
+}
+
+/// The watchdog expired (startup.cpp: Watchdog_Entry, with the stacked exception frame): the loop
+/// has not completed a frame for kWatchdogTimeoutUs. Records the cause, says so, ends the run.
+extern "C" void Watchdog_Handler(const std::uint32_t* frame) {
+  const std::uint32_t n = g_wdt_frame, pc = frame[6];
+  g_reset_record.magic = kResetWatchdog;
+  g_reset_record.frame = n;
+  g_reset_record.pc = pc;
+  fw::Line<64> l;
+  l.str("WATCHDOG ").str(bd::kCoreName).str(" frame=").u64(n).str(" pc=0x").hex(pc, 8).ch('\n');
+  const std::int32_t tt = sh::open_write(":tt");
+  if (tt >= 0) (void)sh::write(tt, l.c_str(), l.size());
+  sh::exit_code(kWatchdogExitStatus);  // a real probe: the watchdog resets it
 }

@@ -5,7 +5,7 @@ and writes its size report.
     check_image.py IMAGE.elf --core NAME --flash-limit 96K --ram-limit 12K --report OUT.txt
 
 Flash = everything loaded into flash (.text incl. rodata, .ARM.exidx, the .data initialisers);
-RAM = .data + .bss (the stack is reported separately: tests/mcu/stack_budget.py). Exit 1 with a
+RAM = .data + .bss + .noinit (the stack is reported separately: tests/mcu/stack_budget.py). Exit 1 with a
 message naming the rule if any check fails (the build step fails).
 """
 import argparse
@@ -46,7 +46,7 @@ def main():
         if len(f) >= 3 and f[0].startswith("."):
             sec[f[0]] = int(f[1])
     flash = sec.get(".text", 0) + sec.get(".ARM.exidx", 0) + sec.get(".data", 0)
-    ram = sec.get(".data", 0) + sec.get(".bss", 0)
+    ram = sec.get(".data", 0) + sec.get(".bss", 0) + sec.get(".noinit", 0)
     stack = sec.get(".stack", 0)
     syms = subprocess.run(["arm-none-eabi-nm", "-C", "--defined-only", a.elf], check=True, capture_output=True,
                           text=True).stdout
@@ -66,7 +66,7 @@ def main():
         f"flash {flash} bytes of {flash_limit} ({100.0 * flash / flash_limit:.1f} %): .text {sec.get('.text', 0)}, "
         f".ARM.exidx {sec.get('.ARM.exidx', 0)}, .data init {sec.get('.data', 0)}",
         f"ram   {ram} bytes of {ram_limit} ({100.0 * ram / ram_limit:.1f} %): .data {sec.get('.data', 0)}, "
-        f".bss {sec.get('.bss', 0)}; stack reserved {stack}",
+        f".bss {sec.get('.bss', 0)}, .noinit {sec.get('.noinit', 0)}; stack reserved {stack}",
         "allocator/exception/RTTI symbols: " + (", ".join(sorted(bad)) if bad else "none"),
     ]
     open(a.report, "w").write("\n".join(report) + "\n")

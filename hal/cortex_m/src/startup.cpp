@@ -6,6 +6,7 @@
 
 #include "mwd/hal/cortex_m/semihost.hpp"
 #include "mwd/hal/cortex_m/systick_clock.hpp"
+#include "mwd/hal/cortex_m/watchdog.hpp"
 
 extern "C" {
 // From the linker script.
@@ -25,6 +26,10 @@ void BusFault_Handler() __attribute__((weak, alias("HardFault_Handler")));
 void UsageFault_Handler() __attribute__((weak, alias("HardFault_Handler")));
 void SVC_Handler() __attribute__((weak, alias("Default_Handler")));
 void PendSV_Handler() __attribute__((weak, alias("Default_Handler")));
+// The watchdog's vector (watchdog.hpp: the NMI, or a timer IRQ): Watchdog_Entry passes the stacked
+// exception frame (r0-r3, r12, lr, pc, xpsr) to Watchdog_Handler, which the application defines.
+void Watchdog_Entry();
+void Watchdog_Handler(const std::uint32_t* frame);
 // Newlib's libm and libgcc may reference these; nothing here uses them.
 void _init() {}
 void _fini() {}
@@ -57,17 +62,18 @@ void fail(const char* what) {
 }  // namespace
 
 extern "C" {
-__attribute__((section(".vectors"), used)) const VectorTable g_vectors = {
-    __stack_top,
-    {Reset_Handler, NMI_Handler, HardFault_Handler, MemManage_Handler, BusFault_Handler, UsageFault_Handler,
-     nullptr, nullptr, nullptr, nullptr, SVC_Handler, nullptr, nullptr, PendSV_Handler, SysTick_Handler},
-    {Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
-     Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
-     Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
-     Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
-     Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
-     Default_Handler, Default_Handler},
-};
+__attribute__((section(".vectors"), used)) const VectorTable g_vectors = [] {
+  VectorTable v{__stack_top,
+                {Reset_Handler, NMI_Handler, HardFault_Handler, MemManage_Handler, BusFault_Handler,
+                 UsageFault_Handler, nullptr, nullptr, nullptr, nullptr, SVC_Handler, nullptr, nullptr,
+                 PendSV_Handler, SysTick_Handler},
+                {}};
+  for (Handler& h : v.irq) h = Default_Handler;
+  constexpr int w = mwd::hal::cortex_m::watchdog::kVector;
+  if (w < 16) v.core[w - 1] = Watchdog_Entry;
+  else v.irq[w - 16] = Watchdog_Entry;
+  return v;
+}();
 
 void Reset_Handler() {
 #if defined(__ARM_FP)
@@ -81,6 +87,15 @@ void Reset_Handler() {
   const int status = mwd_firmware_main();
   mwd::hal::cortex_m::semihost::exit(status);
 }
+
+__attribute__((naked)) void Watchdog_Entry() {
+  // Handler mode on the main stack: sp points at the stacked frame. No return (the handler ends
+  // the run), so bl's clobbering lr does not matter.
+  __asm__ volatile("mov r0, sp\n\tbl Watchdog_Handler\n");
+}
+
+/// Images without a watchdog path of their own (mwd-heap-probe) stop loudly.
+__attribute__((weak)) void Watchdog_Handler(const std::uint32_t*) { fail("FATAL: watchdog\n"); }
 
 void SysTick_Handler() { mwd::hal::cortex_m::g_systick_ticks = mwd::hal::cortex_m::g_systick_ticks + 1u; }
 

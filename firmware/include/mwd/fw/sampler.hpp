@@ -6,7 +6,10 @@
 // settles during the rest of the slot. A conversion later than its deadline + the board's late
 // tolerance is flagged LATE (it keeps its true timestamp); a conversion that fails is a dropped
 // channel (absent from the frame); a code at either rail is SATURATED; a full ring is an overrun,
-// and the next frame that gets through carries OVERRUN. Clock jumps: a jump forward (or a stall)
+// and the next frame that gets through carries OVERRUN. A consumer that runs in the same loop (the
+// MCU images) can also report that it missed a frame's deadline (note_deadline_miss()): counted
+// and flagged the same way, since with a sampler on its own interrupt that is where frames get
+// lost. Clock jumps: a jump forward (or a stall)
 // of more than a frame makes the late conversion LATE and restarts the schedule from now (counted
 // as a resync); a jump backwards (impossible on a monotonic clock, so a fault of the clock: a
 // timer reset, a bad 64-bit extension) is seen before the wait, which would otherwise sleep the
@@ -115,6 +118,13 @@ class Sampler {
       overrun_pending_ = true;
       ++counters_.overruns;
     }
+  }
+
+  /// The consumer finished a frame's work past its deadline: the next frame carries OVERRUN and
+  /// the miss counts as an overrun.
+  void note_deadline_miss() {
+    overrun_pending_ = true;
+    ++counters_.overruns;
   }
 
   const SamplerCounters& counters() const { return counters_; }

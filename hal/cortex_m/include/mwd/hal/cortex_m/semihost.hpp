@@ -15,6 +15,7 @@ enum Op : std::uint32_t {
   kSysWrite = 0x05,
   kSysGetCmdline = 0x15,
   kSysExit = 0x18,
+  kSysExitExtended = 0x20,
 };
 
 inline std::int32_t call(std::uint32_t op, const void* arg) {
@@ -58,6 +59,15 @@ inline bool command_line(char* buf, std::size_t n) {
 [[noreturn]] inline void exit(int status) {
   const std::uintptr_t reason = status == 0 ? 0x20026u : 0x20023u;  // ApplicationExit : RunTimeErrorUnknown
   (void)call(kSysExit, reinterpret_cast<const void*>(reason));
+  for (;;) {
+  }
+}
+
+/// Ends the emulation with exit status `code` (SYS_EXIT_EXTENDED, ApplicationExit + subcode; QEMU
+/// exits with the subcode). Used for statuses other than 0/1, e.g. the watchdog's.
+[[noreturn]] inline void exit_code(std::uint32_t code) {
+  const std::uint32_t args[2] = {0x20026u, code};
+  (void)call(kSysExitExtended, args);
   for (;;) {
   }
 }
