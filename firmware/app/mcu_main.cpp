@@ -203,14 +203,15 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
   cap = Captured{};
   cap.clock = &clk;
   std::uint64_t counts = 0, tele_counts = 0, frames = 0;
-  std::int64_t worst_ns = 0;
+  // In SysTick counts (no 64-bit division in the loop): the budget is one frame period.
+  const std::uint64_t budget = static_cast<std::uint64_t>(setup.frame_ns) * bd::kNsDen / bd::kNsNum;
+  std::uint64_t worst = 0;
   std::uint32_t misses = 0;
-  const std::int64_t budget_ns = setup.frame_ns;
   fw::RawFrame raw;
   for (std::uint32_t n = 0; n < g_frames_to_run; ++n) {
     g_wdt_frame = n;
     sampler.run_frame();
-    const std::int64_t released = clk.now_ns();
+    const std::uint64_t released = clk.counts();
     while (g_ring.pop(raw)) {
       const std::uint64_t c0 = clk.counts();
       probe->process(raw, sampler.counters(), cap);
@@ -230,9 +231,9 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
       g_raw.put(l.c_str(), l.size());
       cap.write_out();
     }
-    const std::int64_t took = clk.now_ns() - released;
-    if (took > worst_ns) worst_ns = took;
-    if (took > budget_ns) {
+    const std::uint64_t took = clk.counts() - released;
+    if (took > worst) worst = took;
+    if (took > budget) {
       sampler.note_deadline_miss();
       ++misses;
     }
@@ -254,8 +255,8 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
   l.str("frames ").str(bd::kCoreName).ch(' ').str(name).ch(' ').u64(probe->frames_out());
   l.str(" late ").u64(sampler.counters().late).str(" dropped ").u64(sampler.counters().dropped);
   l.str(" overruns ").u64(sampler.counters().overruns).str(" lost ").u64(cap.lost).ch('\n');
-  l.str("deadline ").str(bd::kCoreName).ch(' ').str(name).str(" budget_us ").u64(static_cast<std::uint64_t>(budget_ns / 1000));
-  l.str(" worst_us ").u64(static_cast<std::uint64_t>(worst_ns / 1000)).str(" misses ").u64(misses).ch('\n');
+  l.str("deadline ").str(bd::kCoreName).ch(' ').str(name).str(" budget_us ").u64(static_cast<std::uint64_t>(setup.frame_ns / 1000));
+  l.str(" worst_us ").u64(worst * bd::kNsNum / bd::kNsDen / 1000u).str(" misses ").u64(misses).ch('\n');
   say(l.c_str());
   // Clean: no overrun but the one slow=N asks for.
   const std::uint64_t expected_overruns = g_slow_frame != kNoFrame ? 1u : 0u;

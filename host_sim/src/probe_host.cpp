@@ -106,6 +106,10 @@ int run(const fw::BoardConfig& board, const char* core, fw::Method method, std::
       return 2;
     }
     ++counters.frames;
+    // A frame flagged OVERRUN follows at least one overrun (a full ring, or the MCU loop's missed
+    // frame deadline): the log carries the flag, not the count, so each flag counts one, as the
+    // image counted it before that frame (the health frames' overrun count).
+    if (r.flags & mwd::algo::kFlagOverrun) ++counters.overruns;
     probe.process(r, counters, out);
     ++rows;
   }

@@ -14,6 +14,26 @@ add_test(NAME mcu_${MWD_MCU_CORE}_qemu
           --workdir ${CMAKE_CURRENT_BINARY_DIR}/qemu_run --mode ${_mode} --stack-report ${_bin}/mwd-probe.stack.txt)
 set_tests_properties(mcu_${MWD_MCU_CORE}_qemu PROPERTIES LABELS mcu TIMEOUT 900)
 
+# Deadline and watchdog (docs/mcu-watchdog.md). overrun: frame 100's work is slowed past its
+# deadline (slow=100); the run must still complete and match the host replay, with OVERRUN on frame
+# 101 only. watchdog: frame 37's work hangs (hang=37); the watchdog must end the run (exit status 3,
+# WATCHDOG line with frame=37 and the stacked pc in the hang). fault_words: malformed words refused.
+add_test(NAME mcu_${MWD_MCU_CORE}_overrun
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_image.sh --machine ${MWD_MCU_QEMU_MACHINE}
+          --elf ${_bin}/mwd-probe.elf --core ${MWD_MCU_CORE} --host-tool ${MWD_HOST_TOOLS_DIR}/mwd-probe-host
+          --workdir ${CMAKE_CURRENT_BINARY_DIR}/qemu_overrun --mode ${_mode} --append "slow=100"
+          --expect-overrun 100)
+set_tests_properties(mcu_${MWD_MCU_CORE}_overrun PROPERTIES LABELS mcu TIMEOUT 900)
+add_test(NAME mcu_${MWD_MCU_CORE}_watchdog
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_faults.py watchdog --machine ${MWD_MCU_QEMU_MACHINE}
+          --elf ${_bin}/mwd-probe.elf --core ${MWD_MCU_CORE} --frame 37 --timeout 120
+          --workdir ${CMAKE_CURRENT_BINARY_DIR}/qemu_watchdog)
+set_tests_properties(mcu_${MWD_MCU_CORE}_watchdog PROPERTIES LABELS mcu TIMEOUT 300)
+add_test(NAME mcu_${MWD_MCU_CORE}_fault_words
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_faults.py words --machine ${MWD_MCU_QEMU_MACHINE}
+          --elf ${_bin}/mwd-probe.elf --timeout 120 --workdir ${CMAKE_CURRENT_BINARY_DIR}/qemu_words)
+set_tests_properties(mcu_${MWD_MCU_CORE}_fault_words PROPERTIES LABELS mcu TIMEOUT 300)
+
 add_test(NAME mcu_${MWD_MCU_CORE}_limits
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_image.py ${_bin}/mwd-probe.elf --core ${MWD_MCU_CORE}
           --flash-limit ${MWD_MCU_FLASH_LIMIT} --ram-limit ${MWD_MCU_DATA_BSS_LIMIT} --report ${CMAKE_CURRENT_BINARY_DIR}/size.txt)

@@ -1,0 +1,138 @@
+#!/usr/bin/python3
+"""Fault injection on an MCU image (docs/mcu-watchdog.md): the deadline monitor and the watchdog.
+
+    check_faults.py overrun --dir DIR --core C --frame N
+        After `run_image.sh --append "slow=N"` ran in DIR (so the image completed and matched the
+        host replay): every method counted exactly one missed deadline (`deadline … misses 1`,
+        worst_us ≥ the injected busy time) and one overrun (`frames … overruns 1`); in the raw
+        frames and in the frames CSV, frame N+1 carries OVERRUN and no other frame does.
+    check_faults.py watchdog --machine M --elf ELF --core C --frame N --workdir DIR [--timeout S]
+        Runs the image with `none hang=N` (fails on a QEMU that does not end within the timeout):
+        exit status 3, one `WATCHDOG <core> frame=N pc=0x…` line whose pc lies in mwd_inject_hang,
+        and no `mwd-probe: done`.
+    check_faults.py words --machine M --elf ELF --workdir DIR [--timeout S]
+        Malformed or unknown words are refused (FATAL, exit status 1) before any frame runs.
+Exit 1 with a message on the first failed check.
+"""
+import argparse
+import csv
+import os
+import re
+import shutil
+import subprocess
+import sys
+
+OVERRUN = 1 << 26
+WATCHDOG_STATUS = 3
+
+
+def fail(msg):
+    print(f"check_faults: FAIL: {msg}")
+    sys.exit(1)
+
+
+def qemu(machine, elf, append, workdir, timeout):
+    shutil.rmtree(workdir, ignore_errors=True)
+    os.makedirs(workdir)
+    cmd = ["qemu-system-arm", "-M", machine, "-nographic", "-monitor", "none", "-serial", "none",
+           "-semihosting-config", "enable=on,target=native", "-icount", "shift=0,sleep=off",
+           "-kernel", os.path.abspath(elf), "-append", append]
+    try:
+        p = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        fail(f"QEMU did not end within {timeout} s with -append '{append}' (no watchdog?)")
+    console = p.stdout + p.stderr
+    open(os.path.join(workdir, "console.txt"), "w").write(console)
+    print(f"$ qemu-system-arm -M {machine} … -append '{append}'  → exit status {p.returncode}")
+    print(console, end="")
+    return p.returncode, console
+
+
+def check_overrun(a):
+    console = open(os.path.join(a.dir, "console.txt")).read()
+    m = re.search(r"^fault slow frame=(\d+) busy_us (\d+)$", console, re.M)
+    if not m or int(m.group(1)) != a.frame:
+        fail(f"no 'fault slow frame={a.frame}' line")
+    busy_us = int(m.group(2))
+    methods = re.findall(rf"^insns_per_frame {re.escape(a.core)} (\S+) ", console, re.M)
+    if not methods:
+        fail("no method ran")
+    for meth in methods:
+        fm = re.search(rf"^frames {re.escape(a.core)} {meth} \d+ late \d+ dropped (\d+) overruns (\d+) lost (\d+)$",
+                       console, re.M)
+        dm = re.search(rf"^deadline {re.escape(a.core)} {meth} budget_us (\d+) worst_us (\d+) misses (\d+)$",
+                       console, re.M)
+        if not fm or not dm:
+            fail(f"{meth}: no frames/deadline line")
+        if int(fm.group(2)) != 1:
+            fail(f"{meth}: sampler overruns {fm.group(2)}, expected 1")
+        budget, worst, misses = int(dm.group(1)), int(dm.group(2)), int(dm.group(3))
+        if misses != 1 or worst < busy_us or worst <= budget:
+            fail(f"{meth}: deadline misses {misses} worst_us {worst} (budget {budget}, busy {busy_us}); expected 1 miss")
+        raw = [r for r in csv.DictReader(open(os.path.join(a.dir, f"raw_{meth}.csv")))]
+        flagged = [int(r["seq"]) for r in raw if int(r["flags"]) & OVERRUN]
+        if flagged != [a.frame + 1]:
+            fail(f"{meth}: raw frames with OVERRUN {flagged[:10]}, expected [{a.frame + 1}]")
+        rows = [r for r in csv.DictReader(open(os.path.join(a.dir, f"frames_{meth}.csv")))]
+        fl = [int(r["seq"]) for r in rows if int(r["flags"]) & OVERRUN]
+        if not fl or any(s != a.frame + 1 for s in fl):
+            fail(f"{meth}: frames CSV rows with OVERRUN at seq {fl[:10]}, expected only {a.frame + 1}")
+        if any("OVERRUN" in r["flag_names"] for r in rows if int(r["seq"]) != a.frame + 1):
+            fail(f"{meth}: OVERRUN named on another row")
+        print(f"check_faults: {meth}: deadline missed once (worst {worst} us > budget {budget} us), "
+              f"overruns 1, OVERRUN on frame {a.frame + 1} only ({len(raw)} raw frames, {len(rows)} rows)")
+    print(f"check_faults: PASS (overrun, {a.core}, slow={a.frame})")
+
+
+def hang_range(elf):
+    out = subprocess.run(["arm-none-eabi-nm", "-S", elf], check=True, capture_output=True, text=True).stdout
+    for line in out.splitlines():
+        f = line.split()
+        if len(f) == 4 and f[3] == "mwd_inject_hang":
+            lo = int(f[0], 16) & ~1
+            return lo, lo + int(f[1], 16)
+    fail("mwd_inject_hang not in the image")
+
+
+def check_watchdog(a):
+    rc, console = qemu(a.machine, a.elf, f"none hang={a.frame}", a.workdir, a.timeout)
+    lines = re.findall(r"^WATCHDOG (\S+) frame=(\d+) pc=0x([0-9A-F]{8})$", console, re.M)
+    if len(lines) != 1:
+        fail(f"{len(lines)} WATCHDOG lines, expected 1")
+    core, frame, pc = lines[0][0], int(lines[0][1]), int(lines[0][2], 16)
+    if core != a.core or frame != a.frame:
+        fail(f"WATCHDOG {core} frame={frame}, expected {a.core} frame={a.frame}")
+    lo, hi = hang_range(a.elf)
+    if not lo <= pc < hi:
+        fail(f"stacked pc 0x{pc:08X} not in mwd_inject_hang [0x{lo:08X}, 0x{hi:08X})")
+    if rc != WATCHDOG_STATUS:
+        fail(f"exit status {rc}, expected {WATCHDOG_STATUS} (the watchdog's)")
+    if "mwd-probe: done" in console:
+        fail("the run completed although frame's work hung")
+    print(f"check_faults: PASS (watchdog, {a.core}: frame={frame}, pc in mwd_inject_hang, exit status {rc})")
+
+
+def check_words(a):
+    for words in ["slow=", "slow=x1", "hang=99999", "frames=3 hang=3", "slowly=3", "bogus"]:
+        rc, console = qemu(a.machine, a.elf, words, a.workdir, a.timeout)
+        if rc != 1 or "FATAL" not in console or "insns_per_frame" in console:
+            fail(f"'{words}' was not refused (exit status {rc})")
+    print("check_faults: PASS (words)")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("mode", choices=["overrun", "watchdog", "words"])
+    ap.add_argument("--dir")
+    ap.add_argument("--core")
+    ap.add_argument("--frame", type=int)
+    ap.add_argument("--machine")
+    ap.add_argument("--elf")
+    ap.add_argument("--workdir")
+    ap.add_argument("--timeout", type=float, default=120)
+    a = ap.parse_args()
+    {"overrun": check_overrun, "watchdog": check_watchdog, "words": check_words}[a.mode](a)
+
+
+if __name__ == "__main__":
+    main()
