@@ -397,6 +397,27 @@ TEST(Pipeline, ABreakInTimeRestartsTheTrackAndFlagsThatFrameOnly) {
   for (const auto& r : none) EXPECT_EQ(r.flags & algo::kFlagCorrection, 0u) << "frame " << r.seq;
 }
 
+// The MCU loop's frame deadline (docs/mcu-watchdog.md): a consumer that missed it tells the
+// sampler; counted and flagged like a full ring, on the next frame only.
+TEST(Sampler, DeadlineMissIsAnOverrunAndTheNextFrameCarriesIt) {
+  Rig<2> rig(fw::kTable1[0]);
+  fw::RawFrame f;
+  rig.sampler.run_frame();
+  ASSERT_TRUE(rig.ring.pop(f));
+  EXPECT_EQ(f.flags & algo::kFlagOverrun, 0u);
+  rig.sampler.note_deadline_miss();
+  EXPECT_EQ(rig.sampler.counters().overruns, 1u);
+  rig.sampler.run_frame();
+  ASSERT_TRUE(rig.ring.pop(f));
+  EXPECT_EQ(f.seq, 1u);  // nothing lost by sequence: the frame was late, not dropped
+  EXPECT_NE(f.flags & algo::kFlagOverrun, 0u);
+  rig.sampler.run_frame();
+  ASSERT_TRUE(rig.ring.pop(f));
+  EXPECT_EQ(f.flags & algo::kFlagOverrun, 0u);
+  EXPECT_EQ(rig.sampler.counters().overruns, 1u);
+  EXPECT_EQ(rig.ring.overruns(), 0u);
+}
+
 TEST(PollSequence, Table1MatchesTheThesis) {
   using C = Channel;
   const std::vector<std::vector<C>> want = {
