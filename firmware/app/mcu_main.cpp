@@ -153,6 +153,14 @@ extern "C" [[noreturn]] __attribute__((noinline)) void mwd_inject_hang() {
   for (;;) __asm__ volatile("");
 }
 
+/// slow=N / hang=N in frame n's work; out of line, so that the loop's code stays as it was.
+__attribute__((noinline, cold)) void inject_fault(std::uint32_t n, mwd::hal::cortex_m::SysTickClock& clk) {
+  if (n == g_hang_frame) mwd_inject_hang();
+  const std::int64_t until = clk.now_ns() + std::int64_t{kSlowUs} * 1000;
+  while (clk.now_ns() < until) {
+  }
+}
+
 /// `key=N` (decimal, N < 100000): true and v = N, or v = kNoFrame if N is malformed; false if the
 /// word is not key=….
 bool word_value(const char* w, std::size_t len, const char* key, std::size_t klen, std::uint32_t& v) {
@@ -216,12 +224,7 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
       const std::uint64_t c0 = clk.counts();
       probe->process(raw, sampler.counters(), cap);
       const std::uint64_t c1 = clk.counts();
-      if (n == g_slow_frame) {
-        const std::int64_t until = clk.now_ns() + std::int64_t{kSlowUs} * 1000;
-        while (clk.now_ns() < until) {
-        }
-      }
-      if (n == g_hang_frame) mwd_inject_hang();
+      if (n == g_slow_frame || n == g_hang_frame) inject_fault(n, clk);
       const std::uint64_t split = cap.nframes > 0 ? cap.first_result_counts : c1;
       counts += split - c0;
       tele_counts += c1 - split;
