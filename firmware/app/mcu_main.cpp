@@ -296,6 +296,20 @@ extern "C" int mwd_firmware_main() {
   l.str("mwd-probe ").str(bd::kCoreName).str(": calibration loop 2000000 instructions = ").u64(cal_counts);
   l.str(" SysTick counts; instructions per count x1024 = ").u64(ipc_x1024).ch('\n');
   say(l.c_str());
+  // The clock must never read backwards (the sampler would flag TIME_ORDER): 20 000 reads across
+  // ~10 SysTick wraps; run_image.sh requires "backwards 0".
+  {
+    std::int64_t prev = clk.now_ns();
+    std::uint32_t back = 0;
+    for (int i = 0; i < 20000; ++i) {
+      const std::int64_t t = clk.now_ns();
+      back += t < prev ? 1u : 0u;
+      prev = t;
+    }
+    l.clear();
+    l.str("clock_check ").str(bd::kCoreName).str(" reads 20000 backwards ").u64(back).ch('\n');
+    say(l.c_str());
+  }
 
   mwd::algo::Calibration<Scalar> cal = mwd::algo::Calibration<Scalar>::identity();
   const fw::BlobStatus st =

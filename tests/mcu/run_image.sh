@@ -47,6 +47,7 @@ if [ $rc -ne 0 ] || ! grep -q '^mwd-probe: done$' console.txt; then
   exit 1
 fi
 fail=0
+grep -q "^clock_check $core reads [0-9]* backwards 0\$" console.txt || { echo "FAIL: the SysTick clock read backwards (clock_check)"; fail=1; }
 for m in $(awk -v c="$core" '$1=="insns_per_frame" && $2==c {print $3}' console.txt); do
   "$tool" --board "$core" --method "$m" --raw "raw_$m.csv" --frames-out "host_frames_$m.csv" \
     --can-log "host_can_$m.log" > "host_$m.txt"
@@ -59,6 +60,11 @@ for m in $(awk -v c="$core" '$1=="insns_per_frame" && $2==c {print $3}' console.
   [ -n "$mcu_hash" ] && [ "$mcu_hash" = "$host_hash" ] || { echo "FAIL: $m result hash differs"; fail=1; }
   /usr/bin/python3 "$here/compare_frames.py" "frames_$m.csv" "host_frames_$m.csv" --angle-tol-deg 1e-3 || fail=1
   cmp -s "frames_$m.csv" "host_frames_$m.csv" || { echo "FAIL: $m frames CSV not byte-identical"; fail=1; }
+  # The SysTick clock is monotonic: no frame of a run may see it go backwards (TIME_ORDER).
+  if grep -q TIME_ORDER "frames_$m.csv"; then
+    echo "FAIL: $m: frames flagged TIME_ORDER (the clock read backwards): $(grep -c TIME_ORDER "frames_$m.csv")"
+    fail=1
+  fi
   if cmp -s "can_$m.log" "host_can_$m.log"; then
     echo "   frames CSV byte-identical; CAN log: $(wc -l < "can_$m.log") frames, byte-identical"
   else

@@ -20,6 +20,10 @@ struct SysTickRegs {
 
 inline SysTickRegs& systick() { return *reinterpret_cast<SysTickRegs*>(0xE000E010u); }
 
+/// SCB Interrupt Control and State Register; bit 26 PENDSTSET: the SysTick exception is pending.
+inline std::uint32_t icsr() { return *reinterpret_cast<volatile std::uint32_t*>(0xE000ED04u); }
+inline constexpr std::uint32_t kPendStSet = 1u << 26;
+
 /// Incremented by SysTick_Handler (startup.cpp); read only through SysTickClock.
 extern volatile std::uint32_t g_systick_ticks;
 
@@ -42,14 +46,32 @@ class SysTickClock final : public Clock {
     }
   }
 
-  /// Core-clock counts since start(), 64-bit.
+  /// Core-clock counts since start(), 64-bit, monotonic.
+  ///
+  /// In period p the counter runs reload−1 … 1, 0 (elapsed p·reload + reload−1−v); the exception,
+  /// which counts the tick, comes on the step 1 → 0, not on the reload. So the tick count read
+  /// with v does not always say p:
+  ///   - v = 0 and the tick already counted (not pending): the count is p + 1, one too many (read
+  ///     naively, the clock runs a whole tick ahead for as long as the counter shows 0: QEMU shows
+  ///     it, and the next read then goes back a tick);
+  ///   - v just reloaded (upper half) and the exception still pending (masked, a higher-priority
+  ///     handler running, or QEMU taking interrupts only between translation blocks): the count
+  ///     is p − 1, one too few.
+  /// ICSR.PENDSTSET, read after the counter, tells the cases apart.
   std::uint64_t counts() const {
     std::uint32_t t1, v, t2;
+    bool pending;
     do {
       t1 = g_systick_ticks;
       v = systick().cvr;
+      pending = (icsr() & kPendStSet) != 0u;
       t2 = g_systick_ticks;
     } while (t1 != t2);
+    if (v == 0u) {
+      if (!pending) --t1;
+    } else if (pending && v > reload_ / 2u) {
+      ++t1;
+    }
     return static_cast<std::uint64_t>(t1) * reload_ + (reload_ - 1u - v);
   }
 
