@@ -12,6 +12,7 @@ option(MWD_BUILD_HOST_TOOLS "Build mwd-sim, mwd-bench and the surface tools" ON)
 option(MWD_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MWD_BUILD_BENCH "Build mwd-bench (with the host tools)" ON)
 option(MWD_BUILD_GENERIC_TESTS "Build the unit/system/fuzz suite of tests/ (a Linux board may turn it off)" ON)
+option(MWD_COVERAGE "Build with gcov line coverage (--coverage, -O0): preset coverage, scripts/coverage.sh" OFF)
 
 # Every executable of a preset lands in build/<preset>/bin.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
@@ -25,6 +26,16 @@ target_compile_options(mwd_warnings INTERFACE
 if(MWD_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(MWD_COVERAGE)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    message(FATAL_ERROR "MWD_COVERAGE=ON: gcovr reads gcov data from g++ (compiler: ${CMAKE_CXX_COMPILER_ID})")
+  endif()
+  # -O0 so that every source line maps to code; -fprofile-update=atomic because the host tools
+  # run threads (mwd-sim sweep) and the counters must not race.
+  add_compile_options(--coverage -O0 -fprofile-update=atomic)
+  add_link_options(--coverage)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
