@@ -32,8 +32,28 @@ filters=(--root "$root"
          --filter "$re_root/(algo|firmware|surface)/"
          --exclude "$re_root/(tests|build)/" --exclude '/usr/')
 
-# One gcov pass into gcovr's JSON, then every report from it.
-nice gcovr "${filters[@]}" -j "$jobs" --json "$out/coverage.json" "$out"
+# gcov runs into gcovr's JSON, then every report from it. tests/ builds test_fixed.cpp twice, the
+# second time with MWD_FIXED_PORTABLE_ONLY (fixed.hpp's uint64 paths instead of __int128): there
+# the same functions of fixed.hpp sit at other lines, which gcovr 5.2 cannot merge (assertion in
+# merge_function). So that object directory gets its own pass, its per-function records (not used
+# by a line figure) are dropped, and its line counts are added to the rest. No -j: gcovr 5.2's
+# parallel gcov runs write the same .gcov names and race (then hang).
+portable=$out/tests/CMakeFiles/mwd_fixed_portable_tests.dir
+mapfile -t objdirs < <(find "$out" -type d -path '*/CMakeFiles/*.dir' ! -path "$portable")
+nice gcovr "${filters[@]}" --json "$out/coverage-main.json" "${objdirs[@]}"
+tracefiles=(--add-tracefile "$out/coverage-main.json")
+if [ -d "$portable" ]; then
+  nice gcovr "${filters[@]}" --json "$out/coverage-portable.json" "$portable"
+  python3 - "$out/coverage-portable.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+for f in d["files"]:
+    f["functions"] = []
+json.dump(d, open(sys.argv[1], "w"))
+PY
+  tracefiles+=(--add-tracefile "$out/coverage-portable.json")
+fi
+gcovr --root "$root" "${tracefiles[@]}" --json "$out/coverage.json"
 mkdir -p "$out/html"
 gcovr --root "$root" --add-tracefile "$out/coverage.json" \
   --txt "$out/coverage-files.txt" --cobertura "$out/coverage.xml" \
@@ -75,10 +95,25 @@ tracked = subprocess.run(["git", "-C", root, "ls-files", "algo", "firmware", "su
 reasons = [("firmware/app/mcu_main.cpp", "MCU image only (cortex-m4f/cortex-m0 presets, tested under QEMU: label mcu)"),
            ("firmware/app/heap_probe.cpp", "MCU link check only (must fail to link: test mcu_*_no_heap)"),
            ("firmware/linux/", "Linux board only (linux-host/linux-sbc presets, label linux/kernel)")]
+# The compiler's dependency files say which sources some host object was built from.
+compiled = set()
+for d, _, names in os.walk(out):
+    for n in names:
+        if n.endswith(".o.d"):
+            for tok in open(os.path.join(d, n), errors="replace").read().replace("\\\n", " ").split():
+                if tok.startswith(root + "/"):
+                    compiled.add(os.path.relpath(tok, root))
 missing = [p for p in tracked if p.endswith((".cpp", ".hpp", ".h")) and p not in files]
-if missing:
+no_code = [p for p in missing if p in compiled]
+never = [p for p in missing if p not in compiled]
+if no_code:
+    print("Compiled in the host build, no executable lines (declarations, constants, tables):")
+    for p in no_code:
+        print(f"  {p}")
+    print()
+if never:
     print("Not compiled in the host build (outside the figure above):")
-    for p in missing:
+    for p in never:
         why = next((r for k, r in reasons if p == k or (k.endswith("/") and p.startswith(k))),
                    "not built or not included by any host target")
         n = sum(1 for _ in open(os.path.join(root, p), errors="replace"))
