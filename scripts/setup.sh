@@ -20,7 +20,7 @@ while read -r p; do
   [ -n "$p" ] && vm_pkgs+=("$p")
 done < tests/kernel/vm/packages.txt
 pkgs=(cmake g++ make ninja-build pkg-config libeigen3-dev libgtest-dev libgmock-dev googletest
-      libbenchmark-dev libcli11-dev nlohmann-json3-dev gnuplot-nox
+      libbenchmark-dev libcli11-dev nlohmann-json3-dev gnuplot-nox gcovr
       clang-14 libclang-rt-14-dev python3-canmatrix can-utils time libfixmath-dev
       g++-arm-linux-gnueabihf qemu-user
       gcc-arm-none-eabi binutils-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The README's test command: installs dependencies, builds the host preset and both MCU images,
-# runs every test: the host suite (also under ASan + UBSan: preset host-asan), then each image under QEMU against the host build (label mcu);
+# runs every test: the host suite (also under ASan + UBSan: preset host-asan; and with gcov for the
+# line coverage gate: scripts/coverage.sh, docs/coverage.md), then each image under QEMU against the host build (label mcu);
 # then the Linux board: linux-sbc (aarch64 cross build, unit and Linux HAL tests under
 # qemu-aarch64) and linux-host (the Linux HAL tests and the kernel-level tests in the QEMU VM of
 # tests/kernel/vm: labels linux and kernel).
@@ -14,6 +15,8 @@ ctest --preset host
 cmake --preset host-asan
 cmake --build --preset host-asan
 ctest --preset host-asan
+# Line coverage of algo/, firmware/, surface/ in the host build (preset coverage): fails below 85 %.
+bash scripts/coverage.sh
 for core in cortex-m4f cortex-m0; do
   cmake --preset "$core"
   cmake --build --preset "$core"
