@@ -43,7 +43,7 @@ add_dependencies(mwd_fixed_scalar_tests mwd-sim)
 gtest_discover_tests(mwd_fixed_scalar_tests PROPERTIES LABELS system DISCOVERY_TIMEOUT 60)
 
 # CAN protocol (S5): the firmware's packers, queue, schedule and command handler; the surface decoder.
-add_executable(mwd_can_tests unit/test_can.cpp)
+add_executable(mwd_can_tests unit/test_can.cpp unit/test_can_edges.cpp unit/test_text.cpp)
 target_link_libraries(mwd_can_tests PRIVATE mwd_surface GTest::gtest_main mwd_warnings)
 target_compile_definitions(mwd_can_tests PRIVATE MWD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(mwd_can_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
@@ -54,6 +54,15 @@ target_compile_definitions(mwd_decode_tests PRIVATE MWD_SIM_EXE="$<TARGET_FILE:m
   MWD_DECODE_EXE="$<TARGET_FILE:mwd-decode>" MWD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(mwd_decode_tests mwd-sim mwd-decode)
 gtest_discover_tests(mwd_decode_tests PROPERTIES LABELS system DISCOVERY_TIMEOUT 60)
+
+# mwd-probe-host (the MCU images' processing on the host) against mwd-sim and mwd-decode, and its
+# error paths: the MCU tests compare the images with it under QEMU.
+add_executable(mwd_probe_host_tests system/test_probe_host.cpp)
+target_link_libraries(mwd_probe_host_tests PRIVATE GTest::gtest_main mwd_warnings)
+target_compile_definitions(mwd_probe_host_tests PRIVATE MWD_SIM_EXE="$<TARGET_FILE:mwd-sim>"
+  MWD_PROBE_HOST_EXE="$<TARGET_FILE:mwd-probe-host>" MWD_DECODE_EXE="$<TARGET_FILE:mwd-decode>")
+add_dependencies(mwd_probe_host_tests mwd-sim mwd-probe-host mwd-decode)
+gtest_discover_tests(mwd_probe_host_tests PROPERTIES LABELS system DISCOVERY_TIMEOUT 60)
 
 # Fuzzers (libFuzzer needs clang; the main build uses g++): a script builds them with clang++ into
 # the build tree and runs each for MWD_FUZZ_SECONDS (default 20) on its corpus in tests/fuzz/corpus.
