@@ -325,3 +325,47 @@ TEST(CanDecode, MemoryStaysFlat) {
   std::printf("max RSS: 100k lines %ld kB, 1M lines %ld kB\n", a, b);
   EXPECT_LT(b, a * 5 / 4 + 1024);
 }
+
+TEST(CanDecode, WriteDbcWitsOptionAndDiagnosticsLimit) {
+  // --write-dbc writes the committed DBC, byte for byte; an unwritable path is an I/O error.
+  const std::string dbc = temp_dir() + "/out.dbc";
+  RunResult r = run(kDecode + " --write-dbc " + dbc);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(read_file(dbc), read_file(kSrc + "/firmware/can/mwd_probe.dbc"));
+  r = run(kDecode + " --write-dbc /nonexistent/dir/out.dbc");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("cannot write '/nonexistent/dir/out.dbc'"), std::string::npos) << r.err;
+  // --wits-tcp serves only the WITS format.
+  const std::string log = sim_log("opt.log", 50);
+  r = run(kDecode + " --candump " + log + " --format csv --wits-tcp 5000");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--wits-tcp needs --format wits"), std::string::npos) << r.err;
+  // A port already listened on: an error, not a hang.
+  const int busy = ::socket(AF_INET, SOCK_STREAM, 0);
+  ASSERT_GE(busy, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  a.sin_port = 0;
+  ASSERT_EQ(::bind(busy, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  ASSERT_EQ(::listen(busy, 1), 0);
+  socklen_t len = sizeof a;
+  ASSERT_EQ(::getsockname(busy, reinterpret_cast<sockaddr*>(&a), &len), 0);
+  const int port = ntohs(a.sin_port);
+  r = run(kDecode + " --candump " + log + " --format wits --wits-tcp " + std::to_string(port), 20);
+  ::close(busy);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("cannot serve WITS on 127.0.0.1:" + std::to_string(port)), std::string::npos) << r.err;
+  // --max-diagnostics N: N malformed lines reported by number, then one note, then only counted.
+  const std::string bad = write_file("diag.log", "junk 1\njunk 2\njunk 3\njunk 4\njunk 5\n");
+  r = run(kDecode + " --candump " + bad + " --format none --stats --max-diagnostics 2");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("mwd-decode: line 1: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("mwd-decode: line 2: "), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("mwd-decode: line 3: "), std::string::npos) << r.err;
+  const std::string note = "further malformed lines are only counted (--stats)";
+  const std::size_t at = r.err.find(note);
+  EXPECT_NE(at, std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find(note, at + 1), std::string::npos) << "the note is printed once";
+  EXPECT_NE(r.err.find("lines 5, frames 0, malformed lines 5"), std::string::npos) << r.err;
+}
