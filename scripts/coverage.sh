@@ -130,6 +130,6 @@ if [ "$test_rc" -ne 0 ]; then
   exit "$test_rc"
 fi
 # The gate: gcovr's own check on the same data.
-gcovr --root "$root" --add-tracefile "$out/coverage.json" --fail-under-line "$min" --print-summary \
+gcovr --root "$root" --add-tracefile "$out/coverage.json" --fail-under-line "$min" --print-summary --txt /dev/null \
   || { echo "coverage: total line coverage below ${min} %" >&2; exit 1; }
 echo "coverage: total line coverage >= ${min} %"
