@@ -97,13 +97,41 @@ bool read_bytes(const std::string& path, std::vector<std::uint8_t>& out) {
   return true;
 }
 
-/// Applies a scenario JSON file over `sc`. nullptr or the error.
+/// Applies a scenario JSON file over `sc`. "" or the error.
 std::string load_scenario_file(const std::string& path, RunCli& rc) {
   std::ifstream f(path);
   if (!f) return "cannot open scenario file '" + path + "'";
   std::stringstream ss;
   ss << f.rdbuf();
-  const nlohmann::json j = nlohmann::json::parse(ss.str(), nullptr, false);
+  return apply_scenario_json(ss.str(), path, rc);
+}
+
+void print_summary(std::FILE* out, const RunCli& rc, const RunResult& r) {
+  const ErrorStats& e = r.err;
+  std::fprintf(out, "scenario: profile %s, inc %.2f deg, azi %.2f deg, slot %.3f ms, %s, method %s, %s\n",
+               to_string(rc.cfg.sc.profile), rc.cfg.sc.inc_deg, rc.cfg.sc.azi_deg, rc.cfg.slot_s * 1e3,
+               rc.order.empty() ? ("variant " + std::to_string(rc.variant)).c_str() : ("order " + rc.order).c_str(),
+               rc.method.c_str(), rc.cfg.sc.ideal ? "ideal sensors" : "ISCWSA-size sensor errors and noise");
+  std::fprintf(out, "calibration: %s\n", r.calib_status.c_str());
+  std::fprintf(out, "\n| angle | RMS error (deg) | max error (deg) |\n|---|---:|---:|\n");
+  std::fprintf(out, "| inclination | %.4f | %.4f |\n", e.inc.rms(), e.inc.max_abs);
+  std::fprintf(out, "| azimuth | %.4f | %.4f |\n", e.azi.rms(), e.azi.max_abs);
+  std::fprintf(out, "| toolface | %.4f | %.4f |\n\n", e.tf.rms(), e.tf.max_abs);
+  std::fprintf(out, "frames %llu (in statistics %llu, excluded %llu), flags seen: %s\n",
+               static_cast<unsigned long long>(e.frames), static_cast<unsigned long long>(e.inc.n),
+               static_cast<unsigned long long>(e.excluded),
+               e.flags_seen ? flag_names(e.flags_seen).c_str() : "none");
+  const fw::SamplerCounters& c = r.counters;
+  std::fprintf(out, "sampler: conversions %llu, late %llu, dropped %llu, saturated %llu, overruns %llu\n",
+               static_cast<unsigned long long>(c.conversions), static_cast<unsigned long long>(c.late),
+               static_cast<unsigned long long>(c.dropped), static_cast<unsigned long long>(c.saturated),
+               static_cast<unsigned long long>(c.overruns));
+}
+
+}  // namespace
+
+std::string apply_scenario_json(const std::string& text, const std::string& path, RunCli& rc) {
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
   if (j.is_discarded() || !j.is_object()) return path + ": not a JSON object";
   for (auto it = j.begin(); it != j.end(); ++it) {
     const std::string& key = it.key();
@@ -143,30 +171,6 @@ std::string load_scenario_file(const std::string& path, RunCli& rc) {
   }
   return "";
 }
-
-void print_summary(std::FILE* out, const RunCli& rc, const RunResult& r) {
-  const ErrorStats& e = r.err;
-  std::fprintf(out, "scenario: profile %s, inc %.2f deg, azi %.2f deg, slot %.3f ms, %s, method %s, %s\n",
-               to_string(rc.cfg.sc.profile), rc.cfg.sc.inc_deg, rc.cfg.sc.azi_deg, rc.cfg.slot_s * 1e3,
-               rc.order.empty() ? ("variant " + std::to_string(rc.variant)).c_str() : ("order " + rc.order).c_str(),
-               rc.method.c_str(), rc.cfg.sc.ideal ? "ideal sensors" : "ISCWSA-size sensor errors and noise");
-  std::fprintf(out, "calibration: %s\n", r.calib_status.c_str());
-  std::fprintf(out, "\n| angle | RMS error (deg) | max error (deg) |\n|---|---:|---:|\n");
-  std::fprintf(out, "| inclination | %.4f | %.4f |\n", e.inc.rms(), e.inc.max_abs);
-  std::fprintf(out, "| azimuth | %.4f | %.4f |\n", e.azi.rms(), e.azi.max_abs);
-  std::fprintf(out, "| toolface | %.4f | %.4f |\n\n", e.tf.rms(), e.tf.max_abs);
-  std::fprintf(out, "frames %llu (in statistics %llu, excluded %llu), flags seen: %s\n",
-               static_cast<unsigned long long>(e.frames), static_cast<unsigned long long>(e.inc.n),
-               static_cast<unsigned long long>(e.excluded),
-               e.flags_seen ? flag_names(e.flags_seen).c_str() : "none");
-  const fw::SamplerCounters& c = r.counters;
-  std::fprintf(out, "sampler: conversions %llu, late %llu, dropped %llu, saturated %llu, overruns %llu\n",
-               static_cast<unsigned long long>(c.conversions), static_cast<unsigned long long>(c.late),
-               static_cast<unsigned long long>(c.dropped), static_cast<unsigned long long>(c.saturated),
-               static_cast<unsigned long long>(c.overruns));
-}
-
-}  // namespace
 
 CLI::App* add_run_subcommand(CLI::App& app, RunCli& rc) {
   CLI::App* run = app.add_subcommand("run", "Run the firmware on the simulated probe");

@@ -39,6 +39,9 @@ struct RunCli {
   CLI::App* app = nullptr;
 };
 CLI::App* add_run_subcommand(CLI::App& app, RunCli& rc);
+/// Applies the text of a scenario JSON file (`--scenario`; named `path` in the messages) over rc:
+/// "" or the error ("<path>: ..."), in which case rc may hold part of the file.
+std::string apply_scenario_json(const std::string& text, const std::string& path, RunCli& rc);
 int run_main(RunCli& rc);
 
 struct SweepCli {
