@@ -120,8 +120,10 @@ struct Lexer {
   int line = 1;
   explicit Lexer(const std::string& text) : t(text) {}
 
+  /// Skips what std::isspace calls space (also \f and \v: a word token stops at those, so skipping
+  /// less here would leave next() returning "" forever without moving).
   void skip_ws() {
-    while (p < t.size() && (t[p] == ' ' || t[p] == '\t' || t[p] == '\r' || t[p] == '\n')) {
+    while (p < t.size() && std::isspace(static_cast<unsigned char>(t[p]))) {
       if (t[p] == '\n') ++line;
       ++p;
     }

@@ -231,6 +231,16 @@ TEST(CanDbc, ParserRejectsBrokenFiles) {
   EXPECT_EQ(surface::parse_dbc("BO_ 1 MSG: 8 A\n SG_ S : 0|8@1+ (1,0) [0|1] \"\" B\n", dbc), "");
 }
 
+// Found by fuzz_dbc: a form feed (or vertical tab) inside a statement made the lexer return an empty
+// token without moving, and skip_statement looped forever. Every isspace byte is space now.
+TEST(CanDbc, ParserEndsOnFormFeedAndVerticalTab) {
+  surface::DbcFile dbc;
+  EXPECT_EQ(surface::parse_dbc(std::string("BA_ @\fO_ W"), dbc), "");
+  EXPECT_EQ(surface::parse_dbc(std::string("BA_ \"x\"\v1;\fBU_:\fA\vB\n"), dbc), "");
+  EXPECT_EQ(dbc.nodes.size(), 2u);
+  EXPECT_NE(surface::parse_dbc(std::string("BO_\f1\vM: 8 A\n SG_ S : 0|8@1+ (1,0) [0|1] \"\" B\n\f\x01"), dbc), "");
+}
+
 TEST(CanTxQueue, PriorityOrderAndDropOldestLowestPriority) {
   can::TxQueue<4> q;
   can::Frame f;
