@@ -20,6 +20,7 @@
 #include "mwd/fw/ring_buffer.hpp"
 #include "mwd/fw/sampler.hpp"
 #include "mwd/hal/sim/sim_adc.hpp"
+#include "mwd/sim/scenario.hpp"
 
 using mwd::algo::Channel;
 namespace algo = mwd::algo;
@@ -293,6 +294,21 @@ TEST(PollSequence, ParseAcceptsCustomOrdersAndSubsets) {
     ASSERT_EQ(p.count, o.order.size()) << o.text;
     for (std::size_t k = 0; k < o.order.size(); ++k) EXPECT_EQ(p.slot[k], o.order[k]) << o.text;
   }
+}
+
+// Found by fuzz_cli_values: "stuck:gy:0.5e300" was accepted with t0 beyond the default end of the
+// window (1e30 s): an empty window, a fault silently never injected. Refused now.
+TEST(FaultSpec, StartBeyondTheDefaultEndIsRefused) {
+  mwd::sim::Fault f;
+  EXPECT_EQ(mwd::sim::parse_fault("stuck:gy:0.5", f), nullptr);
+  EXPECT_EQ(f.t0_s, 0.5);
+  EXPECT_GT(f.t1_s, f.t0_s);
+  f = mwd::sim::Fault{};
+  EXPECT_STREQ(mwd::sim::parse_fault("stuck:gy:0.5e300", f), "t0_s must be a number >= 0");
+  EXPECT_EQ(f.t0_s, 0.0);  // refused: untouched
+  EXPECT_STREQ(mwd::sim::parse_fault("stuck:gy:1e30", f), "t0_s must be a number >= 0");
+  EXPECT_EQ(mwd::sim::parse_fault("stuck:gy:1e300:1e301", f), nullptr);  // explicit end: fine
+  EXPECT_STREQ(mwd::sim::parse_fault("stuck:gy:2:1", f), "t1_s must be a number > t0_s");
 }
 
 TEST(PollSequence, ParseRejectsUnknownDuplicateAndMissingChannels) {
