@@ -67,7 +67,8 @@ if(MWD_FUZZ)
   if(NOT MWD_CLANGXX)
     message(FATAL_ERROR "MWD_FUZZ=ON needs clang++ (apt-get install clang-14 libclang-rt-14-dev)")
   endif()
-  foreach(target candump frame_decode command)
+  foreach(target candump frame_decode command sample_log replay raw_log calib_blob calib_json scenario dbc
+                 cli_values)
     add_test(NAME fuzz_${target}
       COMMAND bash ${CMAKE_SOURCE_DIR}/tests/fuzz/run_fuzz.sh ${MWD_CLANGXX} ${CMAKE_BINARY_DIR}/fuzz ${target})
     set_tests_properties(fuzz_${target} PROPERTIES LABELS fuzz TIMEOUT 600)

@@ -12,15 +12,33 @@ bin="$out/fuzz_$target"
 sources=("$src/tests/fuzz/fuzz_$target.cpp")
 case $target in
   candump|frame_decode) sources+=("$src/surface/src/candump.cpp" "$src/surface/src/decode.cpp" "$src/surface/src/output.cpp") ;;
-  command) ;;
+  command|calib_blob) ;;
+  dbc) sources+=("$src/surface/src/dbc.cpp") ;;
+  sample_log) sources+=("$src/host_sim/src/sample_log.cpp") ;;
+  replay) sources+=("$src/host_sim/src/replay.cpp" "$src/host_sim/src/sample_log.cpp") ;;
+  calib_json) sources+=("$src/host_sim/src/calib_json.cpp") ;;
+  cli_values) sources+=("$src/host_sim/src/scenario.cpp") ;;
+  raw_log) ;;  # header only: host_sim/src/probe_host_run.hpp, what mwd-probe-host runs
+  scenario) for f in "$src"/host_sim/src/*.cpp; do
+              case $f in */main.cpp|*/probe_host.cpp) ;; *) sources+=("$f") ;; esac
+            done ;;
   *) echo "run_fuzz.sh: unknown target $target" >&2; exit 2 ;;
 esac
-newest=$(ls -t "${sources[@]}" "$src"/firmware/include/mwd/fw/can/*.hpp "$src"/surface/include/mwd/surface/*.hpp \
-         "$0" | head -1)
+newest=$(ls -t "${sources[@]}" "$src"/firmware/include/mwd/fw/*.hpp "$src"/firmware/include/mwd/fw/can/*.hpp \
+         "$src"/surface/include/mwd/surface/*.hpp "$src"/host_sim/include/mwd/sim/*.hpp "$src"/host_sim/src/*.hpp \
+         "$src"/algo/include/mwd/algo/*.hpp "$0" | head -1)
 if [ ! -x "$bin" ] || [ "$newest" -nt "$bin" ]; then
-  "$cxx" -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
+  # Include dirs of every tool (the host board; firmware/app and the MCU boards for mwd-probe-host's
+  # code); EIGEN_DONT_VECTORIZE as mwd-probe-host is built.
+  "$cxx" -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -pthread \
+    -DEIGEN_DONT_VECTORIZE \
     -I"$src/firmware/include" -I"$src/algo/include" -I"$src/hal/include" -I"$src/surface/include" \
-    -isystem /usr/include/eigen3 "${sources[@]}" -o "$bin"
+    -I"$src/host_sim/include" -I"$src/host_sim/src" -I"$src/hal/sim/include" -I"$src/boards/host/include" \
+    -I"$src/boards/common/include" -I"$src/firmware/app" -I"$src/boards/cortex-m4f/include" \
+    -I"$src/boards/cortex-m0/include" -isystem /usr/include/eigen3 "${sources[@]}" -o "$bin.tmp"
+  mv "$bin.tmp" "$bin"
 fi
-"$bin" -max_total_time="$secs" -print_final_stats=1 -timeout=5 -rss_limit_mb=1024 \
+dict=()
+[ -f "$src/tests/fuzz/$target.dict" ] && dict=(-dict="$src/tests/fuzz/$target.dict")
+"$bin" -max_total_time="$secs" -print_final_stats=1 -timeout=5 -rss_limit_mb=1024 "${dict[@]}" \
   -artifact_prefix="$out/artifacts/${target}-" "$out/corpus/$target" "$src/tests/fuzz/corpus/$target"
