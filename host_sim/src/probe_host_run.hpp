@@ -61,7 +61,8 @@ inline bool parse_raw_row(const char* line, fw::RawFrame& r, std::string& why) {
   for (std::size_t i = 0; i < mwd::algo::kNumChannels; ++i) {
     if (!next_int(v) || v < -2147483648ll || v > 2147483647ll) return why = "bad code", false;
     r.code[i] = static_cast<std::int32_t>(v);
-    if (!next_int(v)) return why = "bad t_ns", false;
+    // Within +-4e18 ns (126 years) every difference of two instants fits in int64.
+    if (!next_int(v) || v < -4000000000000000000ll || v > 4000000000000000000ll) return why = "bad t_ns", false;
     r.t_ns[i] = static_cast<std::int64_t>(v);
     if (!next_int(v) || v < 0 || v > 0xFFFFFFFFll) return why = "bad channel flags", false;
     r.ch_flags[i] = static_cast<std::uint32_t>(v);

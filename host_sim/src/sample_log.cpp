@@ -82,6 +82,10 @@ bool parse_flags(std::string_view f, std::uint32_t& out) {
   return true;
 }
 
+/// Timestamps are int64 nanoseconds from here on; within +-4e9 s (epoch seconds up to 2096) every
+/// difference of two of them fits in int64 too (beyond, llround and the differences overflow).
+constexpr double kMaxAbsTimeS = 4e9;
+
 /// Physically possible magnitudes; beyond them a row is garbage, not a measurement.
 bool plausible(algo::Channel c, double v) {
   switch (c) {
@@ -127,6 +131,10 @@ bool FrameAssembler::read_row(Row& r) {
     }
     if (!parse_double(fields[0], r.t_s)) {
       r.what = ("t_s is not a finite number: '" + std::string(fields[0].substr(0, 32)) + "'");
+      return true;
+    }
+    if (std::fabs(r.t_s) > kMaxAbsTimeS) {
+      r.what = ("t_s out of range (beyond +-4e9 s): '" + std::string(fields[0].substr(0, 32)) + "'");
       return true;
     }
     if (!algo::channel_from_name(fields[1], r.ch)) {

@@ -114,6 +114,10 @@ TEST(FrameAssembler, BadRowsFlagTheirFrameOnly) {
       {"absurd magnitude", "0.0085,gy,1e30\n", kFlagBadInput},
       {"control bytes", std::string("0.0085,gy,0.4\x01\n"), kFlagBadInput},
       {"overlong line", std::string(10000, '9') + "\n", kFlagBadInput},
+      // Found by fuzz_replay: t_s beyond int64 nanoseconds overflowed llround and then the
+      // differences of instants in the dynamic correction (signed overflow).
+      {"time beyond int64 ns", "1e300,gy,0.4\n", kFlagBadInput},
+      {"time beyond +-4e9 s", "-4.1e9,gy,0.4\n", kFlagBadInput},
       {"time backwards", "0.0001,gy,0.4\n", kFlagTimeOrder},
   };
   for (auto& c : cases) {

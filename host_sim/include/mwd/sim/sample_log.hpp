@@ -9,7 +9,7 @@
 //   fatal (one-line error naming the line, exit 2): missing/wrong header, no rows, binary garbage
 //     before the header, a first frame that lacks one of gx..mz.
 //   the row's frame flagged, the rest processed (warning naming the line on stderr, exit 3):
-//     non-numeric or NaN/inf fields, unknown channel, too few fields, absurd magnitude, line over
+//     non-numeric or NaN/inf fields, a t_s beyond +-4e9 s, unknown channel, too few fields, absurd magnitude, line over
 //     4096 bytes or holding control bytes, a timestamp going backwards (TIME_ORDER), a truncated last
 //     line; a frame missing a channel of the poll order is flagged MISSING.
 #pragma once
