@@ -1,5 +1,8 @@
 #include "mwd/sim/cli.hpp"
 
+#include <sys/stat.h>
+
+#include <cerrno>
 #include <cmath>
 #include <fstream>
 #include <memory>
@@ -21,6 +24,12 @@ bool FileHandle::open_in(const std::string& name) {
     return true;
   }
   f = std::fopen(name.c_str(), "rb");
+  struct stat st {};
+  if (f && ::fstat(::fileno(f), &st) == 0 && S_ISDIR(st.st_mode)) {  // fopen takes a directory
+    std::fclose(f);
+    f = nullptr;
+    errno = EISDIR;
+  }
   owned = f != nullptr;
   return f != nullptr;
 }

@@ -1,6 +1,8 @@
 // mwd-sim: the probe firmware on the host. Subcommands: replay (sample log → frames CSV), run (the
 // firmware on the simulated probe), sweep (a grid of runs → error tables and plots).
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -55,7 +57,7 @@ int main(int argc, char** argv) {
     ro.input_name = in_name;
     mwd::sim::FileHandle in, out;
     if (!in.open_in(in_name)) {
-      std::fprintf(stderr, "mwd-sim replay: cannot open input '%s'\n", in_name.c_str());
+      std::fprintf(stderr, "mwd-sim replay: cannot open input '%s': %s\n", in_name.c_str(), std::strerror(errno));
       return 2;
     }
     if (!out.open_out(out_name)) {

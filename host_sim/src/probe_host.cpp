@@ -2,6 +2,8 @@
 // fed a raw-frame log (fw/raw_log.hpp) such as the one an image writes under QEMU. The MCU tests
 // (tests/mcu/) compare the image's frames, CAN log and result hash with this program's: the
 // same codes and timestamps through the same code, compiled for x86-64 instead of Cortex-M.
+#include <sys/stat.h>
+
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
@@ -58,6 +60,12 @@ int main(int argc, char** argv) {
   std::FILE* in = raw == "-" ? stdin : std::fopen(raw.c_str(), "r");
   if (!in) {
     std::fprintf(stderr, "mwd-probe-host: cannot open --raw '%s'\n", raw.c_str());
+    return 2;
+  }
+  struct stat st {};
+  if (::fstat(::fileno(in), &st) == 0 && S_ISDIR(st.st_mode)) {  // fopen takes a directory
+    std::fprintf(stderr, "mwd-probe-host: cannot open --raw '%s': %s\n", raw.c_str(), std::strerror(EISDIR));
+    if (in != stdin) std::fclose(in);
     return 2;
   }
   FileOut out;

@@ -1,6 +1,7 @@
 // mwd-probe-host's reading of a raw-frame log (fw/raw_log.hpp) and its processing loop, in a
 // header of their own so that the fuzzer (tests/fuzz/fuzz_raw_log.cpp) runs the very code the tool
-// runs. Exit codes of run(): 0 done, 2 not a raw-frame log (one line on `se` naming the line).
+// runs. Exit codes of run(): 0 done, 2 not a raw-frame log (one line on `se` naming the line) or
+// a read error.
 #pragma once
 
 #include <cerrno>
@@ -107,6 +108,11 @@ int run(const fw::BoardConfig& board, const char* core, fw::Method method, std::
     ++counters.frames;
     probe.process(r, counters, out);
     ++rows;
+  }
+  if (std::ferror(in)) {
+    std::fprintf(se, "mwd-probe-host: read error on the raw-frame log after line %llu\n",
+                 static_cast<unsigned long long>(lineno));
+    return 2;
   }
   probe.finish(out);
   std::fprintf(so, "result_hash %s %s %016llX\n", core, fw::to_string(method).data(),

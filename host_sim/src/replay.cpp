@@ -41,7 +41,11 @@ int replay_typed(const ReplayOptions& opt, std::FILE* in, std::FILE* out, std::F
   }
   FrameAssembler fa(in);
   if (!fa.start()) {
-    std::fprintf(err, "mwd-sim replay: %s: %s\n", opt.input_name.c_str(), fa.fatal_error().c_str());
+    if (std::ferror(in)) {
+      std::fprintf(err, "mwd-sim replay: %s: read error\n", opt.input_name.c_str());
+    } else {
+      std::fprintf(err, "mwd-sim replay: %s: %s\n", opt.input_name.c_str(), fa.fatal_error().c_str());
+    }
     return 2;
   }
   fw::PipelineConfig pc = opt.pipeline;
@@ -74,6 +78,11 @@ int replay_typed(const ReplayOptions& opt, std::FILE* in, std::FILE* out, std::F
     pipe.push(to_scalar<T>(f), emit);
   }
   pipe.finish(emit);
+  if (std::ferror(in)) {
+    std::fflush(out);
+    std::fprintf(err, "mwd-sim replay: %s: read error after %zu frames\n", opt.input_name.c_str(), frames);
+    return 2;
+  }
   if (warned > kMaxWarnings)
     std::fprintf(err, "mwd-sim replay: ... %zu more bad lines not shown\n", warned - kMaxWarnings);
   std::fflush(out);

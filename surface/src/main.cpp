@@ -12,6 +12,7 @@
 #include <poll.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/time.h>
 #include <unistd.h>
 
@@ -156,6 +157,12 @@ int run_candump(Session& s, const std::string& path) {
     std::fprintf(stderr, "%s: cannot open --candump '%s': %s\n", kMe, path.c_str(), std::strerror(errno));
     return 2;
   }
+  struct stat st {};
+  if (::fstat(::fileno(f), &st) == 0 && S_ISDIR(st.st_mode)) {  // fopen takes a directory
+    std::fprintf(stderr, "%s: cannot open --candump '%s': %s\n", kMe, path.c_str(), std::strerror(EISDIR));
+    std::fclose(f);
+    return 2;
+  }
   LineReader reader(f);
   std::string_view line;
   bool too_long = false;
@@ -176,7 +183,13 @@ int run_candump(Session& s, const std::string& path) {
       s.malformed(n, why);
     }
   }
+  const bool read_error = std::ferror(f) != 0;
   if (f != stdin) std::fclose(f);
+  if (read_error) {
+    std::fprintf(stderr, "%s: read error on --candump '%s' after line %llu\n", kMe, path.c_str(),
+                 static_cast<unsigned long long>(n));
+    return 2;
+  }
   return 0;
 }
 

@@ -21,7 +21,7 @@ struct FileHandle {
   ~FileHandle() {
     if (owned && f) std::fclose(f);
   }
-  bool open_in(const std::string& name);
+  bool open_in(const std::string& name);  ///< false (errno set) also for a directory
   bool open_out(const std::string& name);
 };
 
