@@ -55,6 +55,14 @@ target_compile_definitions(mwd_decode_tests PRIVATE MWD_SIM_EXE="$<TARGET_FILE:m
 add_dependencies(mwd_decode_tests mwd-sim mwd-decode)
 gtest_discover_tests(mwd_decode_tests PROPERTIES LABELS system DISCOVERY_TIMEOUT 60)
 
+# Garbage into the real binaries (S8): mwd-decode, mwd-sim replay, mwd-probe-host never crash or hang.
+add_executable(mwd_garbage_tests system/test_garbage.cpp)
+target_link_libraries(mwd_garbage_tests PRIVATE GTest::gtest_main mwd_warnings)
+target_compile_definitions(mwd_garbage_tests PRIVATE MWD_SIM_EXE="$<TARGET_FILE:mwd-sim>"
+  MWD_DECODE_EXE="$<TARGET_FILE:mwd-decode>" MWD_PROBE_HOST_EXE="$<TARGET_FILE:mwd-probe-host>")
+add_dependencies(mwd_garbage_tests mwd-sim mwd-decode mwd-probe-host)
+gtest_discover_tests(mwd_garbage_tests PROPERTIES LABELS system DISCOVERY_TIMEOUT 60)
+
 # Fuzzers (libFuzzer needs clang; the main build uses g++): a script builds them with clang++ into
 # the build tree and runs each for MWD_FUZZ_SECONDS (default 20) on its corpus in tests/fuzz/corpus.
 find_program(MWD_CLANGXX NAMES clang++-14 clang++)
