@@ -70,9 +70,10 @@ const char* parse_fault(const std::string& s, Fault& out) {
     v = std::strtod(t.c_str(), &end);
     return !t.empty() && end == t.c_str() + t.size() && std::isfinite(v) && v >= 0;
   };
-  // t0_s below the default end (1e30 s), or the window would be empty: a fault never injected.
-  if (parts.size() >= 3 && (!num(parts[2], f.t0_s) || !(f.t0_s < f.t1_s))) return "t0_s must be a number >= 0";
+  if (parts.size() >= 3 && !num(parts[2], f.t0_s)) return "t0_s must be a number >= 0";
   if (parts.size() == 4 && (!num(parts[3], f.t1_s) || f.t1_s <= f.t0_s)) return "t1_s must be a number > t0_s";
+  // Without t1_s: t0_s below the default end, or the window would be empty (a fault never injected).
+  if (!(f.t0_s < f.t1_s)) return "t0_s must be below 1e30 s (the default t1_s)";
   out = f;
   return nullptr;
 }

@@ -304,9 +304,10 @@ TEST(FaultSpec, StartBeyondTheDefaultEndIsRefused) {
   EXPECT_EQ(f.t0_s, 0.5);
   EXPECT_GT(f.t1_s, f.t0_s);
   f = mwd::sim::Fault{};
-  EXPECT_STREQ(mwd::sim::parse_fault("stuck:gy:0.5e300", f), "t0_s must be a number >= 0");
+  EXPECT_STREQ(mwd::sim::parse_fault("stuck:gy:0.5e300", f), "t0_s must be below 1e30 s (the default t1_s)");
   EXPECT_EQ(f.t0_s, 0.0);  // refused: untouched
-  EXPECT_STREQ(mwd::sim::parse_fault("stuck:gy:1e30", f), "t0_s must be a number >= 0");
+  EXPECT_STREQ(mwd::sim::parse_fault("stuck:gy:1e30", f), "t0_s must be below 1e30 s (the default t1_s)");
+  EXPECT_STREQ(mwd::sim::parse_fault("stuck:gy:-1", f), "t0_s must be a number >= 0");
   EXPECT_EQ(mwd::sim::parse_fault("stuck:gy:1e300:1e301", f), nullptr);  // explicit end: fine
   EXPECT_STREQ(mwd::sim::parse_fault("stuck:gy:2:1", f), "t1_s must be a number > t0_s");
 }
