@@ -40,5 +40,7 @@ if [ ! -x "$bin" ] || [ "$newest" -nt "$bin" ]; then
 fi
 dict=()
 [ -f "$src/tests/fuzz/$target.dict" ] && dict=(-dict="$src/tests/fuzz/$target.dict")
-"$bin" -max_total_time="$secs" -print_final_stats=1 -timeout=5 -rss_limit_mb=1024 "${dict[@]}" \
+# -timeout: one input running 20 s is a hang. Not lower: on a loaded shared machine a stall of a few
+# seconds (CPU steal) made 5 s report inputs as timeouts that run in milliseconds.
+"$bin" -max_total_time="$secs" -print_final_stats=1 -timeout=20 -rss_limit_mb=1024 "${dict[@]}" \
   -artifact_prefix="$out/artifacts/${target}-" "$out/corpus/$target" "$src/tests/fuzz/corpus/$target"
