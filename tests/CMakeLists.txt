@@ -84,10 +84,14 @@ if(MWD_FUZZ)
   if(NOT MWD_CLANGXX)
     message(FATAL_ERROR "MWD_FUZZ=ON needs clang++ (apt-get install clang-14 libclang-rt-14-dev)")
   endif()
+  # Where the fuzzer binaries and their grown corpora go. They are built by clang++ with their own
+  # flags (-fsanitize=fuzzer,address,undefined), independent of the preset: host-asan points this
+  # at the host preset's directory and reuses the binaries instead of compiling them twice.
+  set(MWD_FUZZ_DIR ${CMAKE_BINARY_DIR}/fuzz CACHE PATH "Fuzzer binaries and grown corpora")
   foreach(target candump frame_decode command sample_log replay raw_log calib_blob calib_json scenario dbc
                  cli_values)
     add_test(NAME fuzz_${target}
-      COMMAND bash ${CMAKE_SOURCE_DIR}/tests/fuzz/run_fuzz.sh ${MWD_CLANGXX} ${CMAKE_BINARY_DIR}/fuzz ${target})
+      COMMAND bash ${CMAKE_SOURCE_DIR}/tests/fuzz/run_fuzz.sh ${MWD_CLANGXX} ${MWD_FUZZ_DIR} ${target})
     set_tests_properties(fuzz_${target} PROPERTIES LABELS fuzz TIMEOUT 600)
   endforeach()
 endif()
