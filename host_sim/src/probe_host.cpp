@@ -54,18 +54,36 @@ bool parse_raw_row(const char* line, fw::RawFrame& r, std::string& why) {
     return true;
   };
   long long v = 0;
-  if (!next_int(v) || v < 0 || v > 0xFFFFFFFFll) return why = "bad seq", false;
+  if (!next_int(v) || v < 0 || v > 0xFFFFFFFFLL) {
+    why = "bad seq";
+    return false;
+  }
   r.seq = static_cast<std::uint32_t>(v);
-  if (!next_int(v) || v < 0 || v > 0xFFFFFFFFll) return why = "bad flags", false;
+  if (!next_int(v) || v < 0 || v > 0xFFFFFFFFLL) {
+    why = "bad flags";
+    return false;
+  }
   r.flags = static_cast<std::uint32_t>(v);
-  if (!next_int(v) || v < 0 || v > 255) return why = "bad present mask", false;
+  if (!next_int(v) || v < 0 || v > 255) {
+    why = "bad present mask";
+    return false;
+  }
   r.present = static_cast<std::uint8_t>(v);
   for (std::size_t i = 0; i < mwd::algo::kNumChannels; ++i) {
-    if (!next_int(v) || v < -2147483648ll || v > 2147483647ll) return why = "bad code", false;
+    if (!next_int(v) || v < -2147483648LL || v > 2147483647LL) {
+      why = "bad code";
+      return false;
+    }
     r.code[i] = static_cast<std::int32_t>(v);
-    if (!next_int(v)) return why = "bad t_ns", false;
+    if (!next_int(v)) {
+      why = "bad t_ns";
+      return false;
+    }
     r.t_ns[i] = static_cast<std::int64_t>(v);
-    if (!next_int(v) || v < 0 || v > 0xFFFFFFFFll) return why = "bad channel flags", false;
+    if (!next_int(v) || v < 0 || v > 0xFFFFFFFFLL) {
+      why = "bad channel flags";
+      return false;
+    }
     r.ch_flags[i] = static_cast<std::uint32_t>(v);
   }
   return true;

@@ -96,7 +96,6 @@ LineKind parse_candump_line(std::string_view line, CandumpRecord& out, const cha
       if (!is_digit(line[p]) || line[p] > '8' || p + 1 != line.size())
         return why = "bad remote frame DLC", LineKind::kMalformed;
       out.frame.dlc = static_cast<std::uint8_t>(line[p] - '0');
-      ++p;
     }
     return LineKind::kFrame;
   }

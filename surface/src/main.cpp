@@ -44,6 +44,12 @@ const char* kMe = "mwd-decode";
 /// One-client WITS server on 127.0.0.1:port.
 class WitsServer {
  public:
+  WitsServer() = default;
+  // Owns two socket descriptors: a copy would close them twice.
+  WitsServer(const WitsServer&) = delete;
+  WitsServer& operator=(const WitsServer&) = delete;
+  WitsServer(WitsServer&&) = delete;
+  WitsServer& operator=(WitsServer&&) = delete;
   ~WitsServer() {
     if (client_ >= 0) ::close(client_);
     if (listen_ >= 0) ::close(listen_);

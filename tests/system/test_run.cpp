@@ -147,7 +147,8 @@ TEST(Run, ReplayReproducesTheFramesForEveryCorrectionMethod) {
   const std::size_t at = help.out.find(key);
   ASSERT_NE(at, std::string::npos) << help.out;
   std::string list = help.out.substr(at + key.size());
-  list = list.substr(0, list.find_first_of(" \n"));
+  const std::size_t list_end = list.find_first_of(" \n");
+  if (list_end != std::string::npos) list.resize(list_end);
   std::vector<std::string> methods;
   for (std::size_t p = 0; p <= list.size();) {
     const std::size_t e = std::min(list.find('|', p), list.size());
@@ -187,7 +188,7 @@ struct Motion {
 };
 
 struct ModelFrame {
-  double t_gx, inc_deg, azi_deg, tf_deg;
+  double inc_deg, azi_deg, tf_deg;
 };
 
 /// Each channel of frame n sampled at n·T_frame + k·slot (k its slot), from the forward model at
@@ -209,8 +210,7 @@ std::vector<ModelFrame> model_frames(const std::vector<std::string>& order, doub
     }
     const mwd::algo::Vec3<double> g(v[0], v[1], v[2]), m(v[3], v[4], v[5]);
     const auto s = mwd::algo::solve_static<double>(g, m, mwd::algo::SolverConfig<double>{});
-    out.push_back({static_cast<double>(n) * T + position(order, "gx") * slot_s, s.inc_rad * kR2D, s.azi_rad * kR2D,
-                   s.tf_rad * kR2D});
+    out.push_back({s.inc_rad * kR2D, s.azi_rad * kR2D, s.tf_rad * kR2D});
   }
   return out;
 }

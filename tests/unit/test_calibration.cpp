@@ -531,6 +531,7 @@ TYPED_TEST(CalibrationTest, BadValuesWithCorrectCrcRefused) {
   std::mt19937_64 rng(10);
   const Calibration<double> good = random_calibration(rng);
   const Calibration<T> before = sentinel<T>();
+  // cppcheck-suppress constVariable ; false positive: the array's elements are already const pointers
   void (*const mutations[])(Calibration<double>&) = {
       [](Calibration<double>& c) { c.accel.scale[1].c[0] = std::nan(""); },
       [](Calibration<double>& c) { c.mag.scale[0].c[2] = std::nan(""); },

@@ -103,7 +103,7 @@ TEST(FrameAssembler, BadRowsFlagTheirFrameOnly) {
     const char* name;
     std::string bad_line;
     std::uint32_t flag;
-  } cases[] = {
+  } const cases[] = {
       {"non-numeric value", "0.0085,gy,abc\n", kFlagBadInput},
       {"nan value", "0.0085,gy,nan\n", kFlagBadInput},
       {"inf value", "0.0085,gy,-inf\n", kFlagBadInput},

@@ -174,7 +174,7 @@ TYPED_TEST(StaticSolutionTest, DegenerateInputsAreFlaggedAndFinite) {
     const char* name;
     Vec3<T> g, m;
     std::uint32_t must;
-  } cases[] = {
+  } const cases[] = {
       {"zero g", Vec3<T>::Zero(), m_ok, kFlagGInvalid | kFlagAziUndefined},
       {"zero m", g_ok, Vec3<T>::Zero(), kFlagMInvalid | kFlagAziUndefined},
       {"nan g", Vec3<T>(nan, T(0), T(1)), m_ok, kFlagGInvalid},

@@ -290,10 +290,10 @@ constexpr InvFact make_inv_fact() {
 }
 inline constexpr InvFact kInvFact = make_inv_fact();
 
-constexpr std::int64_t kPiQ61 = 0x6487ED5110B4611Bll;     // π·2⁶¹ (truncated)
-constexpr std::int64_t kPiO2Q61 = 0x3243F6A8885A308Dll;   // π/2·2⁶¹
-constexpr std::int64_t kPiO2Q62 = 0x6487ED5110B4611All;   // π/2·2⁶²
-constexpr std::int64_t kTwoOverPiQ62 = 0x28BE60DB9391054All;  // 2/π·2⁶²
+constexpr std::int64_t kPiQ61 = 0x6487ED5110B4611BLL;     // π·2⁶¹ (truncated)
+constexpr std::int64_t kPiO2Q61 = 0x3243F6A8885A308DLL;   // π/2·2⁶¹
+constexpr std::int64_t kPiO2Q62 = 0x6487ED5110B4611ALL;   // π/2·2⁶²
+constexpr std::int64_t kTwoOverPiQ62 = 0x28BE60DB9391054ALL;  // 2/π·2⁶²
 
 }  // namespace detail
 
@@ -393,6 +393,7 @@ class Q32 {
  private:
   /// A computed value: one at or beyond a rail is saturated (INT64_MIN becomes the negative rail).
   static constexpr Q32 checked(std::int64_t r) { return from_raw(r); }
+  // cppcheck-suppress unusedPrivateFunction ; false positive: used by the constructors' member initializers
   static constexpr std::int64_t from_double(double v) {
     if (!(v == v)) return kMaxRaw;
     if (v >= 2147483648.0) return kMaxRaw;  // also keeps constexpr evaluation free of overflow
@@ -407,9 +408,10 @@ class Q32 {
     if (t >= kMaxRaw) t = kMaxRaw - 1;
     return neg ? -t : t;
   }
+  // cppcheck-suppress unusedPrivateFunction ; false positive: used by the constructors' member initializers
   static constexpr std::int64_t from_int(long long v) {
-    if (v >= (1ll << 31)) return kMaxRaw;
-    if (v <= -(1ll << 31)) return -kMaxRaw;
+    if (v >= (1LL << 31)) return kMaxRaw;
+    if (v <= -(1LL << 31)) return -kMaxRaw;
     return static_cast<std::int64_t>(static_cast<std::uint64_t>(v) << 32);
   }
 
@@ -419,7 +421,7 @@ class Q32 {
 // ---- functions, found by argument-dependent lookup ----
 
 inline bool isfinite(Q32 v) { return !v.saturated(); }
-inline bool isnan(Q32) { return false; }
+inline bool isnan(Q32 /*v*/) { return false; }
 inline bool isinf(Q32 v) { return v.saturated(); }
 inline Q32 abs(Q32 v) { return v < Q32() ? -v : v; }
 

@@ -85,7 +85,7 @@ class FrontEnd {
     if (!calibrated_) frame_flags |= algo::kFlagUncalibrated;
     for (int k = 0; k < 3; ++k) {
       s.value[static_cast<std::size_t>(k)] = g[k];
-      s.value[static_cast<std::size_t>(3 + k)] = m[k];
+      s.value[3 + static_cast<std::size_t>(k)] = m[k];
     }
     // Spikes: a component outside the envelope (per channel).
     for (std::size_t i = 0; i < 6; ++i) {

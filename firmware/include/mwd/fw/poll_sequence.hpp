@@ -61,7 +61,7 @@ inline const char* parse_poll_order(std::string_view text, PollSequence& out) {
     std::size_t end = text.find(',', pos);
     if (end == std::string_view::npos) end = text.size();
     const std::string_view name = text.substr(pos, end - pos);
-    Channel c;
+    Channel c{};
     if (!algo::channel_from_name(name, c)) return "unknown channel in the order (use gx gy gz mx my mz vsup temp)";
     if (p.contains(c)) return "a channel appears twice in the order";
     p.slot[p.count++] = c;

@@ -15,6 +15,16 @@ namespace mwd::hal {
 class Adc {
  public:
   virtual ~Adc() = default;
+
+ protected:
+  // An interface: copied or moved only as part of a derived object (no slicing through the base).
+  Adc() = default;
+  Adc(const Adc&) = default;
+  Adc& operator=(const Adc&) = default;
+  Adc(Adc&&) = default;
+  Adc& operator=(Adc&&) = default;
+
+ public:
   virtual Status select(std::uint8_t mux_address) = 0;
   virtual Status convert(std::int32_t& code) = 0;
   virtual std::int32_t code_max() const = 0;

@@ -18,6 +18,8 @@ struct FileHandle {
   FileHandle() = default;
   FileHandle(const FileHandle&) = delete;
   FileHandle& operator=(const FileHandle&) = delete;
+  FileHandle(FileHandle&&) = delete;
+  FileHandle& operator=(FileHandle&&) = delete;
   ~FileHandle() {
     if (owned && f) std::fclose(f);
   }

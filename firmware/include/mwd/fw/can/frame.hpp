@@ -28,6 +28,7 @@ struct Frame {
 constexpr std::uint64_t load_le(const Frame& f) {
   std::uint64_t w = 0;
   const std::size_t n = f.dlc <= kMaxDlc ? f.dlc : kMaxDlc;
+  // cppcheck-suppress knownConditionTrueFalse ; false positive: cppcheck 2.10 folds this constexpr function for dlc = 0 only
   for (std::size_t i = 0; i < n; ++i) w |= static_cast<std::uint64_t>(f.data[i]) << (8u * i);
   return w;
 }
@@ -81,6 +82,7 @@ constexpr std::uint8_t e2e_crc(const Frame& f) {
   buf[1] = static_cast<std::uint8_t>(did >> 8);
   std::size_t n = 2;
   const std::size_t dlc = f.dlc <= kMaxDlc ? f.dlc : kMaxDlc;
+  // cppcheck-suppress knownConditionTrueFalse ; false positive: cppcheck 2.10 folds this constexpr function for dlc = 0 only
   for (std::size_t i = 1; i < dlc; ++i) buf[n++] = f.data[i];
   return crc8_j1850(buf.data(), n);
 }

@@ -21,6 +21,16 @@ struct ConversionFault {
 class AnalogSource {
  public:
   virtual ~AnalogSource() = default;
+
+ protected:
+  // An interface: copied or moved only as part of a derived object (no slicing through the base).
+  AnalogSource() = default;
+  AnalogSource(const AnalogSource&) = default;
+  AnalogSource& operator=(const AnalogSource&) = default;
+  AnalogSource(AnalogSource&&) = default;
+  AnalogSource& operator=(AnalogSource&&) = default;
+
+ public:
   virtual double volts(std::uint8_t mux, std::int64_t t_ns) = 0;
   virtual ConversionFault fault(std::uint8_t mux, std::int64_t t_ns) = 0;
   /// Extra delay before the CPU wakes for a deadline (a late conversion), given the selected input.
@@ -67,7 +77,7 @@ class SimAdc final : public Adc {
     const ConversionFault f = src_.fault(mux_, t);
     clock_.advance_ns(conversion_ns_);
     if (f.drop) return Status::kTimeout;
-    std::int32_t c;
+    std::int32_t c = 0;
     if (f.hold && have_[mux_]) {
       c = last_[mux_];
     } else if (f.saturate) {
