@@ -4,6 +4,8 @@
 #include <benchmark/benchmark.h>
 
 #include <array>
+#include <cstdio>
+#include <exception>
 #include <random>
 
 #include <string>
@@ -35,7 +37,7 @@ void BM_StaticSolve(benchmark::State& state) {
   static const Inputs<T> in;
   const mwd::algo::SolverConfig<T> cfg;
   std::size_t i = 0;
-  for (auto _ : state) {
+  for (auto _ : state) {  // NOLINT(clang-analyzer-deadcode.DeadStores): Google Benchmark's loop variable is unused by design
     auto s = mwd::algo::solve_static<T>(in.g[i], in.m[i], cfg);
     benchmark::DoNotOptimize(s);
     i = (i + 1) & (Inputs<T>::kN - 1);
@@ -51,7 +53,7 @@ void BM_SimulatedFrames(benchmark::State& state) {
   cfg.frames = 100000;
   cfg.pipe.method = static_cast<mwd::fw::Method>(state.range(0));
   std::uint64_t frames = 0;
-  for (auto _ : state) {
+  for (auto _ : state) {  // NOLINT(clang-analyzer-deadcode.DeadStores): Google Benchmark's loop variable is unused by design
     mwd::sim::RunResult r;
     if (mwd::sim::run_scenario(cfg, r) != nullptr) state.SkipWithError("run failed");
     frames += r.err.frames;
@@ -67,11 +69,23 @@ BENCHMARK(BM_SimulatedFrames)->Args({0, 0})->Args({0, 1})->Args({3, 1})->Unit(be
 BENCHMARK(BM_StaticSolve<double>)->Name("StaticSolve/double");
 BENCHMARK(BM_StaticSolve<float>)->Name("StaticSolve/float");
 
-int main(int argc, char** argv) {
+static int tool_main(int argc, char** argv) {
   if (argc >= 2 && std::string(argv[1]) == "dynamic") return mwd::bench::dynamic_main(argc, argv);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 2;
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;
+}
+
+// An exception escaping main would end the program without a word (std::terminate): report it.
+int main(int argc, char** argv) {
+  try {
+    return tool_main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "mwd-bench: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "mwd-bench: unknown exception\n");
+  }
+  return 2;
 }

@@ -248,6 +248,7 @@ void write_rows(std::string& s, const char* key, const std::vector<std::vector<d
 void write_triad(std::string& s, const char* name, const char* bias_key, const algo::TriadCal<double>& t, bool last) {
   auto polys = [](const std::array<algo::TempPoly<double>, 3>& p) {
     std::vector<std::vector<double>> r;
+    r.reserve(p.size());
     for (const auto& q : p) r.emplace_back(q.c.begin(), q.c.end());
     return r;
   };

@@ -1,6 +1,7 @@
 // mwd-sim: the probe firmware on the host. Subcommands: replay (sample log → frames CSV), run (the
 // firmware on the simulated probe), sweep (a grid of runs → error tables and plots).
 #include <cstdio>
+#include <exception>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -8,7 +9,7 @@
 #include "mwd/sim/cli.hpp"
 #include "mwd/sim/replay.hpp"
 
-int main(int argc, char** argv) {
+static int tool_main(int argc, char** argv) {
   CLI::App app{"mwd-sim: the MWD probe firmware on the host, on a simulated probe or on sample logs"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "mwd-sim 0.1.0");
@@ -66,5 +67,17 @@ int main(int argc, char** argv) {
   }
   if (run->parsed()) return mwd::sim::run_main(run_cli);
   if (sweep->parsed()) return mwd::sim::sweep_main(sweep_cli);
+  return 2;
+}
+
+// An exception escaping main would end the program without a word (std::terminate): report it.
+int main(int argc, char** argv) {
+  try {
+    return tool_main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "mwd-sim: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "mwd-sim: unknown exception\n");
+  }
   return 2;
 }

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <string>
 #include <vector>
 
@@ -26,13 +27,13 @@ namespace fw = mwd::fw;
 struct FileOut {
   std::FILE* frames_file = nullptr;
   std::FILE* can_file = nullptr;
-  void frame(const fw::FrameResult& r) {
+  void frame(const fw::FrameResult& r) const {
     if (!frames_file) return;
     fw::Line<192> l;
     fw::format_frame_row(r, l);
     std::fputs(l.c_str(), frames_file);
   }
-  void can(std::int64_t t_ns, const fw::can::Frame& f) {
+  void can(std::int64_t t_ns, const fw::can::Frame& f) const {
     if (!can_file) return;
     fw::Line<96> l;
     fw::format_candump(t_ns, "can0", f, l);
@@ -137,7 +138,7 @@ int run(const fw::BoardConfig& board, const char* core, fw::Method method, std::
 
 }  // namespace
 
-int main(int argc, char** argv) {
+static int tool_main(int argc, char** argv) {
   CLI::App app{
       "mwd-probe-host: the MCU images' frame processing on the host, fed a raw-frame log\n"
       "(seq,flags,present,<ch>_code,<ch>_t_ns,<ch>_flags...; written by the images and by mwd-sim run --raw-out)"};
@@ -192,4 +193,16 @@ int main(int argc, char** argv) {
   if (out.can_file) std::fclose(out.can_file);
   if (in != stdin) std::fclose(in);
   return rc;
+}
+
+// An exception escaping main would end the program without a word (std::terminate): report it.
+int main(int argc, char** argv) {
+  try {
+    return tool_main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "mwd-probe-host: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "mwd-probe-host: unknown exception\n");
+  }
+  return 2;
 }

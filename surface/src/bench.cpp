@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <string>
 
 #include "mwd/fw/can/schedule.hpp"
@@ -63,7 +64,7 @@ void make_log() {
 void BM_DecodeCandumpFile(benchmark::State& state) {
   std::uint64_t frames = 0;
   double sink = 0;
-  for (auto _ : state) {
+  for (auto _ : state) {  // NOLINT(clang-analyzer-deadcode.DeadStores): Google Benchmark's loop variable is unused by design
     std::FILE* f = std::fopen(g_path.c_str(), "rb");
     surface::LineReader reader(f);
     surface::Decoder dec;
@@ -89,7 +90,7 @@ BENCHMARK(BM_DecodeCandumpFile)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 }  // namespace
 
-int main(int argc, char** argv) {
+static int tool_main(int argc, char** argv) {
   int out = 1;
   for (int i = 1; i < argc; ++i) {
     if (std::strncmp(argv[i], "--frames=", 9) == 0) {
@@ -105,4 +106,16 @@ int main(int argc, char** argv) {
   benchmark::Shutdown();
   std::remove(g_path.c_str());
   return 0;
+}
+
+// An exception escaping main would end the program without a word (std::terminate): report it.
+int main(int argc, char** argv) {
+  try {
+    return tool_main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "mwd-decode-bench: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "mwd-decode-bench: unknown exception\n");
+  }
+  return 2;
 }

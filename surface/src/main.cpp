@@ -20,6 +20,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -35,7 +36,7 @@ namespace {
 using namespace mwd::surface;
 
 volatile std::sig_atomic_t g_stop = 0;
-void on_signal(int) {
+void on_signal(int /*signum*/) {
   g_stop = 1;
 }
 
@@ -262,7 +263,7 @@ void print_stats(const DecodeStats& st) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+static int tool_main(int argc, char** argv) {
   CLI::App app{"mwd-decode: decode the MWD probe's CAN bus (docs/can-protocol.md)"};
   std::string candump, iface, format, write_dbc_path;
   int wits_port = 0;
@@ -331,4 +332,16 @@ int main(int argc, char** argv) {
   s.flush();
   if (stats) print_stats(s.dec.stats());
   return rc;
+}
+
+// An exception escaping main would end the program without a word (std::terminate): report it.
+int main(int argc, char** argv) {
+  try {
+    return tool_main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "mwd-decode: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "mwd-decode: unknown exception\n");
+  }
+  return 2;
 }

@@ -25,7 +25,7 @@ inline std::string temp_dir() {
 }
 
 inline std::string write_file(const std::string& name, const std::string& text) {
-  const std::string path = temp_dir() + "/" + name;
+  std::string path = temp_dir() + "/" + name;
   std::ofstream(path, std::ios::binary) << text;
   return path;
 }
@@ -48,7 +48,7 @@ inline RunResult run(const std::string& cmd, int timeout_s = 60) {
   const std::string base = temp_dir() + "/run" + std::to_string(getpid()) + "_" + std::to_string(counter++);
   const std::string full = "timeout -s KILL " + std::to_string(timeout_s) + " " + cmd + " >" + base + ".out 2>" +
                            base + ".err";
-  const int st = std::system(full.c_str());
+  const int st = std::system(full.c_str());  // NOLINT(cert-env33-c): the tests run the tools under test through the shell by design
   RunResult r;
   if (WIFEXITED(st)) {
     r.exit_code = WEXITSTATUS(st);

@@ -159,6 +159,7 @@ Solution<T> solve_static(const Vec3<T>& g, const Vec3<T>& m, const SolverConfig<
   if (s.flags & kFlagAziUndefined) s.azi_rad = T(0);
 
   // Belt and braces: nothing non-finite leaves the solver.
+  // cppcheck-suppress constVariable ; false positive: the elements are const pointers, written through
   T* const outs[] = {&s.inc_rad, &s.azi_rad, &s.tf_rad, &s.gtf_rad, &s.mtf_rad, &s.gtotal_g, &s.btotal_rel, &s.dip_rad};
   for (T* o : outs) {
     if (!isfinite_(*o)) {
