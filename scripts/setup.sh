@@ -3,7 +3,8 @@
 # already installed are skipped, so a second run does no network traffic.
 # The Linux board (S7): libgpiod for linux-host; the aarch64 cross toolchain and the arm64
 # multiarch libraries for linux-sbc (dpkg --add-architecture arm64 once, tests run under
-# qemu-aarch64 from qemu-user); the kernel test VM's packages (tests/kernel/vm/packages.txt, which
+# qemu-aarch64 from qemu-user); clang-tidy and cppcheck for scripts/lint.sh (ctest label lint);
+# the kernel test VM's packages (tests/kernel/vm/packages.txt, which
 # brings busybox-static: it Conflicts with busybox, never install both).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -21,7 +22,7 @@ while read -r p; do
 done < tests/kernel/vm/packages.txt
 pkgs=(cmake g++ make ninja-build pkg-config libeigen3-dev libgtest-dev libgmock-dev googletest
       libbenchmark-dev libcli11-dev nlohmann-json3-dev gnuplot-nox
-      clang-14 libclang-rt-14-dev python3-canmatrix can-utils time libfixmath-dev
+      clang-14 libclang-rt-14-dev clang-tidy-14 clang-tidy cppcheck python3-canmatrix can-utils time libfixmath-dev
       g++-arm-linux-gnueabihf qemu-user
       gcc-arm-none-eabi binutils-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib
       qemu-system-arm

@@ -78,3 +78,14 @@ endif()
 add_test(NAME mcu_code_table_current
   COMMAND bash -c "bash ${CMAKE_SOURCE_DIR}/tests/mcu/regen_code_table.sh $<TARGET_FILE:mwd-sim> ${CMAKE_CURRENT_BINARY_DIR}/code_table.hpp && diff -q ${CMAKE_CURRENT_BINARY_DIR}/code_table.hpp ${CMAKE_SOURCE_DIR}/firmware/app/code_table.hpp && echo 'code table current'")
 set_tests_properties(mcu_code_table_current PROPERTIES LABELS system)
+
+# Static analysis (scripts/lint.sh): clang-tidy with .clang-tidy and cppcheck with
+# tests/lint/cppcheck-suppressions.txt on every project translation unit of this build's compile
+# database; any finding fails. Once per CI run: in the host preset only (not host-asan).
+if(MWD_BOARD STREQUAL "host" AND NOT MWD_SANITIZE)
+  add_test(NAME lint_clang_tidy COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/lint.sh clang-tidy ${CMAKE_BINARY_DIR})
+  add_test(NAME lint_cppcheck COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/lint.sh cppcheck ${CMAKE_BINARY_DIR})
+  # clang-tidy with the static analyzer takes minutes per test unit on 2 shared cores.
+  set_tests_properties(lint_clang_tidy PROPERTIES LABELS lint TIMEOUT 5400)
+  set_tests_properties(lint_cppcheck PROPERTIES LABELS lint TIMEOUT 1800)
+endif()
