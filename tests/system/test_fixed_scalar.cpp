@@ -95,7 +95,9 @@ TEST(FixedScalar, ReplayMatchesDouble) {
     Csv out[2];
     int i = 0;
     for (const char* scalar : {"double", "fixed"}) {
-      const RunResult r = run(kSim + " replay --method " + method + " --scalar " + scalar + " --input " + log, 60);
+      std::string cmd = kSim;
+      cmd.append(" replay --method ").append(method).append(" --scalar ").append(scalar).append(" --input ").append(log);
+      const RunResult r = run(cmd, 60);
       ASSERT_EQ(r.exit_code, 0) << r.err;
       out[i++] = parse_csv(r.out);
     }
