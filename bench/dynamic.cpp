@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <map>
 #include <mutex>
@@ -111,7 +112,7 @@ int dynamic_main(int argc, char** argv) {
     } else if (a == "--quick") {
       quick = true;
     } else if (a == "--jobs" && i + 1 < argc) {
-      jobs = std::max(1, std::atoi(argv[++i]));
+      jobs = static_cast<int>(std::clamp(std::strtol(argv[++i], nullptr, 10), 1L, 1024L));
     } else if (a == "--seed" && i + 1 < argc) {
       seed = std::strtoull(argv[++i], nullptr, 10);
     } else if (a == "--help" || a == "-h") {
@@ -144,6 +145,7 @@ int dynamic_main(int argc, char** argv) {
     }
   };
   std::vector<std::thread> pool;
+  pool.reserve(static_cast<std::size_t>(jobs));
   for (int j = 0; j < jobs; ++j) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
 
@@ -315,8 +317,11 @@ int dynamic_main(int argc, char** argv) {
   js["acceptance"] = {{"cut_98", pass_cut}, {"inc_not_worse", pass_inc}, {"noise_1p1", pass_noise}, {"static", pass_static}, {"no_nan", pass_nan}};
   if (std::FILE* f = std::fopen(out_json.c_str(), "w")) {
     const std::string t = js.dump(1);
-    std::fputs(t.c_str(), f);
-    std::fclose(f);
+    const bool written = std::fputs(t.c_str(), f) >= 0;
+    if (std::fclose(f) != 0 || !written) {
+      std::fprintf(stderr, "mwd-bench: cannot write %s\n", out_json.c_str());
+      return 1;
+    }
     std::printf("\nall figures: %s (%zu cases x %d methods + simultaneous)\n", out_json.c_str(), cases.size(), kNumMethods);
   }
   return 0;
