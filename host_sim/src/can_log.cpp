@@ -39,7 +39,7 @@ void CanLogWriter::drain(std::int64_t now_ns) {
     std::fprintf(out_, "(%lld.%06lld) %s %08X#", static_cast<long long>(t_us / 1000000),
                  static_cast<long long>(t_us % 1000000), iface_.c_str(), static_cast<unsigned>(f.id));
     for (std::size_t i = 0; i < f.dlc; ++i) std::fprintf(out_, "%02X", f.data[i]);
-    std::fputc('\n', out_);
+    static_cast<void>(std::fputc('\n', out_));  // write errors: ferror() in FileHandle::close()
     ++written_;
   }
 }

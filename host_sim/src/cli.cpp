@@ -304,10 +304,13 @@ int run_main(RunCli& rc) {
     std::FILE* bf = std::fopen(rc.write_calib_blob.c_str(), "wb");
     if (!bf || std::fwrite(blob, 1, n, bf) != n) {
       std::fprintf(stderr, "%s: cannot write --write-calib-blob '%s'\n", me, rc.write_calib_blob.c_str());
-      if (bf) std::fclose(bf);
+      if (bf) static_cast<void>(std::fclose(bf));  // already failed: the error is reported
       return 2;
     }
-    std::fclose(bf);
+    if (std::fclose(bf) != 0) {
+      std::fprintf(stderr, "%s: cannot write --write-calib-blob '%s'\n", me, rc.write_calib_blob.c_str());
+      return 2;
+    }
   }
   rc.cfg.samples_out = samples.f;
   rc.cfg.frames_out = frames.f;
@@ -345,7 +348,10 @@ int run_main(RunCli& rc) {
                    (r.tf_type == algo::ToolfaceType::kGravity ? tr.gtf_rad : tr.mtf_rad) * 57.29577951308232,
                    tf_error_deg(r, tr), azi_error_deg(r, tr), inc_error_deg(r, tr));
   });
-  if (plot_data) std::fclose(plot_data);
+  if (plot_data && std::fclose(plot_data) != 0) {
+    std::fprintf(stderr, "%s: cannot write %s\n", me, plot_dat.c_str());
+    return 2;
+  }
   if (why) {
     std::fprintf(stderr, "%s: %s\n", me, why);
     return 2;
@@ -369,7 +375,10 @@ int run_main(RunCli& rc) {
                    "'error (deg)'\nplot '%s' using 1:4 with lines title 'toolface', '' using 1:5 with lines title "
                    "'azimuth', '' using 1:6 with lines title 'inclination'\nunset multiplot\n",
                    rc.plot.c_str(), to_string(rc.cfg.sc.profile), rc.method.c_str(), plot_dat.c_str(), plot_dat.c_str());
-      std::fclose(g);
+      if (std::fclose(g) != 0) {
+        std::fprintf(stderr, "%s: cannot write %s\n", me, gp.c_str());
+        return 2;
+      }
       const std::string cmd = "gnuplot '" + gp + "'";
       if (std::system(cmd.c_str()) != 0) {
         std::fprintf(stderr, "%s: gnuplot failed (install gnuplot-nox); data in %s\n", me, plot_dat.c_str());
@@ -377,6 +386,11 @@ int run_main(RunCli& rc) {
         std::printf("plot: %s\n", rc.plot.c_str());
       }
     }
+  }
+  // The outputs' last buffered data is written here: a full disk must not pass for success.
+  if (!samples.close() || !frames.close() || !truth.close() || !raw.close() || !can_file.close()) {
+    std::fprintf(stderr, "%s: cannot write an output file\n", me);
+    return 2;
   }
   return 0;
 }

@@ -63,7 +63,12 @@ static int tool_main(int argc, char** argv) {
       std::fprintf(stderr, "mwd-sim replay: cannot create output '%s'\n", out_name.c_str());
       return 2;
     }
-    return mwd::sim::run_replay(ro, in.f, out.f, stderr);
+    const int rc = mwd::sim::run_replay(ro, in.f, out.f, stderr);
+    if (!out.close()) {  // the last buffered frames are written here
+      std::fprintf(stderr, "mwd-sim replay: cannot write output '%s'\n", out_name.c_str());
+      return 2;
+    }
+    return rc;
   }
   if (run->parsed()) return mwd::sim::run_main(run_cli);
   if (sweep->parsed()) return mwd::sim::sweep_main(sweep_cli);

@@ -27,17 +27,18 @@ namespace fw = mwd::fw;
 struct FileOut {
   std::FILE* frames_file = nullptr;
   std::FILE* can_file = nullptr;
-  void frame(const fw::FrameResult& r) const {
+  bool write_failed = false;  ///< a write to one of the files failed (reported at the end)
+  void frame(const fw::FrameResult& r) {
     if (!frames_file) return;
     fw::Line<192> l;
     fw::format_frame_row(r, l);
-    std::fputs(l.c_str(), frames_file);
+    if (std::fputs(l.c_str(), frames_file) < 0) write_failed = true;
   }
-  void can(std::int64_t t_ns, const fw::can::Frame& f) const {
+  void can(std::int64_t t_ns, const fw::can::Frame& f) {
     if (!can_file) return;
     fw::Line<96> l;
     fw::format_candump(t_ns, "can0", f, l);
-    std::fputs(l.c_str(), can_file);
+    if (std::fputs(l.c_str(), can_file) < 0) write_failed = true;
   }
 };
 
@@ -103,7 +104,7 @@ int run(const fw::BoardConfig& board, const char* core, fw::Method method, std::
   }
   const fw::ProbeSetup setup = table::probe_setup(method);
   fw::Probe<T> probe(board, cal, calibrated, setup);
-  if (out.frames_file) std::fputs(fw::kFramesCsvHeader, out.frames_file);
+  if (out.frames_file && std::fputs(fw::kFramesCsvHeader, out.frames_file) < 0) out.write_failed = true;
 
   char line[1024];
   std::uint64_t lineno = 0, rows = 0;
@@ -169,7 +170,7 @@ static int tool_main(int argc, char** argv) {
     }
     blob.assign(4096, 0);
     blob.resize(std::fread(blob.data(), 1, blob.size(), bf));
-    std::fclose(bf);
+    static_cast<void>(std::fclose(bf));  // read only: nothing is lost if closing fails
   }
   std::FILE* in = raw == "-" ? stdin : std::fopen(raw.c_str(), "r");
   if (!in) {
@@ -189,9 +190,14 @@ static int tool_main(int argc, char** argv) {
                      ? run<mwd::board::cortex_m0::Scalar>(mwd::board::cortex_m0::kBoard, "cortex-m0", method, in, out, blob)
                      : run<mwd::board::cortex_m4f::Scalar>(mwd::board::cortex_m4f::kBoard, "cortex-m4f", method, in, out,
                                                            blob);
-  if (out.frames_file) std::fclose(out.frames_file);
-  if (out.can_file) std::fclose(out.can_file);
-  if (in != stdin) std::fclose(in);
+  // The files' last buffered data is written by fclose: a failure there is a failed run.
+  if (out.frames_file && std::fclose(out.frames_file) != 0) out.write_failed = true;
+  if (out.can_file && std::fclose(out.can_file) != 0) out.write_failed = true;
+  if (in != stdin) static_cast<void>(std::fclose(in));  // read only
+  if (out.write_failed) {
+    std::fprintf(stderr, "mwd-probe-host: cannot write --frames-out/--can-log\n");
+    return rc != 0 ? rc : 2;
+  }
   return rc;
 }
 

@@ -105,12 +105,14 @@ struct Session {
   std::uint64_t diagnostics = 0, max_diagnostics = 20;
   std::chrono::steady_clock::time_point last_render{};
 
+  bool write_failed = false;  ///< a write to stdout failed (reported once, at the end)
+
   void flush() {
     if (!out.empty()) {
-      std::fwrite(out.data(), 1, out.size(), stdout);
+      if (std::fwrite(out.data(), 1, out.size(), stdout) != out.size()) write_failed = true;
       out.clear();
     }
-    std::fflush(stdout);
+    if (std::fflush(stdout) != 0) write_failed = true;
   }
 
   void frame(const CandumpRecord& r) {
@@ -183,7 +185,7 @@ int run_candump(Session& s, const std::string& path) {
       s.malformed(n, why);
     }
   }
-  if (f != stdin) std::fclose(f);
+  if (f != stdin) static_cast<void>(std::fclose(f));  // read only: nothing is lost if closing fails
   return 0;
 }
 
@@ -221,7 +223,8 @@ int run_socketcan(Session& s, const std::string& iface) {
   }
   ::fcntl(fd, F_SETFL, O_NONBLOCK);
   CandumpRecord r;
-  std::snprintf(r.iface, sizeof r.iface, "%s", iface.c_str());
+  // Cannot truncate: iface is shorter than IFNAMSIZ (checked above); r.iface holds IFNAMSIZ + 1.
+  static_cast<void>(std::snprintf(r.iface, sizeof r.iface, "%s", iface.c_str()));
   while (!g_stop) {
     pollfd p{fd, POLLIN, 0};
     const int pr = ::poll(&p, 1, 200);
@@ -293,10 +296,13 @@ static int tool_main(int argc, char** argv) {
     const std::string t = write_dbc();
     if (!f || std::fwrite(t.data(), 1, t.size(), f) != t.size()) {
       std::fprintf(stderr, "%s: cannot write '%s'\n", kMe, write_dbc_path.c_str());
-      if (f) std::fclose(f);
+      if (f) static_cast<void>(std::fclose(f));  // already failed: the error is reported
       return 2;
     }
-    std::fclose(f);
+    if (std::fclose(f) != 0) {  // the last buffered bytes are written here
+      std::fprintf(stderr, "%s: cannot write '%s'\n", kMe, write_dbc_path.c_str());
+      return 2;
+    }
     return 0;
   }
   if (candump.empty() && iface.empty()) {
@@ -315,8 +321,10 @@ static int tool_main(int argc, char** argv) {
     std::fprintf(stderr, "%s: --wits-tcp needs --format wits\n", kMe);
     return 2;
   }
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  if (std::signal(SIGINT, on_signal) == SIG_ERR || std::signal(SIGTERM, on_signal) == SIG_ERR) {
+    std::fprintf(stderr, "%s: cannot install the SIGINT/SIGTERM handlers\n", kMe);
+    return 2;
+  }
   WitsServer server;
   if (wits_port) {
     if (!server.open(wits_port)) {
@@ -331,6 +339,10 @@ static int tool_main(int argc, char** argv) {
   if (s.fmt == Fmt::kTable) s.table.render(s.out, s.dec.stats());
   s.flush();
   if (stats) print_stats(s.dec.stats());
+  if (s.write_failed) {
+    std::fprintf(stderr, "%s: cannot write the output (stdout)\n", kMe);
+    return rc != 0 ? rc : 2;
+  }
   return rc;
 }
 

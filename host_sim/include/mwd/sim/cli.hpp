@@ -21,7 +21,17 @@ struct FileHandle {
   FileHandle(FileHandle&&) = delete;
   FileHandle& operator=(FileHandle&&) = delete;
   ~FileHandle() {
-    if (owned && f) std::fclose(f);
+    // A destructor cannot report: outputs whose data matters are closed with close() first.
+    if (owned && f) static_cast<void>(std::fclose(f));
+  }
+  /// Closes an owned stream (stdin/stdout stay open); false if a write to it or the close failed.
+  bool close() {
+    if (!owned || !f) return f == nullptr || std::ferror(f) == 0;
+    const bool ok = std::ferror(f) == 0;
+    const bool closed = std::fclose(f) == 0;
+    f = nullptr;
+    owned = false;
+    return ok && closed;
   }
   bool open_in(const std::string& name);
   bool open_out(const std::string& name);
