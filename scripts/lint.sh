@@ -7,7 +7,7 @@
 #
 # Configures the host preset first when BUILD_DIR/compile_commands.json is missing (the top-level
 # CMakeLists.txt sets CMAKE_EXPORT_COMPILE_COMMANDS ON). MWD_LINT_JOBS sets the parallelism
-# (default 2). Run by ctest as lint_clang_tidy and lint_cppcheck (label lint, host preset).
+# (default 2); MWD_LINT_FILTER=REGEX checks only the units whose path matches. Run by ctest as lint_clang_tidy and lint_cppcheck (label lint, host preset).
 # docs/static-analysis.md describes the checks and what is covered.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -46,6 +46,15 @@ files = sorted({os.path.realpath(os.path.join(e["directory"], e["file"])) for e 
 open(os.path.join(out, "files.txt"), "w").write("".join(f + "\n" for f in files))
 EOF
 mapfile -t files <"$out/files.txt"
+# MWD_LINT_FILTER (a grep -E pattern on the path) checks only some units, for a quick look.
+if [ -n "${MWD_LINT_FILTER:-}" ]; then
+  mapfile -t files < <(printf '%s\n' "${files[@]}" | grep -E "$MWD_LINT_FILTER" || true)
+  python3 - "$out/compile_commands.json" "$MWD_LINT_FILTER" <<'EOF2'
+import json, re, sys
+db, pat = sys.argv[1], re.compile(sys.argv[2])
+json.dump([e for e in json.load(open(db)) if pat.search(e["file"])], open(db, "w"), indent=1)
+EOF2
+fi
 
 status=0
 
