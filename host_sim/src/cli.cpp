@@ -1,5 +1,9 @@
 #include "mwd/sim/cli.hpp"
 
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>  // environ (_GNU_SOURCE, which g++ and clang++ define for C++)
+
 #include <cmath>
 #include <fstream>
 #include <memory>
@@ -14,6 +18,21 @@
 #include "mwd/sim/sample_log.hpp"
 
 namespace mwd::sim {
+
+namespace {
+
+/// Runs `gnuplot SCRIPT` without a shell (no quoting of the user's --plot path); true on exit 0.
+bool run_gnuplot(const std::string& script) {
+  std::string prog = "gnuplot", arg = script;
+  char* const argv[] = {prog.data(), arg.data(), nullptr};
+  pid_t pid = 0;
+  if (::posix_spawnp(&pid, "gnuplot", nullptr, nullptr, argv, environ) != 0) return false;
+  int st = 0;
+  if (::waitpid(pid, &st, 0) != pid) return false;
+  return WIFEXITED(st) && WEXITSTATUS(st) == 0;
+}
+
+}  // namespace
 
 bool FileHandle::open_in(const std::string& name) {
   if (name == "-") {
@@ -379,8 +398,7 @@ int run_main(RunCli& rc) {
         std::fprintf(stderr, "%s: cannot write %s\n", me, gp.c_str());
         return 2;
       }
-      const std::string cmd = "gnuplot '" + gp + "'";
-      if (std::system(cmd.c_str()) != 0) {
+      if (!run_gnuplot(gp)) {
         std::fprintf(stderr, "%s: gnuplot failed (install gnuplot-nox); data in %s\n", me, plot_dat.c_str());
       } else {
         std::printf("plot: %s\n", rc.plot.c_str());
