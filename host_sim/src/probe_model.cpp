@@ -146,7 +146,7 @@ double ProbeModel::volts(std::uint8_t mux, std::int64_t t_ns) {
   const algo::Channel c = mux_to_channel_[mux];
   const auto ci = static_cast<std::size_t>(algo::index(c));
   const double t = static_cast<double>(t_ns) * 1e-9;
-  double value;
+  double value = 0.0;  // set on every branch below
   if (ci < 6) {
     algo::Vec3<double> g, m;
     pose_vectors(t, g, m);

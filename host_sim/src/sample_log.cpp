@@ -11,7 +11,7 @@ bool LineReader::next(std::string& line, bool& too_long, bool& had_newline) {
   line.clear();
   too_long = false;
   had_newline = false;
-  int c;
+  int c = 0;
   bool any = false;
   while ((c = std::fgetc(f_)) != EOF) {
     any = true;
@@ -106,7 +106,7 @@ void FrameAssembler::issue(std::size_t line, std::string what) {
 
 bool FrameAssembler::read_row(Row& r) {
   std::string line;
-  bool too_long, had_nl;
+  bool too_long = false, had_nl = false;
   while (reader_.next(line, too_long, had_nl)) {
     r = Row{};
     r.line = reader_.line_no();
@@ -159,7 +159,7 @@ bool FrameAssembler::read_row(Row& r) {
 
 bool FrameAssembler::start() {
   std::string line;
-  bool too_long, had_nl;
+  bool too_long = false, had_nl = false;
   bool got_header = false;
   while (reader_.next(line, too_long, had_nl)) {
     if (too_long) {
@@ -239,7 +239,7 @@ bool FrameAssembler::next(algo::FrameSamples<double>& out) {
   std::uint8_t want = 0;
   for (auto c : order_) want = static_cast<std::uint8_t>(want | algo::bit(c));
   for (;;) {
-    bool have;
+    bool have = false;
     if (pi < pending_.size()) {
       r = pending_[pi++];
       have = true;
