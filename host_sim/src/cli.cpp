@@ -1,5 +1,6 @@
 #include "mwd/sim/cli.hpp"
 
+#include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>  // environ (_GNU_SOURCE, which g++ and clang++ define for C++)
@@ -19,20 +20,23 @@
 
 namespace mwd::sim {
 
-namespace {
-
-/// Runs `gnuplot SCRIPT` without a shell (no quoting of the user's --plot path); true on exit 0.
-bool run_gnuplot(const std::string& script) {
+bool run_gnuplot(const std::string& script, bool quiet) {
   std::string prog = "gnuplot", arg = script;
   char* const argv[] = {prog.data(), arg.data(), nullptr};
+  posix_spawn_file_actions_t fa;
+  if (::posix_spawn_file_actions_init(&fa) != 0) return false;
+  if (quiet && ::posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0) != 0) {
+    ::posix_spawn_file_actions_destroy(&fa);
+    return false;
+  }
   pid_t pid = 0;
-  if (::posix_spawnp(&pid, "gnuplot", nullptr, nullptr, argv, environ) != 0) return false;
+  const int spawned = ::posix_spawnp(&pid, "gnuplot", &fa, nullptr, argv, environ);
+  ::posix_spawn_file_actions_destroy(&fa);
+  if (spawned != 0) return false;
   int st = 0;
   if (::waitpid(pid, &st, 0) != pid) return false;
   return WIFEXITED(st) && WEXITSTATUS(st) == 0;
 }
-
-}  // namespace
 
 bool FileHandle::open_in(const std::string& name) {
   if (name == "-") {
@@ -398,7 +402,7 @@ int run_main(RunCli& rc) {
         std::fprintf(stderr, "%s: cannot write %s\n", me, gp.c_str());
         return 2;
       }
-      if (!run_gnuplot(gp)) {
+      if (!run_gnuplot(gp, false)) {
         std::fprintf(stderr, "%s: gnuplot failed (install gnuplot-nox); data in %s\n", me, plot_dat.c_str());
       } else {
         std::printf("plot: %s\n", rc.plot.c_str());

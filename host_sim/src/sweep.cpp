@@ -19,8 +19,8 @@ namespace mwd::sim {
 namespace {
 
 struct Point {
-  double freq_hz, amp_deg, slot_s, inc_deg, phase_deg;
-  int variant;
+  double freq_hz = 0, amp_deg = 0, slot_s = 0, inc_deg = 0, phase_deg = 0;
+  int variant = 0;
   std::string method;
 };
 
@@ -54,10 +54,12 @@ void write_plot(const std::string& dir, const std::string& name, const std::stri
                "set xlabel '%s'\nset ylabel 'RMS error (deg)'\nset grid\nset key outside right\n"
                "%s\n",
                dir.c_str(), name.c_str(), title.c_str(), xlabel.c_str(), data.c_str());
-  std::fclose(f);
+  if (std::fclose(f) != 0) {
+    std::fprintf(stderr, "mwd-sim sweep: cannot write %s\n", gp.c_str());
+    return;
+  }
   (void)series_note;
-  const std::string cmd = "gnuplot '" + gp + "' 2>/dev/null";
-  if (std::system(cmd.c_str()) != 0) std::fprintf(stderr, "mwd-sim sweep: gnuplot failed for %s (is gnuplot installed?)\n", gp.c_str());
+  if (!run_gnuplot(gp, true)) std::fprintf(stderr, "mwd-sim sweep: gnuplot failed for %s (is gnuplot installed?)\n", gp.c_str());
 }
 
 }  // namespace
@@ -97,13 +99,13 @@ int sweep_main(SweepCli& sc) {
     std::fprintf(stderr, "%s: --shard must be K/N with 1 <= K <= N\n", me);
     return 2;
   }
-  Profile profile;
+  Profile profile{};
   if (!profile_from_name(sc.profile, profile)) {
     std::fprintf(stderr, "%s: unknown --profile\n", me);
     return 2;
   }
   for (const std::string& m : sc.methods) {
-    fw::Method mm;
+    fw::Method mm{};
     if (!fw::method_from_name(m, mm)) {
       std::fprintf(stderr, "%s: unknown method '%s' in --methods\n", me, m.c_str());
       return 2;
@@ -171,6 +173,7 @@ int sweep_main(SweepCli& sc) {
     }
   };
   std::vector<std::thread> pool;
+  pool.reserve(static_cast<std::size_t>(sc.jobs));
   for (int i = 0; i < sc.jobs; ++i) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
   if (bar) std::fprintf(stderr, "\n");
@@ -206,13 +209,19 @@ int sweep_main(SweepCli& sc) {
                   {"tf", {{"rms_deg", r.e.tf.rms()}, {"max_deg", r.e.tf.max_abs}}},
                   {"excluded", r.e.excluded}, {"non_finite", r.e.non_finite}});
   }
-  std::fclose(csv);
+  if (std::fclose(csv) != 0) {
+    std::fprintf(stderr, "%s: cannot write %s\n", me, csv_path.c_str());
+    return 2;
+  }
   const std::string json_path = sc.out_dir + "/sweep" + suffix + ".json";
   if (std::FILE* jf = std::fopen(json_path.c_str(), "w")) {
     const std::string t = js.dump(1);
     std::fputs(t.c_str(), jf);
     std::fputc('\n', jf);
-    std::fclose(jf);
+    if (std::ferror(jf) != 0 || std::fclose(jf) != 0) {
+      std::fprintf(stderr, "%s: cannot write %s\n", me, json_path.c_str());
+      return 2;
+    }
   }
   std::printf("%s: %zu runs (shard %d/%d of %zu) -> %s, %s\n", me, results.size(), shard_k, shard_n, grid.size(),
               csv_path.c_str(), json_path.c_str());
@@ -249,7 +258,7 @@ int sweep_main(SweepCli& sc) {
           data += "$d" + std::to_string(idx) + " << EOD\n";
           for (const auto& pt : pts) {
             char line[64];
-            std::snprintf(line, sizeof line, "%.9g %.6g\n", pt.first, pt.second);
+            static_cast<void>(std::snprintf(line, sizeof line, "%.9g %.6g\n", pt.first, pt.second));  // fits: 2 numbers
             data += line;
           }
           data += "EOD\n";
@@ -260,17 +269,19 @@ int sweep_main(SweepCli& sc) {
       write_plot(sc.out_dir, name, title, xlabel, data + "set logscale y\nset format y '%.0e'\nset yrange [5e-8:*]\n" + cmd, "");
     };
     char title[200];
-    std::snprintf(title, sizeof title, "RMS toolface error vs toolface phase at %g Hz, %g deg, %g ms slots", f_tf,
-                  sc.amps_deg.front(), sc.slots_s.front() * 1e3);
+    // A title cut at 200 characters is still a title.
+    static_cast<void>(std::snprintf(title, sizeof title, "RMS toolface error vs toolface phase at %g Hz, %g deg, %g ms slots", f_tf,
+                  sc.amps_deg.front(), sc.slots_s.front() * 1e3));
     plot("tf_error_vs_toolface", title, "toolface phase phi0 (deg)", Axis::kPhase, false);
-    std::snprintf(title, sizeof title, "RMS toolface error vs torsion frequency, %g deg, %g ms slots",
-                  sc.amps_deg.front(), sc.slots_s.front() * 1e3);
+    // A title cut at 200 characters is still a title.
+    static_cast<void>(std::snprintf(title, sizeof title, "RMS toolface error vs torsion frequency, %g deg, %g ms slots", sc.amps_deg.front(), sc.slots_s.front() * 1e3));
     plot("tf_error_vs_frequency", title, "frequency (Hz)", Axis::kFreq, false);
-    std::snprintf(title, sizeof title, "RMS azimuth error vs torsion frequency, %g deg, %g ms slots",
-                  sc.amps_deg.front(), sc.slots_s.front() * 1e3);
+    // A title cut at 200 characters is still a title.
+    static_cast<void>(std::snprintf(title, sizeof title, "RMS azimuth error vs torsion frequency, %g deg, %g ms slots", sc.amps_deg.front(), sc.slots_s.front() * 1e3));
     plot("azi_error_vs_frequency", title, "frequency (Hz)", Axis::kFreq, true);
-    std::snprintf(title, sizeof title, "RMS toolface error vs slot time, %g Hz, %g deg", sc.freqs_hz.front(),
-                  sc.amps_deg.front());
+    // A title cut at 200 characters is still a title.
+    static_cast<void>(std::snprintf(title, sizeof title, "RMS toolface error vs slot time, %g Hz, %g deg", sc.freqs_hz.front(),
+                  sc.amps_deg.front()));
     plot("tf_error_vs_slot", title, "slot time (ms)", Axis::kSlot, false);
   }
   return failures ? 1 : 0;

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <exception>
+#include <stdexcept>
 #include <string>
 
 #include "mwd/fw/can/schedule.hpp"
@@ -34,7 +35,7 @@ void make_log() {
   fw::FrameResult r;
   fw::can::Health h;
   surface::CandumpRecord rec;
-  std::snprintf(rec.iface, sizeof rec.iface, "can0");
+  static_cast<void>(std::snprintf(rec.iface, sizeof rec.iface, "can0"));  // fits
   char line[128];
   std::size_t n = 0;
   std::int64_t t_ns = 0;
@@ -54,11 +55,11 @@ void make_log() {
       rec.t_us = 1700000000000000LL + t_ns / 1000 + static_cast<std::int64_t>(n % 1000);
       const std::size_t len = surface::format_candump_line(rec, line, sizeof line);
       line[len] = '\n';
-      std::fwrite(line, 1, len + 1, f);
+      if (std::fwrite(line, 1, len + 1, f) != len + 1) throw std::runtime_error("cannot write the benchmark log");
       ++n;
     }
   }
-  std::fclose(f);
+  if (std::fclose(f) != 0) throw std::runtime_error("cannot write the benchmark log");
 }
 
 void BM_DecodeCandumpFile(benchmark::State& state) {
@@ -79,7 +80,7 @@ void BM_DecodeCandumpFile(benchmark::State& state) {
         for (std::uint8_t i = 0; i < d.msg->nsig; ++i) sink += fw::can::unpack(*d.msg, i, rec.frame);
       ++frames;
     }
-    std::fclose(f);
+    static_cast<void>(std::fclose(f));  // read only
     if (dec.stats().by_status[0] != dec.stats().frames) state.SkipWithError("frames not ok");
   }
   benchmark::DoNotOptimize(sink);
@@ -104,7 +105,7 @@ static int tool_main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
-  std::remove(g_path.c_str());
+  static_cast<void>(std::remove(g_path.c_str()));  // a temporary file: best effort
   return 0;
 }
 

@@ -17,7 +17,7 @@ namespace {
 
 std::string num(double v) {
   char b[40];
-  std::snprintf(b, sizeof b, "%.10g", v);
+  static_cast<void>(std::snprintf(b, sizeof b, "%.10g", v));  // fits: at most 17 characters
   return b;
 }
 

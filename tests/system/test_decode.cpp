@@ -52,7 +52,7 @@ std::string candump_line(const can::Frame& f, std::int64_t t_us) {
   mwd::surface::CandumpRecord r;
   r.frame = f;
   r.t_us = t_us;
-  std::snprintf(r.iface, sizeof r.iface, "can0");
+  static_cast<void>(std::snprintf(r.iface, sizeof r.iface, "can0"));  // fits
   char buf[128];
   mwd::surface::format_candump_line(r, buf, sizeof buf);
   return buf;
@@ -60,7 +60,7 @@ std::string candump_line(const can::Frame& f, std::int64_t t_us) {
 
 /// A simulated probe's bus, `frames` sampling frames long.
 std::string sim_log(const std::string& name, int frames, const std::string& extra = "") {
-  const std::string path = temp_dir() + "/" + name;
+  std::string path = temp_dir() + "/" + name;
   const RunResult r = run(kSim + " run --frames " + std::to_string(frames) + " --format none --can-log " +
                           path + " " + extra);
   EXPECT_EQ(r.exit_code, 0) << r.err;
@@ -147,7 +147,7 @@ TEST(CanDecode, DamagedFramesAreReportedWithTheirStatus) {
     } else if (i == tf[30]) {
       out.push_back(l);
       out.push_back(l);  // replayed → repeat
-    } else if (i == tf[35]) {
+    } else if (i == tf[35]) {  // NOLINT(bugprone-branch-clone): each branch is a distinct fault case
       continue;  // dropped → the next is a counter gap
     } else if (i == tf[38]) {
       out.push_back(lines[tf[39]]);  // reordered: 39 before 38 → gap, then 38 is stale
@@ -251,7 +251,8 @@ TEST(CanDecode, WitsTcpServerStreamsToAClient) {
   const std::string log = sim_log("wits.log", 300);
   const int port = 20000 + static_cast<int>(getpid() % 20000);
   const std::string err = temp_dir() + "/wits_srv.err";
-  std::FILE* srv = popen(("timeout -s KILL 30 " + kDecode + " --candump " + log +
+  std::FILE* srv = popen((  // NOLINT(cert-env33-c): the test runs the tool under test through the shell by design
+                          "timeout -s KILL 30 " + kDecode + " --candump " + log +
                           " --format wits --wits-tcp " + std::to_string(port) + " 2>" + err)
                              .c_str(),
                          "r");
@@ -272,7 +273,7 @@ TEST(CanDecode, WitsTcpServerStreamsToAClient) {
   ASSERT_GE(fd, 0) << read_file(err);
   std::string got;
   char buf[4096];
-  for (ssize_t n; (n = ::read(fd, buf, sizeof buf)) > 0;) got.append(buf, static_cast<std::size_t>(n));
+  for (ssize_t n = 0; (n = ::read(fd, buf, sizeof buf)) > 0;) got.append(buf, static_cast<std::size_t>(n));
   ::close(fd);
   EXPECT_EQ(pclose(srv), 0) << read_file(err);
   EXPECT_EQ(got.substr(0, 4), "&&\r\n");

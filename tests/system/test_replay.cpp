@@ -38,7 +38,7 @@ std::string make_log(const std::vector<Pose>& poses, double B, double dip, const
       if (ch == "mz") v = m.z() * B;
       if (ch == "vsup") v = 24.0;
       if (ch == "temp") v = 80.0;
-      std::snprintf(buf, sizeof buf, "%.6f,%s,%.10g\n", t, ch.c_str(), v);
+      static_cast<void>(std::snprintf(buf, sizeof buf, "%.6f,%s,%.10g\n", t, ch.c_str(), v));  // fits
       s += buf;
       t += slot_s;
     }
@@ -53,6 +53,7 @@ std::vector<Pose> random_poses(int n, unsigned seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0, 1);
   std::vector<Pose> p;
+  p.reserve(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) p.push_back({6.0 + 168.0 * u(rng), 360.0 * u(rng), 360.0 * u(rng)});
   return p;
 }

@@ -37,6 +37,10 @@ struct FileHandle {
   bool open_out(const std::string& name);
 };
 
+/// Runs `gnuplot SCRIPT` without a shell (no quoting of user paths); stderr to /dev/null if
+/// `quiet`. True when gnuplot ran and exited 0.
+bool run_gnuplot(const std::string& script, bool quiet);
+
 void add_reference_options(CLI::App* app, fw::PipelineConfig& pc);
 CLI::Option* add_method_option(CLI::App* app, std::string& method);
 
