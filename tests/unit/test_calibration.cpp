@@ -138,7 +138,7 @@ std::uint32_t load_u32(const std::uint8_t* p) {
 
 float load_f32(const std::uint8_t* p) {
   const std::uint32_t u = load_u32(p);
-  float f;
+  float f = 0.0F;
   std::memcpy(&f, &u, sizeof f);
   return f;
 }

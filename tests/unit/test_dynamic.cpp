@@ -193,7 +193,7 @@ TEST(Resample, NearVerticalUsesTheMagneticPhase) {
 TEST(Seed, MagnetometerMultiplesComeFromTheTiming) {
   // Variant 1 with 1 ms slots: kx = 3, ky = 4 (in units of the gx→gy rotation μ).
   algo::TimedFrame<double> f;
-  for (int i = 0; i < 6; ++i) f.t_ns[static_cast<std::size_t>(i)] = i * 1000000;
+  for (int i = 0; i < 6; ++i) f.t_ns[static_cast<std::size_t>(i)] = static_cast<std::int64_t>(i) * 1000000;
   const double mu = 0.01, phi = 0.6;
   algo::Vec3<double> g0, m0;
   algo::forward_model<double>(0.8, 1.0, phi, 1.0, g0, m0);
@@ -214,7 +214,7 @@ TEST(Seed, MagnetometerMultiplesComeFromTheTiming) {
 
 TEST(Seed, SingularToolfaceIsFlaggedNotCorrected) {
   algo::TimedFrame<double> f;
-  for (int i = 0; i < 6; ++i) f.t_ns[static_cast<std::size_t>(i)] = i * 1000000;
+  for (int i = 0; i < 6; ++i) f.t_ns[static_cast<std::size_t>(i)] = static_cast<std::int64_t>(i) * 1000000;
   algo::Vec3<double> g, m;
   algo::forward_model<double>(0.8, 1.0, 0.001, 1.0, g, m);  // toolface ~0: gy ~ 0
   f.g = g;
@@ -230,12 +230,12 @@ TEST(Derotate, ExactForAnyRotation) {
     for (double dy : {0.0, 0.3, 0.6}) {
       const std::complex<double> z(0.4, -0.7);  // Z* = u + iv, x* = −u, y* = v
       const double x = -(z * std::polar(1.0, dx)).real(), y = (z * std::polar(1.0, dy)).imag();
-      double xr, yr;
+      double xr = 0, yr = 0;
       ASSERT_TRUE(algo::derotate_pair<double>(x, y, dx, dy, xr, yr));
       EXPECT_NEAR(xr, -0.4, 1e-12);
       EXPECT_NEAR(yr, -0.7, 1e-12);
     }
   }
-  double xr, yr;
+  double xr = 0, yr = 0;
   EXPECT_FALSE(algo::derotate_pair<double>(0.1, 0.2, 0.0, 1.6, xr, yr));  // 92° apart: degenerate
 }
