@@ -15,10 +15,15 @@ namespace {
 struct Mem {
   std::string text;
   std::FILE* f;
-  explicit Mem(std::string t) : text(std::move(t)) {
-    f = fmemopen(text.data(), text.size(), "r");
+  explicit Mem(std::string t) : text(std::move(t)), f(fmemopen(text.data(), text.size(), "r")) {}
+  // Owns the stream: a copy would close it twice.
+  Mem(const Mem&) = delete;
+  Mem& operator=(const Mem&) = delete;
+  Mem(Mem&&) = delete;
+  Mem& operator=(Mem&&) = delete;
+  ~Mem() {
+    if (f) static_cast<void>(std::fclose(f));  // a read-only memory stream
   }
-  ~Mem() { std::fclose(f); }
 };
 
 std::string frame_rows(double t0, const char* order = "gx gy gz mx my mz vsup temp") {
@@ -33,7 +38,7 @@ std::string frame_rows(double t0, const char* order = "gx gy gz mx my mz vsup te
     const char* v = ch == "gz" ? "0.8" : ch[0] == 'g' ? "0.4" : ch == "mz" ? "40000" : ch[0] == 'm' ? "10000"
                     : ch == "vsup" ? "24.0" : "85.0";
     char buf[96];
-    std::snprintf(buf, sizeof buf, "%.6f,%s,%s\n", t, ch.c_str(), v);
+    static_cast<void>(std::snprintf(buf, sizeof buf, "%.6f,%s,%s\n", t, ch.c_str(), v));  // fits
     s += buf;
     t += 0.001;
     pos = e + 1;
@@ -116,7 +121,7 @@ TEST(FrameAssembler, BadRowsFlagTheirFrameOnly) {
       {"overlong line", std::string(10000, '9') + "\n", kFlagBadInput},
       {"time backwards", "0.0001,gy,0.4\n", kFlagTimeOrder},
   };
-  for (auto& c : cases) {
+  for (const auto& c : cases) {
     // Frame 1 (t = 0.008..) gets the bad row; frames 0 and 2 must stay clean.
     Mem m("t_s,channel,value\n" + frame_rows(0.0) + "0.008,gx,0.4\n" + c.bad_line +
           frame_rows(0.009, "gz mx my mz vsup temp") + frame_rows(0.02));

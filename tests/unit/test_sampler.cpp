@@ -172,6 +172,7 @@ TEST(Sampler, LateWakeUpFlagsExactlyThatChannelAndTheScheduleDoesNotDrift) {
   const std::int64_t edge_deadline = sched(2, 8, seq.position(Channel::mz));
   rig.src.delays[edge_deadline] = kTestBoard.late_tolerance_ns;
   std::vector<fw::RawFrame> frames;
+  frames.reserve(5);
   for (int n = 0; n < 5; ++n) frames.push_back(rig.frame());
 
   EXPECT_EQ(rig.sampler.counters().late, 1u);
@@ -198,6 +199,7 @@ TEST(Sampler, DroppedConversionClearsThePresentBitAndIsCounted) {
   const std::uint8_t mux_mx = kTestBoard.mux_address[idx(Channel::mx)];
   rig.src.drops.insert({mux_mx, sched(2, 8, seq.position(Channel::mx))});
   std::vector<fw::RawFrame> frames;
+  frames.reserve(4);
   for (int n = 0; n < 4; ++n) frames.push_back(rig.frame());
   for (std::size_t n = 0; n < frames.size(); ++n) {
     const std::uint8_t want = n == 2 ? static_cast<std::uint8_t>(0xFF & ~algo::bit(Channel::mx)) : 0xFF;
