@@ -656,8 +656,8 @@ TEST(RunOptions, BadOptionsAreUsageErrors) {
   const std::string F = path("opt_frames.csv");
   // A slot shorter than one ADC conversion (half of the host board's; 0.05 ms with a 0.1 ms conversion).
   char shorter_than_conversion[64];
-  std::snprintf(shorter_than_conversion, sizeof shorter_than_conversion, "--slot-s %.9f",
-                0.5e-9 * static_cast<double>(mwd::board::kHostBoard.conversion_ns));
+  static_cast<void>(std::snprintf(shorter_than_conversion, sizeof shorter_than_conversion, "--slot-s %.9f",
+                                  0.5e-9 * static_cast<double>(mwd::board::kHostBoard.conversion_ns)));  // fits
   const std::vector<std::string> cases = {
       "--variant 7",
       "--variant 0",
@@ -681,7 +681,7 @@ TEST(RunOptions, BadOptionsAreUsageErrors) {
       "--scenario /nonexistent/scenario.json",
   };
   for (const std::string& c : cases) {
-    std::remove(F.c_str());
+    static_cast<void>(std::remove(F.c_str()));  // may not exist yet
     const std::string frames = c.find("--frames") == std::string::npos ? "--frames 10 " : "";
     const RunResult r = sim_run(frames + c + " --frames-out " + F);
     EXPECT_EQ(r.exit_code, 2) << c << "\nstdout: " << r.out << "\nstderr: " << r.err;
