@@ -115,3 +115,13 @@ set_tests_properties(soak_short soak_short_fixed soak_reports_a_flag_without_a_c
 add_test(NAME fault_catalogue_rows_have_tests
   COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_fault_catalogue.py ${CMAKE_SOURCE_DIR})
 set_tests_properties(fault_catalogue_rows_have_tests PROPERTIES LABELS unit)
+
+# Static analysis (scripts/lint.sh): clang-tidy with .clang-tidy and cppcheck with
+# tests/lint/cppcheck-suppressions.txt on every project translation unit of this build's compile
+# database; any finding fails. Once per CI run: in the host preset only (not host-asan).
+if(MWD_BOARD STREQUAL "host" AND NOT MWD_SANITIZE)
+  # clang-tidy is not clean yet (docs/static-analysis.md): `bash scripts/lint.sh clang-tidy build/host`
+  # runs it; it becomes a test (lint_clang_tidy) when it reports nothing.
+  add_test(NAME lint_cppcheck COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/lint.sh cppcheck ${CMAKE_BINARY_DIR})
+  set_tests_properties(lint_cppcheck PROPERTIES LABELS lint TIMEOUT 1800)
+endif()

@@ -3,6 +3,11 @@
 #include <sys/stat.h>
 
 #include <cerrno>
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>  // environ (_GNU_SOURCE, which g++ and clang++ define for C++)
+
 #include <cmath>
 #include <fstream>
 #include <memory>
@@ -17,6 +22,24 @@
 #include "mwd/sim/sample_log.hpp"
 
 namespace mwd::sim {
+
+bool run_gnuplot(const std::string& script, bool quiet) {
+  std::string prog = "gnuplot", arg = script;
+  char* const argv[] = {prog.data(), arg.data(), nullptr};
+  posix_spawn_file_actions_t fa;
+  if (::posix_spawn_file_actions_init(&fa) != 0) return false;
+  if (quiet && ::posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0) != 0) {
+    ::posix_spawn_file_actions_destroy(&fa);
+    return false;
+  }
+  pid_t pid = 0;
+  const int spawned = ::posix_spawnp(&pid, "gnuplot", &fa, nullptr, argv, environ);
+  ::posix_spawn_file_actions_destroy(&fa);
+  if (spawned != 0) return false;
+  int st = 0;
+  if (::waitpid(pid, &st, 0) != pid) return false;
+  return WIFEXITED(st) && WEXITSTATUS(st) == 0;
+}
 
 bool FileHandle::open_in(const std::string& name) {
   if (name == "-") {
@@ -317,10 +340,13 @@ int run_main(RunCli& rc) {
     std::FILE* bf = std::fopen(rc.write_calib_blob.c_str(), "wb");
     if (!bf || std::fwrite(blob, 1, n, bf) != n) {
       std::fprintf(stderr, "%s: cannot write --write-calib-blob '%s'\n", me, rc.write_calib_blob.c_str());
-      if (bf) std::fclose(bf);
+      if (bf) static_cast<void>(std::fclose(bf));  // already failed: the error is reported
       return 2;
     }
-    std::fclose(bf);
+    if (std::fclose(bf) != 0) {
+      std::fprintf(stderr, "%s: cannot write --write-calib-blob '%s'\n", me, rc.write_calib_blob.c_str());
+      return 2;
+    }
   }
   rc.cfg.samples_out = samples.f;
   rc.cfg.frames_out = frames.f;
@@ -358,7 +384,10 @@ int run_main(RunCli& rc) {
                    (r.tf_type == algo::ToolfaceType::kGravity ? tr.gtf_rad : tr.mtf_rad) * 57.29577951308232,
                    tf_error_deg(r, tr), azi_error_deg(r, tr), inc_error_deg(r, tr));
   });
-  if (plot_data) std::fclose(plot_data);
+  if (plot_data && std::fclose(plot_data) != 0) {
+    std::fprintf(stderr, "%s: cannot write %s\n", me, plot_dat.c_str());
+    return 2;
+  }
   if (why) {
     std::fprintf(stderr, "%s: %s\n", me, why);
     return 2;
@@ -382,14 +411,21 @@ int run_main(RunCli& rc) {
                    "'error (deg)'\nplot '%s' using 1:4 with lines title 'toolface', '' using 1:5 with lines title "
                    "'azimuth', '' using 1:6 with lines title 'inclination'\nunset multiplot\n",
                    rc.plot.c_str(), to_string(rc.cfg.sc.profile), rc.method.c_str(), plot_dat.c_str(), plot_dat.c_str());
-      std::fclose(g);
-      const std::string cmd = "gnuplot '" + gp + "'";
-      if (std::system(cmd.c_str()) != 0) {
+      if (std::fclose(g) != 0) {
+        std::fprintf(stderr, "%s: cannot write %s\n", me, gp.c_str());
+        return 2;
+      }
+      if (!run_gnuplot(gp, false)) {
         std::fprintf(stderr, "%s: gnuplot failed (install gnuplot-nox); data in %s\n", me, plot_dat.c_str());
       } else {
         std::printf("plot: %s\n", rc.plot.c_str());
       }
     }
+  }
+  // The outputs' last buffered data is written here: a full disk must not pass for success.
+  if (!samples.close() || !frames.close() || !truth.close() || !raw.close() || !can_file.close()) {
+    std::fprintf(stderr, "%s: cannot write an output file\n", me);
+    return 2;
   }
   return 0;
 }

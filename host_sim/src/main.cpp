@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -10,7 +11,7 @@
 #include "mwd/sim/cli.hpp"
 #include "mwd/sim/replay.hpp"
 
-int main(int argc, char** argv) {
+static int tool_main(int argc, char** argv) {
   CLI::App app{"mwd-sim: the MWD probe firmware on the host, on a simulated probe or on sample logs"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "mwd-sim 0.1.0");
@@ -64,9 +65,26 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "mwd-sim replay: cannot create output '%s'\n", out_name.c_str());
       return 2;
     }
-    return mwd::sim::run_replay(ro, in.f, out.f, stderr);
+    const int rc = mwd::sim::run_replay(ro, in.f, out.f, stderr);
+    if (!out.close()) {  // the last buffered frames are written here
+      std::fprintf(stderr, "mwd-sim replay: cannot write output '%s'\n", out_name.c_str());
+      return 2;
+    }
+    return rc;
   }
   if (run->parsed()) return mwd::sim::run_main(run_cli);
   if (sweep->parsed()) return mwd::sim::sweep_main(sweep_cli);
+  return 2;
+}
+
+// An exception escaping main would end the program without a word (std::terminate): report it.
+int main(int argc, char** argv) {
+  try {
+    return tool_main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "mwd-sim: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "mwd-sim: unknown exception\n");
+  }
   return 2;
 }

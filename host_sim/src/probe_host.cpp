@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <string>
 #include <vector>
 
@@ -24,7 +25,7 @@ namespace fw = mwd::fw;
 using mwd::probe_host::FileOut;
 using mwd::probe_host::run;
 
-int main(int argc, char** argv) {
+static int tool_main(int argc, char** argv) {
   CLI::App app{
       "mwd-probe-host: the MCU images' frame processing on the host, fed a raw-frame log\n"
       "(seq,flags,present,<ch>_code,<ch>_t_ns,<ch>_flags...; written by the images and by mwd-sim run --raw-out)"};
@@ -55,7 +56,7 @@ int main(int argc, char** argv) {
     }
     blob.assign(4096, 0);
     blob.resize(std::fread(blob.data(), 1, blob.size(), bf));
-    std::fclose(bf);
+    static_cast<void>(std::fclose(bf));  // read only: nothing is lost if closing fails
   }
   std::FILE* in = raw == "-" ? stdin : std::fopen(raw.c_str(), "r");
   if (!in) {
@@ -81,8 +82,25 @@ int main(int argc, char** argv) {
                      ? run<mwd::board::cortex_m0::Scalar>(mwd::board::cortex_m0::kBoard, "cortex-m0", method, in, out, blob)
                      : run<mwd::board::cortex_m4f::Scalar>(mwd::board::cortex_m4f::kBoard, "cortex-m4f", method, in, out,
                                                            blob);
-  if (out.frames_file) std::fclose(out.frames_file);
-  if (out.can_file) std::fclose(out.can_file);
-  if (in != stdin) std::fclose(in);
+  // The files' last buffered data is written by fclose: a failure there is a failed run.
+  if (out.frames_file && std::fclose(out.frames_file) != 0) out.write_failed = true;
+  if (out.can_file && std::fclose(out.can_file) != 0) out.write_failed = true;
+  if (in != stdin) static_cast<void>(std::fclose(in));  // read only
+  if (out.write_failed) {
+    std::fprintf(stderr, "mwd-probe-host: cannot write --frames-out/--can-log\n");
+    return rc != 0 ? rc : 2;
+  }
   return rc;
+}
+
+// An exception escaping main would end the program without a word (std::terminate): report it.
+int main(int argc, char** argv) {
+  try {
+    return tool_main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "mwd-probe-host: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "mwd-probe-host: unknown exception\n");
+  }
+  return 2;
 }

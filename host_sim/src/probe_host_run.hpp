@@ -25,19 +25,26 @@ namespace fw = mwd::fw;
 struct FileOut {
   std::FILE* frames_file = nullptr;
   std::FILE* can_file = nullptr;
+  bool write_failed = false;  ///< a write to one of the files failed (reported at the end)
   void frame(const fw::FrameResult& r) {
     if (!frames_file) return;
     fw::Line<192> l;
     fw::format_frame_row(r, l);
-    std::fputs(l.c_str(), frames_file);
+    if (std::fputs(l.c_str(), frames_file) < 0) write_failed = true;
   }
   void can(std::int64_t t_ns, const fw::can::Frame& f) {
     if (!can_file) return;
     fw::Line<96> l;
     fw::format_candump(t_ns, "can0", f, l);
-    std::fputs(l.c_str(), can_file);
+    if (std::fputs(l.c_str(), can_file) < 0) write_failed = true;
   }
 };
+
+/// Sets `why` and returns false (a refused row).
+inline bool refuse(std::string& why, const char* reason) {
+  why = reason;
+  return false;
+}
 
 /// Parses one raw-log row; false (with `why`) if it is not one.
 inline bool parse_raw_row(const char* line, fw::RawFrame& r, std::string& why) {
@@ -53,19 +60,19 @@ inline bool parse_raw_row(const char* line, fw::RawFrame& r, std::string& why) {
     return true;
   };
   long long v = 0;
-  if (!next_int(v) || v < 0 || v > 0xFFFFFFFFll) return why = "bad seq", false;
+  if (!next_int(v) || v < 0 || v > 0xFFFFFFFFLL) return refuse(why, "bad seq");
   r.seq = static_cast<std::uint32_t>(v);
-  if (!next_int(v) || v < 0 || v > 0xFFFFFFFFll) return why = "bad flags", false;
+  if (!next_int(v) || v < 0 || v > 0xFFFFFFFFLL) return refuse(why, "bad flags");
   r.flags = static_cast<std::uint32_t>(v);
-  if (!next_int(v) || v < 0 || v > 255) return why = "bad present mask", false;
+  if (!next_int(v) || v < 0 || v > 255) return refuse(why, "bad present mask");
   r.present = static_cast<std::uint8_t>(v);
   for (std::size_t i = 0; i < mwd::algo::kNumChannels; ++i) {
-    if (!next_int(v) || v < -2147483648ll || v > 2147483647ll) return why = "bad code", false;
+    if (!next_int(v) || v < -2147483648LL || v > 2147483647LL) return refuse(why, "bad code");
     r.code[i] = static_cast<std::int32_t>(v);
     // Within +-4e18 ns (126 years) every difference of two instants fits in int64.
-    if (!next_int(v) || v < -4000000000000000000ll || v > 4000000000000000000ll) return why = "bad t_ns", false;
+    if (!next_int(v) || v < -4000000000000000000LL || v > 4000000000000000000LL) return refuse(why, "bad t_ns");
     r.t_ns[i] = static_cast<std::int64_t>(v);
-    if (!next_int(v) || v < 0 || v > 0xFFFFFFFFll) return why = "bad channel flags", false;
+    if (!next_int(v) || v < 0 || v > 0xFFFFFFFFLL) return refuse(why, "bad channel flags");
     r.ch_flags[i] = static_cast<std::uint32_t>(v);
   }
   return true;
@@ -84,7 +91,7 @@ int run(const fw::BoardConfig& board, const char* core, fw::Method method, std::
   }
   const fw::ProbeSetup setup = table::probe_setup(method);
   fw::Probe<T> probe(board, cal, calibrated, setup);
-  if (out.frames_file) std::fputs(fw::kFramesCsvHeader, out.frames_file);
+  if (out.frames_file && std::fputs(fw::kFramesCsvHeader, out.frames_file) < 0) out.write_failed = true;
 
   char line[1024];
   std::uint64_t lineno = 0, rows = 0;

@@ -21,6 +21,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -36,7 +37,7 @@ namespace {
 using namespace mwd::surface;
 
 volatile std::sig_atomic_t g_stop = 0;
-void on_signal(int) {
+void on_signal(int /*signum*/) {
   g_stop = 1;
 }
 
@@ -45,6 +46,12 @@ const char* kMe = "mwd-decode";
 /// One-client WITS server on 127.0.0.1:port.
 class WitsServer {
  public:
+  WitsServer() = default;
+  // Owns two socket descriptors: a copy would close them twice.
+  WitsServer(const WitsServer&) = delete;
+  WitsServer& operator=(const WitsServer&) = delete;
+  WitsServer(WitsServer&&) = delete;
+  WitsServer& operator=(WitsServer&&) = delete;
   ~WitsServer() {
     if (client_ >= 0) ::close(client_);
     if (listen_ >= 0) ::close(listen_);
@@ -99,12 +106,14 @@ struct Session {
   std::uint64_t diagnostics = 0, max_diagnostics = 20;
   std::chrono::steady_clock::time_point last_render{};
 
+  bool write_failed = false;  ///< a write to stdout failed (reported once, at the end)
+
   void flush() {
     if (!out.empty()) {
-      std::fwrite(out.data(), 1, out.size(), stdout);
+      if (std::fwrite(out.data(), 1, out.size(), stdout) != out.size()) write_failed = true;
       out.clear();
     }
-    std::fflush(stdout);
+    if (std::fflush(stdout) != 0) write_failed = true;
   }
 
   void frame(const CandumpRecord& r) {
@@ -184,7 +193,7 @@ int run_candump(Session& s, const std::string& path) {
     }
   }
   const bool read_error = std::ferror(f) != 0;
-  if (f != stdin) std::fclose(f);
+  if (f != stdin) static_cast<void>(std::fclose(f));  // read only: nothing is lost if closing fails
   if (read_error) {
     std::fprintf(stderr, "%s: read error on --candump '%s' after line %llu\n", kMe, path.c_str(),
                  static_cast<unsigned long long>(n));
@@ -227,7 +236,8 @@ int run_socketcan(Session& s, const std::string& iface) {
   }
   ::fcntl(fd, F_SETFL, O_NONBLOCK);
   CandumpRecord r;
-  std::snprintf(r.iface, sizeof r.iface, "%s", iface.c_str());
+  // Cannot truncate: iface is shorter than IFNAMSIZ (checked above); r.iface holds IFNAMSIZ + 1.
+  static_cast<void>(std::snprintf(r.iface, sizeof r.iface, "%s", iface.c_str()));
   while (!g_stop) {
     pollfd p{fd, POLLIN, 0};
     const int pr = ::poll(&p, 1, 200);
@@ -269,7 +279,7 @@ void print_stats(const DecodeStats& st) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+static int tool_main(int argc, char** argv) {
   CLI::App app{"mwd-decode: decode the MWD probe's CAN bus (docs/can-protocol.md)"};
   std::string candump, iface, format, write_dbc_path;
   int wits_port = 0;
@@ -299,10 +309,13 @@ int main(int argc, char** argv) {
     const std::string t = write_dbc();
     if (!f || std::fwrite(t.data(), 1, t.size(), f) != t.size()) {
       std::fprintf(stderr, "%s: cannot write '%s'\n", kMe, write_dbc_path.c_str());
-      if (f) std::fclose(f);
+      if (f) static_cast<void>(std::fclose(f));  // already failed: the error is reported
       return 2;
     }
-    std::fclose(f);
+    if (std::fclose(f) != 0) {  // the last buffered bytes are written here
+      std::fprintf(stderr, "%s: cannot write '%s'\n", kMe, write_dbc_path.c_str());
+      return 2;
+    }
     return 0;
   }
   if (candump.empty() && iface.empty()) {
@@ -321,8 +334,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s: --wits-tcp needs --format wits\n", kMe);
     return 2;
   }
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  if (std::signal(SIGINT, on_signal) == SIG_ERR || std::signal(SIGTERM, on_signal) == SIG_ERR) {
+    std::fprintf(stderr, "%s: cannot install the SIGINT/SIGTERM handlers\n", kMe);
+    return 2;
+  }
   WitsServer server;
   if (wits_port) {
     if (!server.open(wits_port)) {
@@ -337,5 +352,21 @@ int main(int argc, char** argv) {
   if (s.fmt == Fmt::kTable) s.table.render(s.out, s.dec.stats());
   s.flush();
   if (stats) print_stats(s.dec.stats());
+  if (s.write_failed) {
+    std::fprintf(stderr, "%s: cannot write the output (stdout)\n", kMe);
+    return rc != 0 ? rc : 2;
+  }
   return rc;
+}
+
+// An exception escaping main would end the program without a word (std::terminate): report it.
+int main(int argc, char** argv) {
+  try {
+    return tool_main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "mwd-decode: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "mwd-decode: unknown exception\n");
+  }
+  return 2;
 }

@@ -147,7 +147,8 @@ TEST(Run, ReplayReproducesTheFramesForEveryCorrectionMethod) {
   const std::size_t at = help.out.find(key);
   ASSERT_NE(at, std::string::npos) << help.out;
   std::string list = help.out.substr(at + key.size());
-  list = list.substr(0, list.find_first_of(" \n"));
+  const std::size_t list_end = list.find_first_of(" \n");
+  if (list_end != std::string::npos) list.resize(list_end);
   std::vector<std::string> methods;
   for (std::size_t p = 0; p <= list.size();) {
     const std::size_t e = std::min(list.find('|', p), list.size());
@@ -187,7 +188,7 @@ struct Motion {
 };
 
 struct ModelFrame {
-  double t_gx, inc_deg, azi_deg, tf_deg;
+  double inc_deg, azi_deg, tf_deg;
 };
 
 /// Each channel of frame n sampled at n·T_frame + k·slot (k its slot), from the forward model at
@@ -209,8 +210,7 @@ std::vector<ModelFrame> model_frames(const std::vector<std::string>& order, doub
     }
     const mwd::algo::Vec3<double> g(v[0], v[1], v[2]), m(v[3], v[4], v[5]);
     const auto s = mwd::algo::solve_static<double>(g, m, mwd::algo::SolverConfig<double>{});
-    out.push_back({static_cast<double>(n) * T + position(order, "gx") * slot_s, s.inc_rad * kR2D, s.azi_rad * kR2D,
-                   s.tf_rad * kR2D});
+    out.push_back({s.inc_rad * kR2D, s.azi_rad * kR2D, s.tf_rad * kR2D});
   }
   return out;
 }
@@ -656,8 +656,8 @@ TEST(RunOptions, BadOptionsAreUsageErrors) {
   const std::string F = path("opt_frames.csv");
   // A slot shorter than one ADC conversion (half of the host board's; 0.05 ms with a 0.1 ms conversion).
   char shorter_than_conversion[64];
-  std::snprintf(shorter_than_conversion, sizeof shorter_than_conversion, "--slot-s %.9f",
-                0.5e-9 * static_cast<double>(mwd::board::kHostBoard.conversion_ns));
+  static_cast<void>(std::snprintf(shorter_than_conversion, sizeof shorter_than_conversion, "--slot-s %.9f",
+                                  0.5e-9 * static_cast<double>(mwd::board::kHostBoard.conversion_ns)));  // fits
   const std::vector<std::string> cases = {
       "--variant 7",
       "--variant 0",
@@ -681,7 +681,7 @@ TEST(RunOptions, BadOptionsAreUsageErrors) {
       "--scenario /nonexistent/scenario.json",
   };
   for (const std::string& c : cases) {
-    std::remove(F.c_str());
+    static_cast<void>(std::remove(F.c_str()));  // may not exist yet
     const std::string frames = c.find("--frames") == std::string::npos ? "--frames 10 " : "";
     const RunResult r = sim_run(frames + c + " --frames-out " + F);
     EXPECT_EQ(r.exit_code, 2) << c << "\nstdout: " << r.out << "\nstderr: " << r.err;

@@ -129,7 +129,7 @@ namespace {
 
 struct Ack {
   can::AckResult result;
-  int detail, after;
+  int after;
 };
 
 Ack ack(const can::CommandOutcome& o) {
@@ -137,7 +137,7 @@ Ack ack(const can::CommandOutcome& o) {
   EXPECT_TRUE(o.for_us);
   EXPECT_TRUE(can::e2e_crc_ok(o.ack));
   return {static_cast<can::AckResult>(static_cast<int>(can::unpack(m, 3, o.ack))),
-          static_cast<int>(can::unpack(m, 5, o.ack)), static_cast<int>(can::unpack(m, 6, o.ack))};
+          static_cast<int>(can::unpack(m, 6, o.ack))};
 }
 
 }  // namespace

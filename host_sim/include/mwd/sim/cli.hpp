@@ -18,12 +18,28 @@ struct FileHandle {
   FileHandle() = default;
   FileHandle(const FileHandle&) = delete;
   FileHandle& operator=(const FileHandle&) = delete;
+  FileHandle(FileHandle&&) = delete;
+  FileHandle& operator=(FileHandle&&) = delete;
   ~FileHandle() {
-    if (owned && f) std::fclose(f);
+    // A destructor cannot report: outputs whose data matters are closed with close() first.
+    if (owned && f) static_cast<void>(std::fclose(f));
+  }
+  /// Closes an owned stream (stdin/stdout stay open); false if a write to it or the close failed.
+  bool close() {
+    if (!owned || !f) return f == nullptr || std::ferror(f) == 0;
+    const bool ok = std::ferror(f) == 0;
+    const bool closed = std::fclose(f) == 0;
+    f = nullptr;
+    owned = false;
+    return ok && closed;
   }
   bool open_in(const std::string& name);  ///< false (errno set) also for a directory
   bool open_out(const std::string& name);
 };
+
+/// Runs `gnuplot SCRIPT` without a shell (no quoting of user paths); stderr to /dev/null if
+/// `quiet`. True when gnuplot ran and exited 0.
+bool run_gnuplot(const std::string& script, bool quiet);
 
 void add_reference_options(CLI::App* app, fw::PipelineConfig& pc);
 CLI::Option* add_method_option(CLI::App* app, std::string& method);
