@@ -20,7 +20,7 @@ case $target in
   cli_values) sources+=("$src/host_sim/src/scenario.cpp") ;;
   raw_log) ;;  # header only: host_sim/src/probe_host_run.hpp, what mwd-probe-host runs
   scenario) for f in "$src"/host_sim/src/*.cpp; do
-              case $f in */main.cpp|*/probe_host.cpp) ;; *) sources+=("$f") ;; esac
+              case $f in */main.cpp|*/probe_host.cpp|*/soak.cpp) ;; *) sources+=("$f") ;; esac  # not the programs (own main)
             done ;;
   *) echo "run_fuzz.sh: unknown target $target" >&2; exit 2 ;;
 esac
