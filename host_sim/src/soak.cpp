@@ -105,8 +105,8 @@ int main(int argc, char** argv) {
   CLI::App app{"mwd-soak: a long run of the whole firmware loop on the simulated probe, checking memory, "
                "counters, flags and finiteness as it goes"};
   Options o;
-  app.add_option("--frames", o.frames, "Frames to run (the README's soak: 100000000)")->capture_default_str()
-      ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{10'000'000'000}));
+  app.add_option("--frames", o.frames, "Frames to run, at least 100 (2000 with the fault windows; the README's soak: 100000000)")->capture_default_str()
+      ->check(CLI::Range(std::uint64_t{100}, std::uint64_t{10'000'000'000}));
   app.add_option("--report-every", o.report_every, "Print a progress line every this many frames (0: frames/10)")
       ->capture_default_str();
   sim::add_method_option(&app, o.method);
@@ -148,6 +148,13 @@ int main(int argc, char** argv) {
   cfg.frames = o.frames;
   cfg.ref_btotal_error_nT = o.ref_btotal_error_nT;
   if (o.report_every == 0) o.report_every = o.frames >= 10 ? o.frames / 10 : 1;
+  // Each fault window must hold enough frames to raise its flag (STUCK needs 16 identical codes).
+  constexpr std::uint64_t kMinFramesWithFaults = 2000;
+  if (!o.no_faults && o.frames < kMinFramesWithFaults) {
+    std::fprintf(stderr, "mwd-soak: --frames must be at least %llu with fault windows (or add --no-faults)\n",
+                 static_cast<unsigned long long>(kMinFramesWithFaults));
+    return 2;
+  }
 
   const std::int64_t slot_ns = std::llround(cfg.slot_s * 1e9);
   const std::int64_t frame_ns = slot_ns * cfg.seq.count;
@@ -274,6 +281,9 @@ int main(int argc, char** argv) {
   // is then not counted as growth.
   (void)rss_kB();
   (void)heap_in_use_B();
+  // Baselines in case fewer than two frames come out; the first frame out resets them.
+  allocs_mark = g_allocs.load();
+  heap_mark = heap_in_use_B();
   sim::RunResult res;
   if (const char* why = sim::run_scenario(cfg, res, observe)) {
     std::fprintf(stderr, "mwd-soak: %s\n", why);
