@@ -13,7 +13,8 @@
 //     result_hash <core> <method> <hex>     (FNV-1a over every result's bits)
 // The instructions per frame are the SysTick counts spent in Probe::process for one frame up to
 // its result (front end, correction, solution, QC), converted with the instructions per count
-// measured at boot on a loop of known length; the CAN packing of the result that follows is
+// measured at boot on a loop of known length; the CAN packing of the result that follows (and the
+// tests' result hash) is
 //     insns_per_frame_telemetry <core> <method> <N>
 // and output formatting (semihosting) is outside both.
 //

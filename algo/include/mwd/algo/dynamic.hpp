@@ -95,7 +95,9 @@ T seconds(std::int64_t t1_ns, std::int64_t t0_ns) {
 template <>
 inline float seconds<float>(std::int64_t t1_ns, std::int64_t t0_ns) {
   const std::int64_t d = t1_ns - t0_ns;
-  if (d > -1000000000LL && d < 1000000000LL) return static_cast<float>(static_cast<std::int32_t>(d)) * 1e-9f;
+  // −1e9 < d < 1e9 as one unsigned comparison (wraps, no signed overflow).
+  if (static_cast<std::uint64_t>(d) + 999999999u <= 1999999998u)
+    return static_cast<float>(static_cast<std::int32_t>(d)) * 1e-9f;
   return static_cast<float>(static_cast<double>(d) * 1e-9);
 }
 

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <type_traits>
 #include <string_view>
 
 #include "mwd/algo/channels.hpp"
@@ -253,15 +254,29 @@ class Pipeline {
   FrameResult to_result(const algo::Solution<T>& s) const {
     constexpr double r2d = 57.295779513082320876798;
     FrameResult r;
-    r.inc_deg = static_cast<double>(s.inc_rad) * r2d;
-    r.azi_deg = static_cast<double>(s.azi_rad) * r2d;
-    r.tf_deg = static_cast<double>(s.tf_rad) * r2d;
-    // Rounding of a value just below 2π can print as 360.000000; keep the documented range.
-    if (r.azi_deg >= 360.0) r.azi_deg -= 360.0;
-    if (r.tf_deg >= 360.0) r.tf_deg -= 360.0;
+    if constexpr (std::is_same_v<T, float>) {
+      // In float: a single-precision FPU does double in software (~100 instructions a product);
+      // the angles are float already, and the product adds 6e-8 relative (2e-5° at 360°).
+      constexpr float r2d_f = static_cast<float>(r2d);
+      float azi = s.azi_rad * r2d_f, tf = s.tf_rad * r2d_f;
+      // Rounding of a value just below 2π can give 360; keep the documented range.
+      if (azi >= 360.0f) azi -= 360.0f;
+      if (tf >= 360.0f) tf -= 360.0f;
+      r.inc_deg = static_cast<double>(s.inc_rad * r2d_f);
+      r.azi_deg = static_cast<double>(azi);
+      r.tf_deg = static_cast<double>(tf);
+    } else {
+      r.inc_deg = static_cast<double>(s.inc_rad) * r2d;
+      r.azi_deg = static_cast<double>(s.azi_rad) * r2d;
+      r.tf_deg = static_cast<double>(s.tf_rad) * r2d;
+      // Rounding of a value just below 2π can print as 360.000000; keep the documented range.
+      if (r.azi_deg >= 360.0) r.azi_deg -= 360.0;
+      if (r.tf_deg >= 360.0) r.tf_deg -= 360.0;
+    }
     r.gtotal_g = static_cast<double>(s.gtotal_g);
     r.btotal_nT = static_cast<double>(s.btotal_rel) * cfg_.ref.btotal_nT;
-    r.dip_deg = static_cast<double>(s.dip_rad) * r2d;
+    if constexpr (std::is_same_v<T, float>) r.dip_deg = static_cast<double>(s.dip_rad * static_cast<float>(r2d));
+    else r.dip_deg = static_cast<double>(s.dip_rad) * r2d;
     r.tf_type = s.tf_type;
     r.flags = s.flags;
     return r;

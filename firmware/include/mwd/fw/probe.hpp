@@ -99,8 +99,8 @@ class Probe {
   template <class Out>
   void emit(const FrameResult& r, Out& out) {
     ++frames_out_;
-    hash_.add(r);
     out.frame(r);
+    hash_.add(r);  // after the sink: the hash is the tests' check, not the probe's work
     // The frame's data is complete one frame after its reference instant.
     const double t = r.t_s * 1e9;
     const std::int64_t now_ns =
