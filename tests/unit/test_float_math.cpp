@@ -2,6 +2,8 @@
 // dense grids, the quadrants and the special values.
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <utility>
 #include <limits>
 
 #include <gtest/gtest.h>
@@ -66,4 +68,47 @@ TEST(FloatMath, Atan2AllQuadrantsWithin3e7Rad) {
     for (float x : {0.0f, -0.0f, 1.0f, -1.0f, inf, -inf})
       EXPECT_NEAR(fm::atan2(y, x), std::atan2(y, x), 2e-7) << y << "," << x;
   EXPECT_TRUE(std::isnan(fm::atan2(std::numeric_limits<float>::quiet_NaN(), 1.0f)));
+}
+
+// sincos_ (algo/scalar.hpp) must give exactly the bits of sin_ and cos_ for every scalar: the
+// pipeline uses it in the hot loops, and the MCU images are compared bit for bit with the host.
+#include "mwd/algo/fixed.hpp"
+#include "mwd/algo/scalar.hpp"
+
+namespace {
+template <class T>
+int sincos_mismatches(double from, double to, int n) {
+  int bad = 0;
+  for (int i = 0; i <= n; ++i) {
+    const T x = static_cast<T>(from + (to - from) * i / n);
+    T s{}, c{};
+    mwd::algo::sincos_(x, s, c);
+    const T s1 = mwd::algo::sin_(x), c1 = mwd::algo::cos_(x);
+    if (std::memcmp(&s, &s1, sizeof(T)) != 0 || std::memcmp(&c, &c1, sizeof(T)) != 0) ++bad;
+  }
+  return bad;
+}
+}  // namespace
+
+TEST(SinCos, SameBitsAsSinAndCosForEveryScalar) {
+  // Every quadrant, the reduction boundaries, small and large angles.
+  for (const auto& [from, to] : {std::pair{-7.0, 7.0}, std::pair{-1e-6, 1e-6}, std::pair{-9000.0, 9000.0}}) {
+    EXPECT_EQ(sincos_mismatches<float>(from, to, 20011), 0) << from;
+    EXPECT_EQ(sincos_mismatches<double>(from, to, 20011), 0) << from;
+    EXPECT_EQ(sincos_mismatches<mwd::algo::Q32>(from, to, 4001), 0) << from;
+  }
+  // Outside float_math's reduction range, NaN and infinity: the library fallback, still the same.
+  for (float x : {2e4f, -3e7f, std::numeric_limits<float>::infinity(), std::numeric_limits<float>::quiet_NaN()}) {
+    float s = 0, c = 0;
+    mwd::algo::sincos_(x, s, c);
+    const float s1 = mwd::algo::sin_(x), c1 = mwd::algo::cos_(x);
+    EXPECT_EQ(std::memcmp(&s, &s1, sizeof s), 0) << x;
+    EXPECT_EQ(std::memcmp(&c, &c1, sizeof c), 0) << x;
+  }
+  // The fused float path is taken (not the generic two-call template): it must agree with
+  // fmath::sin/cos, which it does by construction; check one value against double as well.
+  float s = 0, c = 0;
+  mwd::algo::sincos_(1.0f, s, c);
+  EXPECT_NEAR(s, std::sin(1.0), 1e-7);
+  EXPECT_NEAR(c, std::cos(1.0), 1e-7);
 }

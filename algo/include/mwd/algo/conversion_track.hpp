@@ -224,7 +224,8 @@ class ConversionTracker {
       if (sl.pm_valid) continue;
       for (int ch = 0; ch < 4; ++ch) {
         const T ph = eval_prev(tc(sl.f, ch));
-        const T cp = cos_(ph), sn = sin_(ph);
+        T cp, sn;
+        sincos_(ph, sn, cp);
         T model, hphi, w, amp2;
         switch (ch) {
           case 0: model = -amp_a_ * cp; hphi = amp_a_ * sn; w = T(1); amp2 = amp_a_ * amp_a_; break;
@@ -528,7 +529,8 @@ class ConversionTracker {
         T aa = T(0), rr = T(0), ii = T(0), ri = T(0), ba = T(0), br = T(0), bi = T(0);
         for (int n = 0; n < nc; ++n) {
           const Conv& c = cv[n];
-          const T cp = cos_(c.phi), sn = sin_(c.phi);
+          T cp, sn;
+          sincos_(c.phi, sn, cp);
           // Linearised: y ≈ hφ·(P(s) − φ) + g·amp  ⇒  z = y + hφ·φ = hφ·Σ c_k s^k + g·amp.
           if (c.ch < 2) {
             const T hphi = c.ch == 0 ? amp_a * sn : amp_a * cp;

@@ -105,7 +105,9 @@ inline float seconds<float>(std::int64_t t1_ns, std::int64_t t0_ns) {
 /// the pair is degenerate (|cos(δx − δy)| small: the body turned by nearly 90° between them).
 template <class T>
 bool derotate_pair(T x, T y, T dx, T dy, T& x_ref, T& y_ref) {
-  const T cx = cos_(dx), sx = sin_(dx), cy = cos_(dy), sy = sin_(dy);
+  T cx, sx, cy, sy;
+  sincos_(dx, sx, cx);
+  sincos_(dy, sy, cy);
   const T det = cx * cy + sx * sy;  // cos(δx − δy)
   if (abs_(det) < k<T>(0.5)) {
     x_ref = x;

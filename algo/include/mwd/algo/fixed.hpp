@@ -528,6 +528,8 @@ inline Q32 cos(Q32 v) {
   detail::sincos(v, s, c);
   return c;
 }
+/// Both at once (one reduction and one pair of polynomials; the bits of sin() and cos()).
+inline void sincos(Q32 v, Q32& s, Q32& c) { detail::sincos(v, s, c); }
 
 }  // namespace fixed
 

@@ -67,6 +67,24 @@ inline float cos(float x) {
   }
 }
 
+/// sin and cos at once: one reduction; exactly the bits of sin(x) and cos(x).
+inline void sincos(float x, float& s, float& c) {
+  if (!(x >= -1e4f && x <= 1e4f)) {
+    s = std::sin(x);
+    c = std::cos(x);
+    return;
+  }
+  int q = 0;
+  const float r = detail::reduce(x, q);
+  const float ps = detail::sin_poly(r), pc = detail::cos_poly(r);
+  switch (q) {
+    case 0: s = ps; c = pc; break;
+    case 1: s = pc; c = -ps; break;
+    case 2: s = -ps; c = -pc; break;
+    default: s = -pc; c = ps; break;
+  }
+}
+
 inline float atan2(float y, float x) {
   if (x != x || y != y) return x + y;  // NaN in, NaN out
   const float ax = x < 0 ? -x : x, ay = y < 0 ? -y : y;

@@ -50,6 +50,16 @@ template <>
 inline float do_sin<float>(float v) { return fmath::sin(v); }
 template <>
 inline float do_cos<float>(float v) { return fmath::cos(v); }
+// sin and cos of one angle: as the two calls, unless the type has a fused one (float here; a
+// custom scalar's own sincos(T, T&, T&) by ADL, which is preferred to this template).
+template <class T>
+void sincos(T v, T& s, T& c) {
+  s = do_sin(v);
+  c = do_cos(v);
+}
+inline void sincos(float v, float& s, float& c) { fmath::sincos(v, s, c); }
+template <class T>
+void do_sincos(T v, T& s, T& c) { sincos(v, s, c); }
 template <class T>
 T do_abs(T v) { return abs(v); }
 // Built-in floating point: √(x² + y²) as written (the magnitudes here cannot overflow or underflow,
@@ -70,6 +80,9 @@ template <class T>
 T sin_(T v) { return detail::do_sin(v); }
 template <class T>
 T cos_(T v) { return detail::do_cos(v); }
+/// s = sin_(v), c = cos_(v), bit for bit; faster where the type computes both at once.
+template <class T>
+void sincos_(T v, T& s, T& c) { detail::do_sincos(v, s, c); }
 template <class T>
 T abs_(T v) { return detail::do_abs(v); }
 template <class T>
