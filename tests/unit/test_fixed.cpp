@@ -141,6 +141,17 @@ TEST(Fixed, PortablePathsMatchFastPaths) {
     ++n;
   }
   EXPECT_GT(n, 100000);
+  // Outside the contract (hi >= d, d = 0 included): both paths give 2^64 - 1 remainder 0.
+  const struct {
+    std::uint64_t hi, lo, d;
+  } outside[] = {{5, 1, 5}, {6, 0, 5}, {0, 7, 0}, {~0ull, ~0ull, 1}};
+  for (const auto& c : outside) {
+    std::uint64_t r1 = 1, r2 = 1;
+    EXPECT_EQ(fixed::detail::div_u128_portable(c.hi, c.lo, c.d, r1), ~0ull);
+    EXPECT_EQ(fixed::detail::div_u128(c.hi, c.lo, c.d, r2), ~0ull);
+    EXPECT_EQ(r1, 0u);
+    EXPECT_EQ(r2, 0u);
+  }
   // The fast square root (estimate + Newton + exact correction) against the bit-by-bit reference.
   for (int i = 0; i < 200000; ++i) {
     const int sh = static_cast<int>(rng() % 128);

@@ -71,8 +71,14 @@ inline int clz64_fast(std::uint64_t v) {
 /// (hi:lo) / d with hi < d (the quotient fits 64 bits), uint64 arithmetic only: long division in
 /// base 2³² on the normalised divisor (two quotient digits, each estimated from the top digits and
 /// corrected at most twice). Returns the quotient, the remainder in `rem`.
+/// hi ≥ d (so also d = 0) is outside the contract, which every caller checks or proves; it returns
+/// the quotient 2⁶⁴ − 1 and the remainder 0, like div_u128 below, instead of shifting by 64 bits.
 inline std::uint64_t div_u128_portable(std::uint64_t hi, std::uint64_t lo, std::uint64_t d, std::uint64_t& rem) {
-  const int s = clz64_fast(d);
+  if (hi >= d) {
+    rem = 0;
+    return ~0ull;
+  }
+  const int s = clz64_fast(d);  // < 64: d > hi ≥ 0
   const std::uint64_t b = 1ull << 32;
   d <<= s;
   const std::uint64_t d1 = d >> 32, d0 = d & kMask32;
@@ -107,6 +113,10 @@ inline U128 mul_u64(std::uint64_t a, std::uint64_t b) {
   return U128{static_cast<std::uint64_t>(p >> 64), static_cast<std::uint64_t>(p)};
 }
 inline std::uint64_t div_u128(std::uint64_t hi, std::uint64_t lo, std::uint64_t d, std::uint64_t& rem) {
+  if (hi >= d) {  // outside the contract: as div_u128_portable
+    rem = 0;
+    return ~0ull;
+  }
   const u128_native n = (static_cast<u128_native>(hi) << 64) | lo;
   const auto q = static_cast<std::uint64_t>(n / d);
   rem = static_cast<std::uint64_t>(n - static_cast<u128_native>(q) * d);
