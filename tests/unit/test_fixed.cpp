@@ -176,15 +176,19 @@ TEST(Fixed, PortablePathsMatchFastPaths) {
 
 TEST(Fixed, SqrtAndHypotAccuracy) {
   ErrStat rel, hyp;
-  for (double v = 1e-6; v < 2e9; v *= 1.0007) {
+  // Integer loop counters throughout (cert-flp30-c): the point is computed from the counter.
+  for (int k = 0;; ++k) {
+    const double v = 1e-6 * std::pow(1.0007, k);  // 1e-6 .. 2e9 geometrically (50349 values)
+    if (v >= 2e9) break;
     const Q32 q(v);
     const double want = std::sqrt(d(q));
     const double got = d(sqrt(q));
     ASSERT_LE(std::fabs(got - want), 0.5 * kLsb + 1e-9 * want) << v;
     rel.add((got - want) / kLsb);
   }
-  for (double a = -3.0; a <= 3.0; a += 0.0137) {
-    for (double b = -3.0; b <= 3.0; b += 0.0311) {
+  for (int ia = 0; ia <= 437; ++ia) {    // a = -3 .. 3 by 0.0137
+    for (int ib = 0; ib <= 192; ++ib) {  // b = -3 .. 3 by 0.0311
+      const double a = -3.0 + 0.0137 * ia, b = -3.0 + 0.0311 * ib;
       const Q32 qa(a), qb(b);
       const double want = std::hypot(d(qa), d(qb));
       hyp.add((d(hypot(qa, qb)) - want) / kLsb);
@@ -223,8 +227,8 @@ TEST(Fixed, Atan2Accuracy) {
 
 TEST(Fixed, SinCosAccuracy) {
   ErrStat es, ec;
-  for (double a = -100.0; a <= 100.0; a += 0.000731) {
-    const Q32 q(a);
+  for (int k = 0; k <= 273597; ++k) {  // -100 .. 100 rad by 0.000731 (integer counter: cert-flp30-c)
+    const Q32 q(-100.0 + 0.000731 * k);
     const double x = d(q);
     es.add(d(sin(q)) - std::sin(x));
     ec.add(d(cos(q)) - std::cos(x));
@@ -263,14 +267,16 @@ TEST(Fixed, StaticSolutionOverTheSphereMatchesDouble) {
   double max_inc = 0, max_azi = 0, max_tf = 0;
   long n_checked = 0, n_flagged = 0;
   std::vector<double> incs = {0.0, 0.001, 0.5, 1.0, 4.99, 5.0};
-  for (double i = 10.0; i < 180.0; i += 10.0) incs.push_back(i);
+  for (int i = 1; i <= 17; ++i) incs.push_back(10.0 * i);  // 10 .. 170 (integer counters: cert-flp30-c)
   incs.insert(incs.end(), {89.0, 90.0, 91.0, 175.0, 179.0, 179.999, 180.0});
-  for (double dip = -89.0; dip <= 89.0; dip += 29.666666666666668) {
+  for (int idip = 0; idip <= 6; ++idip) {
+    const double dip = -89.0 + 178.0 * idip / 6.0;  // -89 .. 89 in 7 steps
     cq.dip_ref_rad = Q32(dip * kD2R);
     cd.dip_ref_rad = dip * kD2R;
     for (double inc : incs) {
-      for (double tf = 0.0; tf < 360.0; tf += 7.5) {
-        for (double azi = 0.0; azi < 360.0; azi += 7.5) {
+      for (int itf = 0; itf < 48; ++itf) {
+        for (int iazi = 0; iazi < 48; ++iazi) {
+          const double tf = 7.5 * itf, azi = 7.5 * iazi;  // 0 .. 352.5
           Vec3<double> g, m;
           forward_model<double>(inc * kD2R, azi * kD2R, tf * kD2R, dip * kD2R, g, m);
           const Solution<double> sd = solve_static<double>(g, m, cd);

@@ -46,14 +46,16 @@ TYPED_TEST(StaticSolutionTest, RoundTripOverTheSphere) {
   double max_inc = 0, max_azi = 0, max_tf = 0;
   long n_checked = 0, n_undefined = 0;
   std::vector<double> incs = {0.0, 0.001, 0.5, 1.0, 4.99, 5.0};
-  for (double i = 10.0; i < 180.0; i += 10.0) incs.push_back(i);
+  for (int i = 1; i <= 17; ++i) incs.push_back(10.0 * i);  // 10 .. 170 (integer counters: cert-flp30-c)
   incs.insert(incs.end(), {89.0, 90.0, 91.0, 175.0, 179.0, 179.999, 180.0});
   for (double B : {20000.0, 45000.0, 70000.0}) {
-    for (double dip = -89.0; dip <= 89.0; dip += 29.666666666666668) {
+    for (int idip = 0; idip <= 6; ++idip) {
+      const double dip = -89.0 + 178.0 * idip / 6.0;  // -89 .. 89 in 7 steps
       cfg.dip_ref_rad = static_cast<T>(dip * kD2R);
       for (double inc : incs) {
-        for (double tf = 0.0; tf < 360.0; tf += 15.0) {
-          for (double azi = 0.0; azi < 360.0; azi += 15.0) {
+        for (int itf = 0; itf < 24; ++itf) {
+          for (int iazi = 0; iazi < 24; ++iazi) {
+            const double tf = 15.0 * itf, azi = 15.0 * iazi;  // 0 .. 345
             Vec3<double> g, m;
             forward_model<double>(inc * kD2R, azi * kD2R, tf * kD2R, dip * kD2R, g, m);
             // The probe reads nT; the firmware divides by the reference B-total.
