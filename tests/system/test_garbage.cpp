@@ -29,6 +29,7 @@ namespace {
 const std::string kSim = MWD_SIM_EXE;
 const std::string kDecode = MWD_DECODE_EXE;
 const std::string kProbeHost = MWD_PROBE_HOST_EXE;
+constexpr std::size_t kKiB = 1024;
 
 struct Proc {
   bool timed_out = false;
@@ -42,6 +43,12 @@ Proc run_tool(const std::vector<std::string>& argv, int timeout_s = 10) {
   static int n = 0;
   const std::string base = temp_dir() + "/g" + std::to_string(getpid()) + "_" + std::to_string(n++);
   const std::string out_path = base + ".out", err_path = base + ".err";
+  // execv's argument vector, built before the fork: writable copies of the strings.
+  std::vector<std::string> args = argv;
+  std::vector<char*> a;
+  a.reserve(args.size() + 1);
+  for (auto& s : args) a.push_back(s.data());
+  a.push_back(nullptr);
   const pid_t pid = fork();
   if (pid == 0) {
     const int in = open("/dev/null", O_RDONLY);
@@ -50,9 +57,6 @@ Proc run_tool(const std::vector<std::string>& argv, int timeout_s = 10) {
     dup2(in, 0);
     dup2(o, 1);
     dup2(e, 2);
-    std::vector<char*> a;
-    for (const auto& s : argv) a.push_back(const_cast<char*>(s.c_str()));
-    a.push_back(nullptr);
     execv(a[0], a.data());
     _exit(127);
   }
@@ -123,7 +127,7 @@ bool starts_with(const std::string& s, const std::string& prefix) { return s.com
 std::string huge_line() { return std::string(1u << 20, 'Z'); }
 
 std::string directory() {
-  const std::string d = temp_dir() + "/a_directory";
+  std::string d = temp_dir() + "/a_directory";
   mkdir(d.c_str(), 0755);
   return d;
 }
@@ -179,8 +183,8 @@ void decode_keeps_good_prefix(const std::string& name, const std::string& good, 
 }  // namespace
 
 TEST(GarbageDecode, RandomBytesAndZerosAreReportedNeverFatal) {
-  const std::string rnd = write_file("rnd.log", random_bytes(256 * 1024, 1));
-  const std::string zeros = write_file("zeros.log", std::string(64 * 1024, '\0'));
+  const std::string rnd = write_file("rnd.log", random_bytes(256 * kKiB, 1));
+  const std::string zeros = write_file("zeros.log", std::string(64 * kKiB, '\0'));
   for (const char* fmt : kFormats) {
     const Proc r = decode(rnd, fmt);
     expect_exit(r, {0}, std::string("random --format ") + fmt);
@@ -195,7 +199,7 @@ TEST(GarbageDecode, RandomBytesAndZerosAreReportedNeverFatal) {
 
 TEST(GarbageDecode, GoodFramesBeforeGarbageAreKept) {
   const std::string good = first_lines(can_log(), 100);
-  decode_keeps_good_prefix("then_random", good, random_bytes(64 * 1024, 2), "mwd-decode: line 101: ");
+  decode_keeps_good_prefix("then_random", good, random_bytes(64 * kKiB, 2), "mwd-decode: line 101: ");
   decode_keeps_good_prefix("then_zeros", good, std::string(10000, '\0'), "mwd-decode: line 101: ");
   decode_keeps_good_prefix("then_huge_line", good, huge_line(), "line 101: line longer than 4096 characters");
   // The rest of a log, every 7th byte flipped.
@@ -346,8 +350,8 @@ void replay_refused(const std::string& name, const std::string& text, const std:
 }  // namespace
 
 TEST(GarbageReplay, InputsThatAreNotSampleLogsAreRefusedWithTheLine) {
-  replay_refused("random", random_bytes(64 * 1024, 3), "line 1: expected header 't_s,channel,value', got");
-  replay_refused("zeros", std::string(64 * 1024, '\0'), "line 1: expected header 't_s,channel,value', got an overlong line");
+  replay_refused("random", random_bytes(64 * kKiB, 3), "line 1: expected header 't_s,channel,value', got");
+  replay_refused("zeros", std::string(64 * kKiB, '\0'), "line 1: expected header 't_s,channel,value', got an overlong line");
   replay_refused("huge_first_line", huge_line(), "line 1: expected header 't_s,channel,value', got an overlong line");
   replay_refused("empty", "", "line 0: no header 't_s,channel,value' (empty input?)");
   replay_refused("header_only", "t_s,channel,value\n", "line 1: no valid sample rows after the header");
@@ -425,8 +429,8 @@ TEST(GarbageProbeHost, GarbageRawLogsAreRefusedWithTheLine) {
     return s;
   }() + "\n";
   const std::vector<Case> cases = {
-      {"random", random_bytes(64 * 1024, 5), "mwd-probe-host: line 1: "},
-      {"zeros", std::string(64 * 1024, '\0'), "mwd-probe-host: line 1: "},
+      {"random", random_bytes(64 * kKiB, 5), "mwd-probe-host: line 1: "},
+      {"zeros", std::string(64 * kKiB, '\0'), "mwd-probe-host: line 1: "},
       {"huge_line", good + huge_line(), "mwd-probe-host: line 22: longer than 1023 bytes; not a raw-frame log"},
       {"then_random", good + random_bytes(4096, 6), "mwd-probe-host: line 22: "},
       {"flipped", flipped(good, 400, 13), "mwd-probe-host: line "},

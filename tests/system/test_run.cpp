@@ -5,12 +5,15 @@
 
 #include <algorithm>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <random>
 #include <string>
+#include <string_view>
+#include <system_error>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -58,13 +61,26 @@ struct Counters {
   bool found = false;
 };
 
+/// Reads `label` and the unsigned decimal number after it at the start of s, and moves s past them.
+bool take_field(std::string_view& s, std::string_view label, unsigned long long& v) {
+  if (s.substr(0, label.size()) != label) return false;
+  s.remove_prefix(label.size());
+  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc()) return false;
+  s.remove_prefix(static_cast<std::size_t>(end - s.data()));
+  return true;
+}
+
 /// The sampler counters of the run summary ("sampler: conversions N, late N, dropped N, ...").
 Counters parse_counters(const std::string& summary) {
   Counters c;
   const std::size_t at = summary.find("sampler:");
   if (at == std::string::npos) return c;
-  c.found = std::sscanf(summary.c_str() + at, "sampler: conversions %llu, late %llu, dropped %llu, saturated %llu, overruns %llu",
-                        &c.conversions, &c.late, &c.dropped, &c.saturated, &c.overruns) == 5;
+  std::string_view s(summary);
+  s.remove_prefix(at);
+  c.found = take_field(s, "sampler: conversions ", c.conversions) && take_field(s, ", late ", c.late) &&
+            take_field(s, ", dropped ", c.dropped) && take_field(s, ", saturated ", c.saturated) &&
+            take_field(s, ", overruns ", c.overruns);
   return c;
 }
 

@@ -287,14 +287,15 @@ namespace {
 std::vector<std::pair<std::string, bool>> read_all(const std::string& text, std::size_t block) {
   std::FILE* f = std::tmpfile();
   EXPECT_NE(f, nullptr);
-  std::fwrite(text.data(), 1, text.size(), f);
+  if (!f) return {};
+  EXPECT_EQ(std::fwrite(text.data(), 1, text.size(), f), text.size());
   std::rewind(f);
   surface::LineReader reader(f, block);
   std::vector<std::pair<std::string, bool>> v;
   std::string_view line;
   bool too_long = false;
   while (reader.next(line, too_long)) v.emplace_back(std::string(line), too_long);
-  std::fclose(f);
+  EXPECT_EQ(std::fclose(f), 0);
   return v;
 }
 

@@ -37,7 +37,7 @@ constexpr Order kOrders[4] = {
 using Phi = double (*)(double);
 double sine_5hz(double t) { return 17 * kD2R + 30 * kD2R * std::sin(2 * kPi * 5 * t); }
 double rotate_3rps(double t) { return 17 * kD2R + 2 * kPi * 3 * t; }
-double still(double) { return 17 * kD2R; }
+double still(double /*t*/) { return 17 * kD2R; }
 
 /// Frame n with every channel from the forward model at its own conversion instant.
 TimedFrame<double> make_frame(int n, const Order& o, double slot_s, Phi phi) {

@@ -66,7 +66,7 @@ TEST(Fixed, ConversionsAndRounding) {
   EXPECT_TRUE(Q32(std::numeric_limits<double>::infinity()).saturated());
   EXPECT_TRUE(Q32(1 << 30).raw() > 0);
   EXPECT_FALSE(Q32(2147483647).saturated());  // 2³¹ − 1 is the largest integer, still finite
-  EXPECT_TRUE(Q32(2147483648ll).saturated());
+  EXPECT_TRUE(Q32(2147483648LL).saturated());
   EXPECT_TRUE(Q32(-2147483647 - 1).saturated());
   EXPECT_FALSE(isfinite(Q32(3e9)));
   EXPECT_TRUE(isfinite(Q32(2e9)));
@@ -349,7 +349,8 @@ TEST(Fixed, CorrectionMethodsInstantiate) {
   CorrectedFrame<Q32> c;
   int out = 0;
   for (int n = 0; n < 10; ++n) {
-    for (std::size_t i = 0; i < 6; ++i) f.t_ns[i] = n * 8000000 + static_cast<std::int64_t>(i) * 1000000;
+    for (std::size_t i = 0; i < 6; ++i)
+      f.t_ns[i] = static_cast<std::int64_t>(n) * 8000000 + static_cast<std::int64_t>(i) * 1000000;
     f.t_ref_ns = f.t_ns[0];
     f.seq = static_cast<std::uint32_t>(n);
     c = correct_seed<Q32>(f, sc);

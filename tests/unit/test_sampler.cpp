@@ -316,7 +316,7 @@ TEST(Sampler, ClockJumpBackwardIsTimeOrderAndTheSamplerDoesNotSleepItOut) {
   // The new schedule starts one slot after the jump: the sampler did not wait an hour.
   EXPECT_EQ(f1.t_ns[idx(seq.slot[0])], t_back + kSlot);
   EXPECT_LT(f1.t_ns[idx(seq.slot[0])], last);
-  EXPECT_LT(rig.clock.now_ns(), t_back + 3 * seq.count * kSlot);
+  EXPECT_LT(rig.clock.now_ns(), t_back + 3 * kSlot * seq.count);
   for (std::uint8_t k = 0; k < seq.count; ++k)
     EXPECT_EQ(f2.t_ns[idx(seq.slot[k])], t_back + (seq.count + k + 1) * kSlot) << "slot " << int(k);
   EXPECT_EQ(f1.present, seq.mask());
@@ -333,9 +333,9 @@ algo::FrameSamples<double> still_frame(std::uint32_t seq_no, std::int64_t t0_ns)
   algo::FrameSamples<double> f;
   const double g[3] = {0.5, -0.5, 0.70710678118654752};
   const double m[3] = {12000.0, 21000.0, 42000.0};
-  for (int i = 0; i < 3; ++i) {
-    f.value[static_cast<std::size_t>(i)] = g[i];
-    f.value[static_cast<std::size_t>(i + 3)] = m[i];
+  for (std::size_t i = 0; i < 3; ++i) {
+    f.value[i] = g[i];
+    f.value[i + 3] = m[i];
   }
   f.value[idx(Channel::vsup)] = 24.0;
   f.value[idx(Channel::temp)] = 85.0;
