@@ -49,7 +49,7 @@ bool FileHandle::open_in(const std::string& name) {
   f = std::fopen(name.c_str(), "rb");
   struct stat st {};
   if (f && ::fstat(::fileno(f), &st) == 0 && S_ISDIR(st.st_mode)) {  // fopen takes a directory
-    std::fclose(f);
+    static_cast<void>(std::fclose(f));  // read only
     f = nullptr;
     errno = EISDIR;
   }

@@ -66,7 +66,7 @@ static int tool_main(int argc, char** argv) {
   struct stat st {};
   if (::fstat(::fileno(in), &st) == 0 && S_ISDIR(st.st_mode)) {  // fopen takes a directory
     std::fprintf(stderr, "mwd-probe-host: cannot open --raw '%s': %s\n", raw.c_str(), std::strerror(EISDIR));
-    if (in != stdin) std::fclose(in);
+    if (in != stdin) static_cast<void>(std::fclose(in));  // read only
     return 2;
   }
   FileOut out;

@@ -10,17 +10,21 @@
 //     margin for the STUCK run length and the correction's latency) is a failure, and each window
 //     must raise its own flag;
 //   - every angle finite.
-// Exit status: 0 every check held, 1 a check failed (each failure on stderr), 2 usage error.
+// Exit status: 0 every check held, 1 a check failed (each failure on stderr), 2 usage error (or an
+// exception, reported on stderr).
 #include <malloc.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
 #include <new>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -31,28 +35,28 @@
 #include "mwd/sim/run.hpp"
 
 // ---- allocation counter (this binary only) ----
+// Replacement operators new and delete have to sit on malloc and free: the two calls below carry a
+// NOLINT(cppcoreguidelines-no-malloc).
 namespace {
 std::atomic<std::uint64_t> g_allocs{0};
-void* counted_alloc(std::size_t n) {
+void* counted_alloc_nothrow(std::size_t n) noexcept {
   g_allocs.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  return std::malloc(n == 0 ? 1 : n);  // NOLINT(cppcoreguidelines-no-malloc): this is operator new
+}
+void* counted_alloc(std::size_t n) {
+  if (void* p = counted_alloc_nothrow(n)) return p;
   throw std::bad_alloc();
 }
+void release(void* p) noexcept { std::free(p); }  // NOLINT(cppcoreguidelines-no-malloc): this is operator delete
 }  // namespace
 void* operator new(std::size_t n) { return counted_alloc(n); }
 void* operator new[](std::size_t n) { return counted_alloc(n); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-  g_allocs.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(n == 0 ? 1 : n);
-}
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
-  g_allocs.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(n == 0 ? 1 : n);
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void* operator new(std::size_t n, const std::nothrow_t& /*tag*/) noexcept { return counted_alloc_nothrow(n); }
+void* operator new[](std::size_t n, const std::nothrow_t& /*tag*/) noexcept { return counted_alloc_nothrow(n); }
+void operator delete(void* p) noexcept { release(p); }
+void operator delete[](void* p) noexcept { release(p); }
+void operator delete(void* p, std::size_t /*size*/) noexcept { release(p); }
+void operator delete[](void* p, std::size_t /*size*/) noexcept { release(p); }
 
 namespace {
 
@@ -61,12 +65,22 @@ namespace fw = mwd::fw;
 namespace sim = mwd::sim;
 using algo::Channel;
 
+/// Resident set size: the second field of /proc/self/statm ("size resident shared ..." in pages);
+/// 0 when it cannot be read.
 long rss_kB() {
-  long pages_total = 0, pages_rss = 0;
+  char line[256] = {};
+  bool got = false;
   if (std::FILE* f = std::fopen("/proc/self/statm", "r")) {
-    if (std::fscanf(f, "%ld %ld", &pages_total, &pages_rss) != 2) pages_rss = 0;
-    std::fclose(f);
+    got = std::fgets(line, sizeof line, f) != nullptr;
+    static_cast<void>(std::fclose(f));  // read only
   }
+  if (!got) return 0;
+  const char* const end = line + std::char_traits<char>::length(line);
+  long pages_total = 0, pages_rss = 0;
+  const auto [p1, e1] = std::from_chars(line, end, pages_total);
+  if (e1 != std::errc() || p1 == end || *p1 != ' ') return 0;
+  const auto [p2, e2] = std::from_chars(p1 + 1, end, pages_rss);
+  if (e2 != std::errc()) return 0;
   return pages_rss * (sysconf(_SC_PAGESIZE) / 1024);
 }
 
@@ -76,8 +90,8 @@ constexpr std::uint32_t kQcFlags = algo::kFlagGTotal | algo::kFlagBTotal | algo:
 
 struct Window {
   sim::Fault fault;
-  std::uint32_t primary;  ///< the flag this fault must raise
-  std::uint32_t allowed;  ///< every flag it may cause (its consequences downstream)
+  std::uint32_t primary = 0;  ///< the flag this fault must raise
+  std::uint32_t allowed = 0;  ///< every flag it may cause (its consequences downstream)
   std::uint64_t conversions = 0;  ///< conversions of its channel inside it (predicted)
   bool seen = false;
 };
@@ -99,9 +113,7 @@ struct Options {
   double ref_btotal_error_nT = 0;
 };
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int soak_main(int argc, char** argv) {
   CLI::App app{"mwd-soak: a long run of the whole firmware loop on the simulated probe, checking memory, "
                "counters, flags and finiteness as it goes"};
   Options o;
@@ -340,4 +352,18 @@ int main(int argc, char** argv) {
               res.err.tf.rms(), static_cast<unsigned long long>(res.err.inc.n));
   std::printf("%s: %zu failed checks, %.1f s wall\n", failures.empty() ? "PASS" : "FAIL", failures.size(), wall_s);
   return failures.empty() ? 0 : 1;
+}
+
+}  // namespace
+
+// An exception escaping main would end the program without a word (std::terminate): report it.
+int main(int argc, char** argv) {
+  try {
+    return soak_main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "mwd-soak: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "mwd-soak: unknown exception\n");
+  }
+  return 2;
 }

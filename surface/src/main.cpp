@@ -169,7 +169,7 @@ int run_candump(Session& s, const std::string& path) {
   struct stat st {};
   if (::fstat(::fileno(f), &st) == 0 && S_ISDIR(st.st_mode)) {  // fopen takes a directory
     std::fprintf(stderr, "%s: cannot open --candump '%s': %s\n", kMe, path.c_str(), std::strerror(EISDIR));
-    std::fclose(f);
+    static_cast<void>(std::fclose(f));  // read only
     return 2;
   }
   LineReader reader(f);
