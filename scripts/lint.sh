@@ -36,23 +36,34 @@ mkdir -p "$out"
 # The project's translation units: every entry of the compile database whose source is in this
 # tree (its own sources, and the generated algo/ seal units under the build tree, which compile
 # each algo/ header on its own). Third-party code is only ever included, never compiled here.
+# Both files are replaced atomically: ctest -j runs lint_clang_tidy and lint_cppcheck at the same
+# time, and each must read a whole file, never one that the other run is rewriting.
 python3 - "$build/compile_commands.json" "$root" "$out" <<'EOF'
 import json, os, sys
 db, root, out = sys.argv[1], sys.argv[2], sys.argv[3]
+def replace(name, text):
+    tmp = os.path.join(out, "%s.%d" % (name, os.getpid()))
+    with open(tmp, "w") as f:
+        f.write(text)
+    os.replace(tmp, os.path.join(out, name))
 entries = [e for e in json.load(open(db))
            if os.path.realpath(os.path.join(e["directory"], e["file"])).startswith(root + "/")]
-json.dump(entries, open(os.path.join(out, "compile_commands.json"), "w"), indent=1)
+replace("compile_commands.json", json.dumps(entries, indent=1))
 files = sorted({os.path.realpath(os.path.join(e["directory"], e["file"])) for e in entries})
-open(os.path.join(out, "files.txt"), "w").write("".join(f + "\n" for f in files))
+replace("files.txt", "".join(f + "\n" for f in files))
 EOF
 mapfile -t files <"$out/files.txt"
 # MWD_LINT_FILTER (a grep -E pattern on the path) checks only some units, for a quick look.
 if [ -n "${MWD_LINT_FILTER:-}" ]; then
   mapfile -t files < <(printf '%s\n' "${files[@]}" | grep -E "$MWD_LINT_FILTER" || true)
   python3 - "$out/compile_commands.json" "$MWD_LINT_FILTER" <<'EOF2'
-import json, re, sys
+import json, os, re, sys
 db, pat = sys.argv[1], re.compile(sys.argv[2])
-json.dump([e for e in json.load(open(db)) if pat.search(e["file"])], open(db, "w"), indent=1)
+entries = [e for e in json.load(open(db)) if pat.search(e["file"])]
+tmp = "%s.%d" % (db, os.getpid())
+with open(tmp, "w") as f:
+    f.write(json.dumps(entries, indent=1))
+os.replace(tmp, db)
 EOF2
 fi
 
