@@ -7,7 +7,8 @@
 #
 # Configures the host preset first when BUILD_DIR/compile_commands.json is missing (the top-level
 # CMakeLists.txt sets CMAKE_EXPORT_COMPILE_COMMANDS ON). MWD_LINT_JOBS sets the parallelism
-# (default 2); MWD_LINT_FILTER=REGEX checks only the units whose path matches. Run by ctest as lint_clang_tidy and lint_cppcheck (label lint, host preset).
+# (default 2); MWD_LINT_FILTER=REGEX checks only the units whose path matches. ctest runs both
+# tools as lint_clang_tidy and lint_cppcheck (label lint, host preset; tests/CMakeLists.txt).
 # docs/static-analysis.md describes the checks and what is covered.
 set -euo pipefail
 cd "$(dirname "$0")/.."

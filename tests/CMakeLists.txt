@@ -120,8 +120,9 @@ set_tests_properties(fault_catalogue_rows_have_tests PROPERTIES LABELS unit)
 # tests/lint/cppcheck-suppressions.txt on every project translation unit of this build's compile
 # database; any finding fails. Once per CI run: in the host preset only (not host-asan).
 if(MWD_BOARD STREQUAL "host" AND NOT MWD_SANITIZE)
-  # clang-tidy is not clean yet (docs/static-analysis.md): `bash scripts/lint.sh clang-tidy build/host`
-  # runs it; it becomes a test (lint_clang_tidy) when it reports nothing.
+  # clang-tidy takes 13 to 19 min on the shared 2-core machine (docs/static-analysis.md, Result).
+  add_test(NAME lint_clang_tidy COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/lint.sh clang-tidy ${CMAKE_BINARY_DIR})
+  set_tests_properties(lint_clang_tidy PROPERTIES LABELS lint TIMEOUT 3600)
   add_test(NAME lint_cppcheck COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/lint.sh cppcheck ${CMAKE_BINARY_DIR})
   set_tests_properties(lint_cppcheck PROPERTIES LABELS lint TIMEOUT 1800)
 endif()
