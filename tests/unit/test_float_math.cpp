@@ -1,6 +1,7 @@
 // The float sin/cos/atan2 of algo/float_math.hpp against double: accuracy in ulp and radians on
 // dense grids, the quadrants and the special values.
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <utility>
@@ -76,6 +77,19 @@ TEST(FloatMath, Atan2AllQuadrantsWithin3e7Rad) {
 #include "mwd/algo/scalar.hpp"
 
 namespace {
+/// The bits of a value (NaN payloads and signed zeros included).
+std::uint32_t bits(float v) {
+  std::uint32_t b = 0;
+  std::memcpy(&b, &v, sizeof b);
+  return b;
+}
+std::uint64_t bits(double v) {
+  std::uint64_t b = 0;
+  std::memcpy(&b, &v, sizeof b);
+  return b;
+}
+std::int64_t bits(mwd::algo::Q32 v) { return v.raw(); }
+
 template <class T>
 int sincos_mismatches(double from, double to, int n) {
   int bad = 0;
@@ -84,7 +98,7 @@ int sincos_mismatches(double from, double to, int n) {
     T s{}, c{};
     mwd::algo::sincos_(x, s, c);
     const T s1 = mwd::algo::sin_(x), c1 = mwd::algo::cos_(x);
-    if (std::memcmp(&s, &s1, sizeof(T)) != 0 || std::memcmp(&c, &c1, sizeof(T)) != 0) ++bad;
+    if (bits(s) != bits(s1) || bits(c) != bits(c1)) ++bad;
   }
   return bad;
 }
@@ -102,8 +116,8 @@ TEST(SinCos, SameBitsAsSinAndCosForEveryScalar) {
     float s = 0, c = 0;
     mwd::algo::sincos_(x, s, c);
     const float s1 = mwd::algo::sin_(x), c1 = mwd::algo::cos_(x);
-    EXPECT_EQ(std::memcmp(&s, &s1, sizeof s), 0) << x;
-    EXPECT_EQ(std::memcmp(&c, &c1, sizeof c), 0) << x;
+    EXPECT_EQ(bits(s), bits(s1)) << x;
+    EXPECT_EQ(bits(c), bits(c1)) << x;
   }
   // The fused float path is taken (not the generic two-call template): it must agree with
   // fmath::sin/cos, which it does by construction; check one value against double as well.
