@@ -119,7 +119,8 @@ int dynamic_main(int argc, char** argv) {
       std::printf(
           "usage: mwd-bench dynamic [--json FILE] [--quick] [--jobs N] [--seed N]\n"
           "  Runs every method x Table 1 variant x profile x slot time, noise-free and with noise,\n"
-          "  prints Markdown tables and writes all figures to FILE (default bench_dynamic.json).\n");
+          "  prints Markdown tables and writes all figures to FILE (default bench_dynamic.json).\n"
+          "  Exit status 3 when an acceptance line of auto fails (2 usage error, 1 output not written).\n");
       return 0;
     } else {
       std::fprintf(stderr, "mwd-bench dynamic: unknown option '%s' (see --help)\n", a.c_str());
@@ -324,7 +325,8 @@ int dynamic_main(int argc, char** argv) {
     }
     std::printf("\nall figures: %s (%zu cases x %d methods + simultaneous)\n", out_json.c_str(), cases.size(), kNumMethods);
   }
-  return 0;
+  // A failed acceptance line is a failed run (ctest bench_dynamic_acceptance relies on it).
+  return pass_cut && pass_inc && pass_noise && pass_static && pass_nan ? 0 : 3;
 }
 
 }  // namespace mwd::bench

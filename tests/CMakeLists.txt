@@ -116,6 +116,14 @@ add_test(NAME fault_catalogue_rows_have_tests
   COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_fault_catalogue.py ${CMAKE_SOURCE_DIR})
 set_tests_properties(fault_catalogue_rows_have_tests PROPERTIES LABELS unit)
 
+# The accuracy acceptance of `auto` (README "Dynamic correction"): mwd-bench dynamic --quick (slots
+# 1 and 2 ms, every Table 1 variant, noise-free and noisy) exits 3 when a line fails.
+if(TARGET mwd-bench)
+  add_test(NAME bench_dynamic_acceptance
+           COMMAND mwd-bench dynamic --quick --json ${CMAKE_CURRENT_BINARY_DIR}/bench_dynamic_quick.json)
+  set_tests_properties(bench_dynamic_acceptance PROPERTIES LABELS system TIMEOUT 600)
+endif()
+
 # Static analysis (scripts/lint.sh): clang-tidy with .clang-tidy and cppcheck with
 # tests/lint/cppcheck-suppressions.txt on every project translation unit of this build's compile
 # database; any finding fails. Once per CI run: in the host preset only (not host-asan).
