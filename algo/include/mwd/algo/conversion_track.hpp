@@ -331,6 +331,10 @@ class ConversionTracker {
   /// The previous fit's φ at an instant.
   T eval_prev(std::int64_t t_ns) const {
     const T s = seconds<T>(t_ns, prev_t0_ns_) * prev_inv_scale_;
+    if (s > prev_s_end_) {
+      const T u = s - prev_s_end_;
+      return prev_c_[0] + (prev_e_[0] + u * (prev_e_[1] + u * prev_e_[2]));
+    }
     return prev_deg_ == kDegree ? horner<kDegree>(prev_c_, s) : horner<0>(prev_c_, s, prev_deg_);
   }
   /// Σ c_k s^k, k = 0..D (D > 0 known at compile time, so the loop unrolls; D == 0: degree `deg`).
@@ -343,6 +347,7 @@ class ConversionTracker {
   }
   T eval_prev_rate(std::int64_t t_ns) const {  // dφ/dt, rad/s
     const T s = seconds<T>(t_ns, prev_t0_ns_) * prev_inv_scale_;
+    if (s > prev_s_end_) return (prev_e_[1] + T(2) * (s - prev_s_end_) * prev_e_[2]) * prev_inv_scale_;
     T v = T(0);
     for (int j = prev_deg_; j >= 1; --j) v = v * s + static_cast<T>(j) * prev_c_[j];
     return v * prev_inv_scale_;
@@ -679,6 +684,23 @@ class ConversionTracker {
     prev_c_[0] -= shift;
     for (int i = 0; i < count_; ++i) rebase(frames_[i], shift);
     prev_deg_ = deg;
+    {
+      // Beyond the window's last conversion the fit is extrapolated by its second-order Taylor
+      // polynomial there, not by the whole polynomial (whose high terms grow fast outside).
+      T se = T(0);
+      for (int c = 0; c < 4 * nf; ++c)
+        if (sw[c] > se) se = sw[c];
+      T p0 = T(0), p1 = T(0), p2 = T(0);
+      for (int kk = deg; kk >= 0; --kk) {
+        p2 = p2 * se + p1;
+        p1 = p1 * se + p0;
+        p0 = p0 * se + prev_c_[kk];
+      }
+      prev_s_end_ = se;
+      prev_e_[0] = p0 - prev_c_[0];
+      prev_e_[1] = p1;
+      prev_e_[2] = p2;
+    }
     prev_t0_ns_ = t0;
     prev_inv_scale_ = inv_span;
     prev_last_ns_ = frames_[hi].f.t_ref_ns;
@@ -722,6 +744,8 @@ class ConversionTracker {
   int prev_deg_ = 0;
   std::int64_t prev_t0_ns_ = 0, prev_last_ns_ = 0;
   T prev_inv_scale_ = T(1);
+  T prev_s_end_ = T(1);  ///< s of the previous window's last conversion
+  T prev_e_[3] = {};     ///< its Taylor coefficients there (the constant one less prev_c_[0])
   // The amplitude prior.
   int amp_n_ = 0;
   T amp_a_ = T(0), amp_r_ = T(0), amp_i_ = T(0);
