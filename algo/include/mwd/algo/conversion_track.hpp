@@ -139,6 +139,7 @@ class ConversionTracker {
     T pm_phi[4] = {};  ///< the measured phase (linearised once), same origin as rho
     T pm_w[4] = {};    ///< its weight: (channel weight)·hφ²
     bool pm_valid = false;
+    std::int64_t off_ns[4] = {};  ///< conversion instants of px py sx sy less f.t_ref_ns
   };
 
   /// One conversion in the window: channel 0 px, 1 py, 2 sx, 3 sy.
@@ -172,6 +173,9 @@ class ConversionTracker {
 
   void queue(const CorrectedFrame<T>& c) { out_.push(c); }
 
+  Slot& slot(int i) { return store_[ring_[i]]; }
+  const Slot& slot(int i) const { return store_[ring_[i]]; }
+
   void flush() {
     while (pending_ > 0) emit_next();
     count_ = 0;
@@ -181,33 +185,42 @@ class ConversionTracker {
 
   void add(const TimedFrame<T>& f) {
     if (count_ == kMaxFrames) {
-      for (int i = 1; i < count_; ++i) frames_[i - 1] = frames_[i];
+      // The oldest frame leaves: the ring of slot indices turns (no slot is copied).
+      const std::uint8_t oldest = ring_[0];
+      for (int i = 1; i < count_; ++i) ring_[i - 1] = ring_[i];
+      ring_[count_ - 1] = oldest;
       --count_;
       // Re-base the unwrapped phases (keeps them small for float and fixed point).
-      const T base = frames_[0].rho - wrap_pi(frames_[0].rho);
-      for (int i = 0; i < count_; ++i) rebase(frames_[i], base);
-      prev_c_[0] -= base;  // the previous fit shares the phase origin
+      // Only past ±π: (x + π) − π is not x in floating point, and a no-op shift is not free.
+      const T r0 = slot(0).rho;
+      const T base = abs_(r0) > pi<T>() ? r0 - wrap_pi(r0) : T(0);
+      if (base != T(0)) {
+        for (int i = 0; i < count_; ++i) rebase(slot(i), base);
+        prev_c_[0] -= base;  // the previous fit shares the phase origin
+      }
     }
-    Slot s;
-    s.f = f;
     const T raw = raw_phase(f);
-    s.raw = raw;
-    s.rho = raw;
+    T rho = raw;
     if (count_ > 0) {
-      const Slot& p = frames_[count_ - 1];
+      const Slot& p = slot(count_ - 1);
       T pred = T(0);
       if (prev_valid_) {
         // The previous fit's phase at this frame's instant (extrapolated).
         pred = eval_prev(f.t_ref_ns) - p.rho;
       } else if (count_ >= 2) {
-        const Slot& pp = frames_[count_ - 2];
+        const Slot& pp = slot(count_ - 2);
         const T dt_prev = seconds<T>(p.f.t_ref_ns, pp.f.t_ref_ns);
         if (dt_prev > T(0)) pred = (p.rho - pp.rho) * (seconds<T>(f.t_ref_ns, p.f.t_ref_ns) / dt_prev);
       }
       if (!isfinite_(pred) || abs_(pred) > k<T>(100.0)) pred = T(0);
-      s.rho = p.rho + pred + wrap_pi(raw - p.raw - pred);
+      rho = p.rho + pred + wrap_pi(raw - p.raw - pred);
     }
-    frames_[count_++] = s;
+    Slot& s = slot(count_++);  // written in place (pm_phi and pm_w are set before they are read)
+    s.f = f;
+    s.raw = raw;
+    s.rho = rho;
+    s.pm_valid = false;
+    for (int ch = 0; ch < 4; ++ch) s.off_ns[ch] = tc(f, ch) - f.t_ref_ns;
     ++pending_;
   }
 
@@ -220,7 +233,7 @@ class ConversionTracker {
     const T ws = (sp * sp) / (ss * ss);
     const T relin = k<T>(kRelinRad);
     for (int i = lo; i <= hi; ++i) {
-      Slot& sl = frames_[i];
+      Slot& sl = slot(i);
       if (sl.pm_valid) continue;
       for (int ch = 0; ch < 4; ++ch) {
         const T ph = eval_prev(tc(sl.f, ch));
@@ -262,26 +275,28 @@ class ConversionTracker {
     // The fit is of the measurements minus the predicted phase at the target instant: the ridge
     // below then pulls towards the prediction, not towards phase 0 (a static tool stays exact).
     const T ref = eval_prev(t0);
-    T mom[2 * kDegree + 1] = {}, bp[kDegree + 1] = {};
+    T mom[2 * kDegree + 1], bp[kDegree + 1];
     if (deg == kDegree) {
       accumulate_moments<kDegree>(lo, hi, sw, ref, mom, bp);  // unrolled: the usual case
     } else {
+      for (T& v : mom) v = T(0);
+      for (T& v : bp) v = T(0);
       for (int i = lo; i <= hi; ++i) {
-        const Slot& sl = frames_[i];
+        const Slot& sl = slot(i);
         for (int ch = 0; ch < 4; ++ch) {
           const T w = sl.pm_w[ch];
           if (!(w > T(0))) continue;
           const T sc = sw[4 * (i - lo) + ch];
-          const T wp = w * (sl.pm_phi[ch] - ref);
-          T sk = T(1);
+          const T dphi = sl.pm_phi[ch] - ref;
+          T q = w;  // w·s^k
           for (int kk = 0; kk <= deg; ++kk) {
-            mom[kk] += w * sk;
-            bp[kk] += wp * sk;
-            sk *= sc;
+            mom[kk] += q;
+            bp[kk] += dphi * q;
+            q *= sc;
           }
           for (int kk = deg + 1; kk <= 2 * deg; ++kk) {
-            mom[kk] += w * sk;
-            sk *= sc;
+            mom[kk] += q;
+            q *= sc;
           }
         }
       }
@@ -303,24 +318,33 @@ class ConversionTracker {
   }
 
   /// Σ w·s^m (m = 0..2D) and Σ w·(φ − ref)·s^k (k = 0..D) over the window's measurements, for a
-  /// degree known at compile time.
+  /// degree known at compile time (sets mom[0..2D] and bp[0..D]). Each conversion's terms come
+  /// from q = w·s^k, one product per power: 2D + D + 1 products and 3D + 2 sums.
   template <int D>
   void accumulate_moments(int lo, int hi, const T (&sw)[kMaxConv], T ref, T (&mom)[2 * kDegree + 1],
                           T (&bp)[kDegree + 1]) const {
+    T m[static_cast<std::size_t>(2 * D + 1)] = {}, b[static_cast<std::size_t>(D + 1)] = {};  // in registers
     for (int i = lo; i <= hi; ++i) {
-      const Slot& sl = frames_[i];
+      const Slot& sl = slot(i);
       for (int ch = 0; ch < 4; ++ch) {
         const T w = sl.pm_w[ch];
         if (!(w > T(0))) continue;
         const T sc = sw[4 * (i - lo) + ch];
-        T pw[static_cast<std::size_t>(2 * D + 1)];
-        pw[0] = T(1);
-        for (int kk = 1; kk <= 2 * D; ++kk) pw[kk] = pw[kk - 1] * sc;
-        const T wp = w * (sl.pm_phi[ch] - ref);
-        for (int kk = 0; kk <= 2 * D; ++kk) mom[kk] += w * pw[kk];
-        for (int kk = 0; kk <= D; ++kk) bp[kk] += wp * pw[kk];
+        const T dphi = sl.pm_phi[ch] - ref;
+        T q = w;
+        MWD_TRACK_UNROLL for (int kk = 0; kk <= D; ++kk) {
+          m[kk] += q;
+          b[kk] += dphi * q;
+          q *= sc;
+        }
+        MWD_TRACK_UNROLL for (int kk = D + 1; kk <= 2 * D; ++kk) {
+          m[kk] += q;
+          q *= sc;
+        }
       }
     }
+    for (int kk = 0; kk <= 2 * D; ++kk) mom[kk] = m[kk];
+    for (int kk = 0; kk <= D; ++kk) bp[kk] = b[kk];
   }
 
   static void rebase(Slot& sl, T by) {
@@ -404,7 +428,7 @@ class ConversionTracker {
   }
 
   CorrectedFrame<T> correct(int target) {
-    const TimedFrame<T>& f = frames_[target].f;
+    const TimedFrame<T>& f = slot(target).f;
     CorrectedFrame<T> out = uncorrected(f);
     const int lo = target - kBack < 0 ? 0 : target - kBack;
     const int hi = count_ - 1;
@@ -425,8 +449,10 @@ class ConversionTracker {
     T sw[kMaxConv];
     T span = T(0);
     for (int i = lo; i <= hi; ++i) {
+      const Slot& sl = slot(i);
+      const std::int64_t base = sl.f.t_ref_ns - t0;
       for (int ch = 0; ch < 4; ++ch) {
-        const T dt = seconds<T>(tc(frames_[i].f, ch), t0);
+        const T dt = seconds_of_ns<T>(base + sl.off_ns[ch]);
         sw[4 * (i - lo) + ch] = dt;
         if (abs_(dt) > span) span = abs_(dt);
       }
@@ -439,9 +465,11 @@ class ConversionTracker {
     for (int c = 0; c < 4 * nf; ++c) sw[c] *= inv_span;
 
     // Incremental mode, warm: the linear fit to the stored phase measurements.
-    T x[kMaxParams] = {};
+    T x[kMaxParams];  // the incremental fit writes x[0..deg]; Gauss–Newton starts from zeros
     bool have_fit = false;
     if (cfg_.incremental && prev_valid_ && amp_n_ > 0) have_fit = fit_incremental(lo, hi, deg, t0, sw, x);
+    if (!have_fit)
+      for (T& v : x) v = T(0);
 
     // Initial phases: the previous fit (warm) or the raw frame phases and their rates (cold).
     const bool warm = prev_valid_;
@@ -449,7 +477,7 @@ class ConversionTracker {
       Conv cv[kMaxConv];
       int nc = 0;
       for (int i = lo; i <= hi; ++i) {
-        const Slot& sl = frames_[i];
+        const Slot& sl = slot(i);
         T base = sl.rho, rate = T(0);
         bool from_prev = false;
         if (warm) {
@@ -458,8 +486,8 @@ class ConversionTracker {
           else rate = eval_prev_rate(sl.f.t_ref_ns);
         } else {
           const int a = i > lo ? i - 1 : i, b = i < hi ? i + 1 : i;
-          const T dtab = seconds<T>(frames_[b].f.t_ref_ns, frames_[a].f.t_ref_ns);
-          if (dtab > T(0)) rate = (frames_[b].rho - frames_[a].rho) / dtab;
+          const T dtab = seconds<T>(slot(b).f.t_ref_ns, slot(a).f.t_ref_ns);
+          if (dtab > T(0)) rate = (slot(b).rho - slot(a).rho) / dtab;
         }
         for (int ch = 0; ch < 4; ++ch) {
           Conv& c = cv[nc++];
@@ -485,7 +513,7 @@ class ConversionTracker {
         // No prior: start from the raw transverse magnitudes of the window.
         T sa = T(0), sr = T(0), si = T(0);
         for (int i = lo; i <= hi; ++i) {
-          const TimedFrame<T>& g = frames_[i].f;
+          const TimedFrame<T>& g = slot(i).f;
           const T zx = -px(g), zy = py(g);
           const T mag = sqrt_(zx * zx + zy * zy);
           sa += mag;
@@ -506,7 +534,7 @@ class ConversionTracker {
         T az = T(0);
         const T ref = use_m_ ? T(1) : cfg_.gtotal_ref;
         for (int i = lo; i <= hi; ++i) {
-          const T pz = use_m_ ? frames_[i].f.m.z() : frames_[i].f.g.z();
+          const T pz = use_m_ ? slot(i).f.m.z() : slot(i).f.g.z();
           const T r2 = ref * ref - pz * pz;
           az += r2 > T(0) ? sqrt_(r2) : T(0);
         }
@@ -649,7 +677,7 @@ class ConversionTracker {
       // The window's conversions as phase measurements about this fit, for the incremental
       // frames that follow.
       if (cfg_.incremental) {
-        for (int i = lo; i <= hi; ++i) frames_[i].pm_valid = false;
+        for (int i = lo; i <= hi; ++i) slot(i).pm_valid = false;
       }
     }
 
@@ -680,15 +708,17 @@ class ConversionTracker {
 
     // Keep the fit for the next window's warm start (c0 wrapped: only increments matter).
     for (int kk = 0; kk <= deg; ++kk) prev_c_[kk] = x[kk];
-    const T shift = prev_c_[0] - wrap_pi(prev_c_[0]);
-    prev_c_[0] -= shift;
-    for (int i = 0; i < count_; ++i) rebase(frames_[i], shift);
+    const T shift = abs_(prev_c_[0]) > pi<T>() ? prev_c_[0] - wrap_pi(prev_c_[0]) : T(0);
+    if (shift != T(0)) {
+      prev_c_[0] -= shift;
+      for (int i = 0; i < count_; ++i) rebase(slot(i), shift);
+    }
     prev_deg_ = deg;
     {
       // Beyond the window's last conversion the fit is extrapolated by its second-order Taylor
       // polynomial there, not by the whole polynomial (whose high terms grow fast outside).
-      T se = T(0);
-      for (int c = 0; c < 4 * nf; ++c)
+      T se = T(0);  // the latest instant is one of the newest frame's conversions
+      for (int c = 4 * (nf - 1); c < 4 * nf; ++c)
         if (sw[c] > se) se = sw[c];
       T p0 = T(0), p1 = T(0), p2 = T(0);
       for (int kk = deg; kk >= 0; --kk) {
@@ -703,7 +733,7 @@ class ConversionTracker {
     }
     prev_t0_ns_ = t0;
     prev_inv_scale_ = inv_span;
-    prev_last_ns_ = frames_[hi].f.t_ref_ns;
+    prev_last_ns_ = slot(hi).f.t_ref_ns;
     prev_valid_ = true;
 
     // The amplitude prior from the corrected frame: a = |Zp*|, S = Zs*·conj(Zp*)/|Zp*|.
@@ -734,7 +764,10 @@ class ConversionTracker {
   T sy_of(const CorrectedFrame<T>& c) const { return use_m_ ? c.g.y() : c.m.y(); }
 
   TrackConfig<T> cfg_{};
-  Slot frames_[kMaxFrames]{};
+  Slot store_[kMaxFrames]{};
+  /// The window as a ring of indices into store_: window frame i is store_[ring_[i]].
+  std::uint8_t ring_[kMaxFrames] = {0, 1, 2, 3, 4, 5};
+  static_assert(kMaxFrames == 6, "ring_ lists every slot once");
   int count_ = 0;
   int pending_ = 0;  ///< frames at the end of the buffer not yet emitted
   bool use_m_ = false;

@@ -83,22 +83,27 @@ class FrameQueue {
   unsigned head_ = 0, tail_ = 0;
 };
 
-/// Seconds between two instants, as T (differences are small, so fixed point copes).
+/// A time difference in ns as seconds, as T (differences are small, so fixed point copes).
 template <class T>
-T seconds(std::int64_t t1_ns, std::int64_t t0_ns) {
-  return static_cast<T>(static_cast<double>(t1_ns - t0_ns) * 1e-9);
+T seconds_of_ns(std::int64_t d_ns) {
+  return static_cast<T>(static_cast<double>(d_ns) * 1e-9);
 }
 
 /// float: without the double detour, which a single-precision FPU (Cortex-M4F) does in software
 /// (~130 instructions a call); differences within ±1 s go through int32 → float (exact to 2^24 ns,
 /// i.e. 17 ms, then rounded to 24 bits: 6e-8 relative, far below the timestamps' own accuracy).
 template <>
-inline float seconds<float>(std::int64_t t1_ns, std::int64_t t0_ns) {
-  const std::int64_t d = t1_ns - t0_ns;
+inline float seconds_of_ns<float>(std::int64_t d) {
   // −1e9 < d < 1e9 as one unsigned comparison (wraps, no signed overflow).
   if (static_cast<std::uint64_t>(d) + 999999999u <= 1999999998u)
     return static_cast<float>(static_cast<std::int32_t>(d)) * 1e-9f;
   return static_cast<float>(static_cast<double>(d) * 1e-9);
+}
+
+/// Seconds between two instants, as T.
+template <class T>
+T seconds(std::int64_t t1_ns, std::int64_t t0_ns) {
+  return seconds_of_ns<T>(t1_ns - t0_ns);
 }
 
 /// Exact de-rotation of one triad's transverse pair to the reference instant; returns false when
