@@ -28,6 +28,14 @@ target_link_libraries(mwd_fixed_portable_tests PRIVATE mwd_algo GTest::gtest_mai
 target_compile_definitions(mwd_fixed_portable_tests PRIVATE MWD_FIXED_PORTABLE_ONLY)
 gtest_discover_tests(mwd_fixed_portable_tests TEST_PREFIX portable. PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
+# Fixed point (S4): the Q31.32 tests again with the armv6-m primitives (Cortex-M0: 32×32→64 products
+# from 16-bit halves, division without a divide instruction; MWD_FIXED_FORCE_ARMV6M builds that code
+# on the host), compared with the __int128 paths, which stay the reference here.
+add_executable(mwd_fixed_armv6m_tests unit/test_fixed.cpp)
+target_link_libraries(mwd_fixed_armv6m_tests PRIVATE mwd_algo GTest::gtest_main mwd_warnings)
+target_compile_definitions(mwd_fixed_armv6m_tests PRIVATE MWD_FIXED_FORCE_ARMV6M)
+gtest_discover_tests(mwd_fixed_armv6m_tests TEST_PREFIX armv6m. PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
 # Fixed point (S4): the same bits on 32-bit ARM (cross-compiled, run under qemu-user) as on the host;
 # skipped when the cross compiler or qemu is missing.
 add_test(NAME fixed_arm_bit_identical

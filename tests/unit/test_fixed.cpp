@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <random>
 
@@ -172,6 +173,50 @@ TEST(Fixed, PortablePathsMatchFastPaths) {
   EXPECT_EQ(fixed::detail::isqrt128({~0ull, ~0ull}), ~0ull);
   std::printf("fixed: fast path %s; portable == fast on %ld products and quotients\n",
               fixed::detail::kHaveInt128 ? "__int128" : "none (portable only)", n);
+}
+
+TEST(Fixed, Armv6mPrimitives) {
+  // The 32×32→64 product (16-bit halves with MWD_FIXED_ARMV6M) against the uint64 product.
+  std::mt19937_64 rng(777);
+  const std::uint32_t edge32[] = {0u, 1u, 2u, 0xFFFFu, 0x10000u, 0x10001u, 0x7FFFFFFFu, 0x80000000u,
+                                  0x80000001u, 0xFFFF0000u, 0x0000FFFFu, 0xFFFFFFFEu, 0xFFFFFFFFu};
+  for (const std::uint32_t a : edge32) {
+    for (const std::uint32_t b : edge32) {
+      ASSERT_EQ(fixed::detail::mul32x32(a, b), static_cast<std::uint64_t>(a) * b) << a << " " << b;
+    }
+  }
+  for (int i = 0; i < 200000; ++i) {
+    const auto a = static_cast<std::uint32_t>(rng() >> (rng() % 33)), b = static_cast<std::uint32_t>(rng() >> (rng() % 33));
+    ASSERT_EQ(fixed::detail::mul32x32(a, b), static_cast<std::uint64_t>(a) * b) << a << " " << b;
+  }
+  // Double → Q32 from the bits (the run-time path) against the double arithmetic (constexpr path).
+  auto check = [](double v) {
+    ASSERT_EQ(fixed::detail::from_double_bits(v), fixed::detail::from_double_arith(v)) << v;
+  };
+  const double inf = std::numeric_limits<double>::infinity();
+  for (const double v : {0.0, -0.0, kLsb, -kLsb, 0.5 * kLsb, -0.5 * kLsb, 0.49999999999 * kLsb, 1.5 * kLsb,
+                         2.5 * kLsb, -2.5 * kLsb, 2147483648.0, -2147483648.0, 2147483647.9999998, -2147483647.9999998,
+                         2147483647.0, 1073741824.0, std::numeric_limits<double>::denorm_min(),
+                         std::numeric_limits<double>::min(), std::numeric_limits<double>::max(), inf, -inf,
+                         std::numeric_limits<double>::quiet_NaN(), -std::numeric_limits<double>::quiet_NaN()}) {
+    check(v);
+  }
+  for (int i = 0; i < 200000; ++i) {
+    std::uint64_t bits = rng();
+    double v = 0;
+    std::memcpy(&v, &bits, sizeof v);
+    check(v);  // every exponent
+    // Values in range, and exact ties (k + ½ LSB) of either sign.
+    const double u = std::ldexp(static_cast<double>(rng() >> 11), -static_cast<int>(rng() % 90));
+    check(u);
+    check(-u);
+    const double tie = (static_cast<double>(rng() >> 12) + 0.5) * kLsb;
+    check(tie);
+    check(-tie);
+    check(std::nextafter(tie, 0.0));
+    check(std::nextafter(tie, inf));
+  }
+  EXPECT_EQ(Q32(0.1).raw(), fixed::detail::from_double_arith(0.1));
 }
 
 TEST(Fixed, SqrtAndHypotAccuracy) {

@@ -24,6 +24,7 @@
 #pragma once
 
 #include <cstdint>
+#include <cstring>
 #include <limits>
 
 #include <Eigen/Core>
@@ -39,10 +40,38 @@ struct U128 {
 
 constexpr std::uint64_t kMask32 = 0xFFFFFFFFull;
 
-/// Full 64×64→128 product, uint64 arithmetic only.
+// MWD_FIXED_ARMV6M: the primitives for cores without a 32×32→64 multiply, a divide or CLZ
+// (armv6-m: Cortex-M0/M0+/M1). Defined there, and by MWD_FIXED_FORCE_ARMV6M so that a host test
+// builds the same code and compares its bits with the __int128 paths.
+#if defined(__ARM_ARCH_6M__) || defined(MWD_FIXED_FORCE_ARMV6M)
+#define MWD_FIXED_ARMV6M 1
+#endif
+
+/// 32×32→64 unsigned product. armv6-m has only MULS (32×32→32), and GCC calls __aeabi_lmul
+/// (a 64×64 product) for a widening uint64 multiply; four 16×16→32 products (Hacker's Delight
+/// mulhu, no carries to propagate) are about 20 instructions instead.
+constexpr std::uint64_t mul32x32(std::uint32_t a, std::uint32_t b) {
+#if defined(MWD_FIXED_ARMV6M)
+  const std::uint32_t a0 = a & 0xFFFFu, a1 = a >> 16, b0 = b & 0xFFFFu, b1 = b >> 16;
+  const std::uint32_t p00 = a0 * b0;
+  const std::uint32_t t = a1 * b0 + (p00 >> 16);      // ≤ (2¹⁶−1)² + 2¹⁶ − 1 < 2³²
+  const std::uint32_t w = a0 * b1 + (t & 0xFFFFu);    // likewise
+  const std::uint32_t hi = a1 * b1 + (t >> 16) + (w >> 16);
+  const std::uint32_t lo = (w << 16) | (p00 & 0xFFFFu);
+  return (static_cast<std::uint64_t>(hi) << 32) | lo;
+#else
+  return static_cast<std::uint64_t>(a) * b;  // one UMULL (or a mul instruction) elsewhere
+#endif
+}
+
+constexpr std::uint32_t lo32(std::uint64_t v) { return static_cast<std::uint32_t>(v); }
+constexpr std::uint32_t hi32(std::uint64_t v) { return static_cast<std::uint32_t>(v >> 32); }
+
+/// Full 64×64→128 product, uint64 arithmetic only: four 32×32→64 partial products.
 constexpr U128 mul_u64_portable(std::uint64_t a, std::uint64_t b) {
-  const std::uint64_t a0 = a & kMask32, a1 = a >> 32, b0 = b & kMask32, b1 = b >> 32;
-  const std::uint64_t p00 = a0 * b0, p01 = a0 * b1, p10 = a1 * b0, p11 = a1 * b1;
+  const std::uint32_t a0 = lo32(a), a1 = hi32(a), b0 = lo32(b), b1 = hi32(b);
+  const std::uint64_t p00 = mul32x32(a0, b0), p01 = mul32x32(a0, b1), p10 = mul32x32(a1, b0),
+                      p11 = mul32x32(a1, b1);
   const std::uint64_t mid = (p00 >> 32) + (p01 & kMask32) + (p10 & kMask32);
   U128 r;
   r.lo = (mid << 32) | (p00 & kMask32);
@@ -143,20 +172,28 @@ constexpr U128 add128(U128 a, U128 b) {
   return r;
 }
 
-/// Signed 64×64 product shifted right by `sh` (0 < sh < 128), rounded to nearest (ties away from
+/// Signed 64×64 product shifted right by Sh (0 < Sh < 128), rounded to nearest (ties away from
 /// zero); `ok` false when the result does not fit int64 (then the result is meaningless).
-inline std::int64_t mul_shift(std::int64_t a, std::int64_t b, int sh, bool& ok) {
+/// Sh is a template argument: the shifts of the 128-bit product are then constant (on a 32-bit
+/// core a choice of words and two constant shifts, instead of calls to __lshrdi3/__ashldi3).
+template <int Sh>
+inline std::int64_t mul_shift(std::int64_t a, std::int64_t b, bool& ok) {
+  static_assert(Sh > 0 && Sh < 128, "shift out of range");
   const bool neg = (a < 0) != (b < 0);
   const std::uint64_t ua = a < 0 ? 0 - static_cast<std::uint64_t>(a) : static_cast<std::uint64_t>(a);
   const std::uint64_t ub = b < 0 ? 0 - static_cast<std::uint64_t>(b) : static_cast<std::uint64_t>(b);
   U128 p = mul_u64(ua, ub);
-  p = add128(p, sh - 1 >= 64 ? U128{1ull << (sh - 65), 0} : U128{0, 1ull << (sh - 1)});
   std::uint64_t mag_hi = 0, mag = 0;
-  if (sh >= 64) {
-    mag = p.hi >> (sh - 64);
+  if constexpr (Sh >= 65) {
+    p = add128(p, U128{1ull << (Sh - 65), 0});
+    mag = p.hi >> (Sh - 64);
+  } else if constexpr (Sh == 64) {
+    p = add128(p, U128{0, 1ull << 63});
+    mag = p.hi;
   } else {
-    mag_hi = p.hi >> sh;
-    mag = (p.lo >> sh) | (p.hi << (64 - sh));
+    p = add128(p, U128{0, 1ull << (Sh - 1)});
+    mag_hi = p.hi >> Sh;
+    mag = (p.lo >> Sh) | (p.hi << (64 - Sh));
   }
   ok = mag_hi == 0 && mag < static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
   const std::int64_t m = static_cast<std::int64_t>(mag & 0x7FFFFFFFFFFFFFFFull);
@@ -305,6 +342,55 @@ constexpr std::int64_t kPiO2Q61 = 0x3243F6A8885A308DLL;   // π/2·2⁶¹
 constexpr std::int64_t kPiO2Q62 = 0x6487ED5110B4611ALL;   // π/2·2⁶²
 constexpr std::int64_t kTwoOverPiQ62 = 0x28BE60DB9391054ALL;  // 2/π·2⁶²
 
+constexpr std::int64_t kMaxRaw = std::numeric_limits<std::int64_t>::max();
+
+/// Q32 raw value of a double, rounded to nearest (ties away from zero); NaN and |v| ≥ 2³¹
+/// saturate (NaN to the positive rail). Double arithmetic: the constexpr reference.
+constexpr std::int64_t from_double_arith(double v) {
+  if (!(v == v)) return kMaxRaw;
+  if (v >= 2147483648.0) return kMaxRaw;  // also keeps constexpr evaluation free of overflow
+  if (v <= -2147483648.0) return -kMaxRaw;
+  const double s = v * 4294967296.0;
+  if (s >= 9223372036854775807.0) return kMaxRaw;
+  if (s <= -9223372036854775807.0) return -kMaxRaw;
+  const bool neg = s < 0;
+  const double a = neg ? -s : s;
+  auto t = static_cast<std::int64_t>(a);  // in range: a < 2⁶³
+  if (a - static_cast<double>(t) >= 0.5) ++t;
+  if (t >= kMaxRaw) t = kMaxRaw - 1;
+  return neg ? -t : t;
+}
+
+/// The same bits as from_double_arith from the IEEE-754 binary64 fields, integer arithmetic only.
+/// |v| = M·2^(E−1075) (M with the hidden bit), so |v|·2³² = M·2^(E−1043) exactly; below 2³¹ that
+/// is M shifted left, or M shifted right with the half added first (round half up on the
+/// magnitude = ties away from zero, what the reference's a − trunc(a) ≥ ½ test does exactly).
+inline std::int64_t from_double_bits(double v) {
+  std::uint64_t bits = 0;
+  static_assert(sizeof bits == sizeof v, "binary64");
+  std::memcpy(&bits, &v, sizeof bits);
+  const bool neg = (bits >> 63) != 0;
+  const auto e = static_cast<int>((bits >> 52) & 0x7FFu);
+  std::uint64_t m = bits & ((1ull << 52) - 1);
+  if (e == 0x7FF) return m != 0 || !neg ? kMaxRaw : -kMaxRaw;  // NaN (either sign) or ±∞
+  if (e >= 1023 + 31) return neg ? -kMaxRaw : kMaxRaw;       // |v| ≥ 2³¹
+  int sh = 1043;                                              // right shift of M
+  if (e != 0) {
+    m |= 1ull << 52;
+    sh -= e;
+  } else {
+    sh -= 1;  // subnormal: M·2^(1−1075)
+  }
+  std::uint64_t t = 0;
+  if (sh <= 0) {
+    t = m << -sh;  // −sh ≤ 10 here: < 2⁶³
+  } else if (sh < 64) {
+    t = (m + (1ull << (sh - 1))) >> sh;
+  }  // sh ≥ 64: |v|·2³² < 2⁻¹¹, rounds to 0
+  const auto r = static_cast<std::int64_t>(t);
+  return neg ? -r : r;
+}
+
 }  // namespace detail
 
 /// Q31.32 fixed point (see the file comment).
@@ -363,7 +449,7 @@ class Q32 {
     const bool neg = (a.raw_ < 0) != (b.raw_ < 0);
     if (a.saturated() || b.saturated()) return rail(neg);
     bool ok = true;
-    const std::int64_t r = detail::mul_shift(a.raw_, b.raw_, kFracBits, ok);
+    const std::int64_t r = detail::mul_shift<kFracBits>(a.raw_, b.raw_, ok);
     return ok ? checked(r) : rail(neg);
   }
   friend inline Q32 operator/(Q32 a, Q32 b) {
@@ -405,18 +491,11 @@ class Q32 {
   static constexpr Q32 checked(std::int64_t r) { return from_raw(r); }
   // cppcheck-suppress unusedPrivateFunction ; false positive: used by the constructors' member initializers
   static constexpr std::int64_t from_double(double v) {
-    if (!(v == v)) return kMaxRaw;
-    if (v >= 2147483648.0) return kMaxRaw;  // also keeps constexpr evaluation free of overflow
-    if (v <= -2147483648.0) return -kMaxRaw;
-    const double s = v * 4294967296.0;
-    if (s >= 9223372036854775807.0) return kMaxRaw;
-    if (s <= -9223372036854775807.0) return -kMaxRaw;
-    const bool neg = s < 0;
-    const double a = neg ? -s : s;
-    auto t = static_cast<std::int64_t>(a);  // in range: a < 2⁶³
-    if (a - static_cast<double>(t) >= 0.5) ++t;
-    if (t >= kMaxRaw) t = kMaxRaw - 1;
-    return neg ? -t : t;
+#if defined(__GNUC__) || defined(__clang__)
+    // At run time from the bits (without an FPU double arithmetic is a library call each).
+    if (!__builtin_is_constant_evaluated()) return detail::from_double_bits(v);
+#endif
+    return detail::from_double_arith(v);
   }
   // cppcheck-suppress unusedPrivateFunction ; false positive: used by the constructors' member initializers
   static constexpr std::int64_t from_int(long long v) {
@@ -473,9 +552,9 @@ inline Q32 atan2(Q32 y, Q32 x) {
   const std::int64_t* c = detail::kAtan.c[seg];
   bool ok = true;
   std::int64_t p = c[3];
-  p = detail::mul_shift(p, d, 62, ok) + c[2];
-  p = detail::mul_shift(p, d, 62, ok) + c[1];
-  p = detail::mul_shift(p, d, 62, ok) + c[0];  // atan(t) in Q2.62, within [0, π/4]
+  p = detail::mul_shift<62>(p, d, ok) + c[2];
+  p = detail::mul_shift<62>(p, d, ok) + c[1];
+  p = detail::mul_shift<62>(p, d, ok) + c[0];  // atan(t) in Q2.62, within [0, π/4]
   if (p < 0) p = 0;
   std::int64_t a = (p + 1) >> 1;               // Q2.61
   if (swap) a = detail::kPiO2Q61 - a;
@@ -496,7 +575,7 @@ inline void sincos(Q32 v, Q32& s_out, Q32& c_out) {
   }
   bool ok = true;
   // n = round(v·2/π): raw·(2/π·2⁶²) is v·2/π in units of 2⁻⁹⁴.
-  const std::int64_t n = mul_shift(v.raw(), kTwoOverPiQ62, 62 + 32, ok);
+  const std::int64_t n = mul_shift<62 + 32>(v.raw(), kTwoOverPiQ62, ok);
   // r·2⁶² = raw·2³⁰ − n·(π/2·2⁶²), in 128-bit two's complement; the result fits 64 bits.
   const std::uint64_t ur = Q32::mag(v.raw());
   U128 xr{ur >> 34, ur << 30};
@@ -505,13 +584,13 @@ inline void sincos(Q32 v, Q32& s_out, Q32& c_out) {
   if (n >= 0) np = neg128(np);
   const U128 diff = add128(xr, np);
   const auto r = static_cast<std::int64_t>(diff.lo);
-  const std::int64_t r2 = mul_shift(r, r, 62, ok);
+  const std::int64_t r2 = mul_shift<62>(r, r, ok);
   // sin r = r·(1 − r²/3! + r⁴/5! − …), cos r = 1 − r²/2! + r⁴/4! − …
   std::int64_t ps = kInvFact.v[17];
-  for (int k = 15; k >= 1; k -= 2) ps = kInvFact.v[k] - mul_shift(ps, r2, 62, ok);
-  ps = mul_shift(ps, r, 62, ok);
+  for (int k = 15; k >= 1; k -= 2) ps = kInvFact.v[k] - mul_shift<62>(ps, r2, ok);
+  ps = mul_shift<62>(ps, r, ok);
   std::int64_t pc = kInvFact.v[16];
-  for (int k = 14; k >= 0; k -= 2) pc = kInvFact.v[k] - mul_shift(pc, r2, 62, ok);
+  for (int k = 14; k >= 0; k -= 2) pc = kInvFact.v[k] - mul_shift<62>(pc, r2, ok);
   // Q2.62 → Q31.32, rounded (symmetrically).
   auto to32 = [](std::int64_t x) {
     const std::uint64_t m = Q32::mag(x);
