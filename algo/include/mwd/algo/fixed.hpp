@@ -46,11 +46,17 @@ constexpr std::uint64_t kMask32 = 0xFFFFFFFFull;
 #if defined(__ARM_ARCH_6M__) || defined(MWD_FIXED_FORCE_ARMV6M)
 #define MWD_FIXED_ARMV6M 1
 #endif
+// For the few tiny helpers on every path that -Os would otherwise call out of line.
+#if defined(__GNUC__) || defined(__clang__)
+#define MWD_FIXED_INLINE inline __attribute__((always_inline))
+#else
+#define MWD_FIXED_INLINE inline
+#endif
 
 /// 32×32→64 unsigned product. armv6-m has only MULS (32×32→32), and GCC calls __aeabi_lmul
 /// (a 64×64 product) for a widening uint64 multiply; four 16×16→32 products (Hacker's Delight
 /// mulhu, no carries to propagate) are about 20 instructions instead.
-constexpr std::uint64_t mul32x32(std::uint32_t a, std::uint32_t b) {
+MWD_FIXED_INLINE constexpr std::uint64_t mul32x32(std::uint32_t a, std::uint32_t b) {
 #if defined(MWD_FIXED_ARMV6M)
   const std::uint32_t a0 = a & 0xFFFFu, a1 = a >> 16, b0 = b & 0xFFFFu, b1 = b >> 16;
   const std::uint32_t p00 = a0 * b0;
@@ -67,11 +73,19 @@ constexpr std::uint64_t mul32x32(std::uint32_t a, std::uint32_t b) {
 constexpr std::uint32_t lo32(std::uint64_t v) { return static_cast<std::uint32_t>(v); }
 constexpr std::uint32_t hi32(std::uint64_t v) { return static_cast<std::uint32_t>(v >> 32); }
 
-/// Full 64×64→128 product, uint64 arithmetic only: four 32×32→64 partial products.
+/// Full 64×64→128 product, uint64 arithmetic only: four 32×32→64 partial products (on armv6-m
+/// only those whose factors are both non-zero: values below 1.0 have a zero high word).
 constexpr U128 mul_u64_portable(std::uint64_t a, std::uint64_t b) {
   const std::uint32_t a0 = lo32(a), a1 = hi32(a), b0 = lo32(b), b1 = hi32(b);
+#if defined(MWD_FIXED_ARMV6M)
+  const std::uint64_t p00 = mul32x32(a0, b0);
+  const std::uint64_t p01 = b1 != 0 ? mul32x32(a0, b1) : 0;
+  const std::uint64_t p10 = a1 != 0 ? mul32x32(a1, b0) : 0;
+  const std::uint64_t p11 = a1 != 0 && b1 != 0 ? mul32x32(a1, b1) : 0;
+#else
   const std::uint64_t p00 = mul32x32(a0, b0), p01 = mul32x32(a0, b1), p10 = mul32x32(a1, b0),
                       p11 = mul32x32(a1, b1);
+#endif
   const std::uint64_t mid = (p00 >> 32) + (p01 & kMask32) + (p10 & kMask32);
   U128 r;
   r.lo = (mid << 32) | (p00 & kMask32);
@@ -420,7 +434,12 @@ class Q32 {
   constexpr std::int64_t raw() const { return raw_; }
   static constexpr Q32 max_value() { return from_raw(kMaxRaw - 1); }  ///< largest finite value
   static constexpr Q32 rail(bool negative) { return from_raw(negative ? -kMaxRaw : kMaxRaw); }
-  constexpr bool saturated() const { return raw_ == kMaxRaw || raw_ == -kMaxRaw; }
+  /// At a rail. The high word of a rail is 0x7FFFFFFF or 0x80000000: that test first (one add and
+  /// one compare on a 32-bit core), the full one only then.
+  MWD_FIXED_INLINE constexpr bool saturated() const {
+    const auto hi = static_cast<std::uint32_t>(static_cast<std::uint64_t>(raw_) >> 32);
+    return hi + 0x80000001u < 2u && (raw_ == kMaxRaw || raw_ == -kMaxRaw);
+  }
 
   constexpr explicit operator double() const {
     return static_cast<double>(raw_) * (1.0 / 4294967296.0);
@@ -439,9 +458,10 @@ class Q32 {
 
   friend constexpr Q32 operator+(Q32 a, Q32 b) {
     if (a.saturated() || b.saturated()) return rail(a.saturated() ? a.raw_ < 0 : b.raw_ < 0);
-    const std::uint64_t s = static_cast<std::uint64_t>(a.raw_) + static_cast<std::uint64_t>(b.raw_);
-    const bool overflow = (a.raw_ >= 0) == (b.raw_ >= 0) && ((s >> 63) != (static_cast<std::uint64_t>(a.raw_) >> 63));
-    if (overflow) return rail(a.raw_ < 0);
+    const auto ua = static_cast<std::uint64_t>(a.raw_), ub = static_cast<std::uint64_t>(b.raw_);
+    const std::uint64_t s = ua + ub;
+    // Overflow: both operands have the sign the sum does not have.
+    if ((((ua ^ s) & (ub ^ s)) >> 63) != 0) return rail(a.raw_ < 0);
     return checked(static_cast<std::int64_t>(s));
   }
   friend constexpr Q32 operator-(Q32 a, Q32 b) { return a + (-b); }
