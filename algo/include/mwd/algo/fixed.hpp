@@ -14,6 +14,13 @@
 //   Products are 64×64→128 bits and quotients 128/64 bits, written with uint64 arithmetic only
 //   (32-bit ARM has no __int128); where the compiler has unsigned __int128 it is used as a fast
 //   path, and tests/unit/test_fixed.cpp proves both paths give the same bits.
+//   The portable product is four 32×32→64 partial products. On armv6-m (Cortex-M0: MULS only, no
+//   UMULL, no divide, no CLZ; MWD_FIXED_ARMV6M) each partial product is built from four 16×16→32
+//   MULS instead of a __aeabi_lmul call, and partial products with a zero factor word are skipped;
+//   mul_shift takes its shift as a template argument (constant shifts, no __lshrdi3/__ashldi3).
+//   tests: mwd_fixed_armv6m_tests builds that code on the host (MWD_FIXED_FORCE_ARMV6M) and
+//   compares it with the __int128 paths. Q32(double) at run time is computed from the IEEE fields
+//   (integer only), at compile time with double arithmetic; both give the same bits (tested).
 //   No signed overflow anywhere: magnitudes are handled in unsigned arithmetic.
 // Functions (found by ADL from algo/scalar.hpp): sqrt, hypot (exact integer square root of a
 // 128-bit value, rounded to nearest), atan2 (octant reduction, one 128/64 division to a Q2.62 ratio,
@@ -125,6 +132,12 @@ inline std::uint64_t div_u128_portable(std::uint64_t hi, std::uint64_t lo, std::
   const std::uint64_t b = 1ull << 32;
   d <<= s;
   const std::uint64_t d1 = d >> 32, d0 = d & kMask32;
+  // Normalised: the top bit is set, so d1 ≥ 2³¹. (Unreachable otherwise; the test tells the static
+  // analyser, which cannot follow __builtin_clzll, that n32 / d1 below does not divide by zero.)
+  if (d1 < (1ull << 31)) {
+    rem = 0;
+    return ~0ull;
+  }
   const std::uint64_t n32 = s == 0 ? hi : (hi << s) | (lo >> (64 - s));
   const std::uint64_t n10 = lo << s;
   const std::uint64_t n1 = n10 >> 32, n0 = n10 & kMask32;
