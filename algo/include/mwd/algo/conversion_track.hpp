@@ -447,15 +447,14 @@ class ConversionTracker {
     const std::int64_t t0 = f.t_ref_ns;
 
     // Conversions of the window, normalised times (computed once: sw[4·(i − lo) + ch]).
-    // First in integer ns from t0, and the half span (the largest |offset|).
-    std::int64_t dns[kMaxConv];
+    // The half span first, in integer ns from t0 (the largest |offset|); the offsets are formed
+    // again below rather than kept (the stack of the M0 image has no room for 24 more int64).
     std::int64_t span_ns = 0;
     for (int i = lo; i <= hi; ++i) {
       const Slot& sl = slot(i);
       const std::int64_t base = sl.f.t_ref_ns - t0;
       for (int ch = 0; ch < 4; ++ch) {
         const std::int64_t d = base + sl.off_ns[ch];
-        dns[4 * (i - lo) + ch] = d;
         const std::int64_t ad = d < 0 ? -d : d;
         if (ad > span_ns) span_ns = ad;
       }
@@ -466,12 +465,18 @@ class ConversionTracker {
     }
     const T inv_span = T(1) / seconds_of_ns<T>(span_ns);
     T sw[kMaxConv];
-    if (!std::numeric_limits<T>::is_exact && span_ns < (std::int64_t{1} << 30)) {
-      // Floating point: one product per conversion (the offsets are exact in int32).
-      const T per_ns = inv_span * k<T>(1e-9);
-      for (int c = 0; c < 4 * nf; ++c) sw[c] = static_cast<T>(static_cast<std::int32_t>(dns[c])) * per_ns;
-    } else {  // fixed point: seconds first (1 ns is ~4 LSB of Q31.32), then the scale
-      for (int c = 0; c < 4 * nf; ++c) sw[c] = seconds_of_ns<T>(dns[c]) * inv_span;
+    // Floating point: one product per conversion (the offsets are exact in int32). Fixed point:
+    // seconds first (1 ns is ~4 LSB of Q31.32), then the scale.
+    const bool one_product = !std::numeric_limits<T>::is_exact && span_ns < (std::int64_t{1} << 30);
+    const T per_ns = one_product ? inv_span * k<T>(1e-9) : T(0);
+    for (int i = lo; i <= hi; ++i) {
+      const Slot& sl = slot(i);
+      const std::int64_t base = sl.f.t_ref_ns - t0;
+      for (int ch = 0; ch < 4; ++ch) {
+        const std::int64_t d = base + sl.off_ns[ch];
+        sw[4 * (i - lo) + ch] = one_product ? static_cast<T>(static_cast<std::int32_t>(d)) * per_ns
+                                            : seconds_of_ns<T>(d) * inv_span;
+      }
     }
 
     // Incremental mode, warm: the linear fit to the stored phase measurements.
