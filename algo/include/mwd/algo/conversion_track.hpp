@@ -39,8 +39,10 @@
 // Incremental mode (TrackConfig::incremental, the pipeline's `auto`): once warm, each conversion
 // is linearised once about the previous fit into a phase measurement with a weight, and a frame's
 // polynomial is the linear least-squares fit to the window's measurements (fit_incremental);
-// 4 sin/cos per frame for the new conversions instead of 24 per iteration. Cold starts and
-// mispredictions (kRelinRad) take the Gauss–Newton path above. docs/dynamic-correction.md.
+// 4 sin/cos per frame for the new conversions instead of 24 per iteration. The new conversions
+// lie beyond the previous window: their prediction is the previous fit's second-order Taylor
+// polynomial at its last conversion (eval_prev), not the whole polynomial extrapolated. Cold starts
+// and mispredictions (kRelinRad) take the Gauss–Newton path above. docs/dynamic-correction.md.
 //
 // Unusable frames pass through uncorrected and restart the track (like PhaseResampler); a change
 // of the primary triad restarts it too and clears the amplitude prior. A degenerate or non-finite
