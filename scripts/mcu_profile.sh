@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Where an MCU image's instructions go, per frame: builds the cortex-m4f image with -g in
+# build/cortex-m4f-prof, runs it in QEMU with an instruction trace and profiles each frame's
+# processing window (tests/mcu/profile_trace.py; the same span as the image's insns_per_frame).
+#   scripts/mcu_profile.sh [METHOD] [OUT]     METHOD: none|seed|auto|track (default auto)
+# The trace is about 1 GB in /tmp (deleted afterwards); about a minute.
+set -euo pipefail
+method=${1:-auto}
+out=${2:-/dev/stdout}
+root=$(cd "$(dirname "$0")/.." && pwd)
+b=$root/build/cortex-m4f-prof
+cmake -S "$root" -B "$b" --toolchain "$root/boards/cortex-m4f/toolchain.cmake" -DCMAKE_BUILD_TYPE=Release \
+  -DMWD_BOARD=cortex-m4f -DMWD_BUILD_TESTS=OFF -DMWD_BUILD_HOST_TOOLS=OFF \
+  "-DCMAKE_CXX_FLAGS_RELEASE=-O3 -DNDEBUG -g" > "$b.log" 2>&1 || { cat "$b.log"; exit 1; }
+cmake --build "$b" -j2 >> "$b.log" 2>&1 || { tail -30 "$b.log"; exit 1; }
+elf=$b/bin/mwd-probe.elf
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+(cd "$tmp" && timeout 600 qemu-system-arm -M mps2-an386 -nographic -monitor none -serial none \
+  -semihosting-config enable=on,target=native -icount shift=0,sleep=off -kernel "$elf" -append "$method" \
+  -d in_asm,exec,nochain -D "$tmp/trace.log" > console.txt 2>&1)
+grep "^insns_per_frame " "$tmp/console.txt" >&2
+# Window: from the return of the counts() call on the line before mcu_main.cpp's probe->process() to the
+# entry of Probe<float>::emit.
+arm-none-eabi-objdump -d "$elf" > "$tmp/dis.txt"
+line=$(( $(grep -n 'probe->process(raw' "$root/firmware/app/mcu_main.cpp" | head -1 | cut -d: -f1) - 1 ))
+start=""
+while read -r a; do
+  where=$(arm-none-eabi-addr2line -e "$elf" "$a")
+  where=${where%% *}  # drop " (discriminator N)"
+  if [ "${where##*/}" = "mcu_main.cpp:$line" ]; then start=$(printf %x $((0x$a + 4))); fi
+done < <(grep "bl.*<_ZNK3mwd3hal8cortex_m12SysTickClock6countsEv>" "$tmp/dis.txt" | awk '{print $1}' | tr -d :)
+arm-none-eabi-nm -C "$elf" > "$tmp/nm.txt"
+end=$(awk '/Probe<float>::emit/ {print $1; exit}' "$tmp/nm.txt")
+[ -n "$start" ] && [ -n "$end" ] || { echo "mcu_profile.sh: window addresses not found (mcu_main.cpp changed?)" >&2; exit 1; }
+/usr/bin/python3 "$root/tests/mcu/profile_trace.py" "$tmp/trace.log" "$elf" "$start" "$end" > "$out"

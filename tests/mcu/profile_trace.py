@@ -1,0 +1,96 @@
+#!/usr/bin/env python3
+"""Per-frame instruction profile of an MCU image from a QEMU trace (scripts/mcu_profile.sh runs it).
+
+usage: profile_trace.py TRACE ELF START_HEX END_HEX [--split N] [--top K]
+
+TRACE is the log of `qemu-system-arm ... -d in_asm,exec,nochain -D TRACE`: in_asm lists each
+translated block's instructions, exec logs every execution of a block (nochain: every one).
+A frame's window opens at the block at START (the return address of the counts() call before
+Probe::process) and closes at END (the entry of Probe::emit: the frame's result, before the CAN
+packing), as the image's own SysTick figure does; frames without a result (the method's latency)
+are left out. Windows above --split instructions (default
+15000) are listed apart (frames that took the Gauss-Newton path), and each group is attributed
+per function and per source line with addr2line (inlined code: the innermost function and line).
+"""
+import argparse
+import collections
+import re
+import subprocess
+import sys
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument('trace')
+    ap.add_argument('elf')
+    ap.add_argument('start', help='window start address (hex)')
+    ap.add_argument('end', help='window end address (hex)')
+    ap.add_argument('--split', type=int, default=15000, help='instructions above which a frame is listed apart')
+    ap.add_argument('--top', type=int, default=30, help='rows per listing')
+    a = ap.parse_args()
+    start, end = int(a.start, 16), int(a.end, 16)
+    tb = {}  # block start -> its instruction addresses
+    cur = None
+    inwin = False
+    wins = []
+    wc, wt = None, 0
+    rx_ins = re.compile(r'^0x([0-9a-f]+):')
+    rx_tr = re.compile(r'^Trace \d+: 0x[0-9a-f]+ \[[0-9a-f]+/([0-9a-f]+)/')
+    with open(a.trace, errors='replace') as fh:
+        for line in fh:
+            if line.startswith('IN:'):
+                cur = []
+                continue
+            m = rx_ins.match(line)
+            if m and cur is not None:
+                addr = int(m.group(1), 16)
+                if not cur:
+                    tb[addr] = cur  # a re-translated block replaces the old listing
+                cur.append(addr)
+                continue
+            m = rx_tr.match(line)
+            if not m:
+                continue
+            cur = None
+            pc = int(m.group(1), 16)
+            if pc == start:  # a window still open had no result (the method's latency): dropped
+                inwin, wc, wt = True, collections.Counter(), 0
+            if inwin and pc == end:
+                wins.append((wt, wc))
+                inwin = False
+                continue
+            if inwin and pc in tb:
+                wc[pc] += 1
+                wt += len(tb[pc])
+    if not wins:
+        sys.exit('profile_trace.py: no window found (check START/END against the ELF)')
+    slow = [w for w in wins if w[0] > a.split]
+    fast = [w for w in wins if w[0] <= a.split]
+    print('frames %d, mean %.0f instructions' % (len(wins), sum(w for w, _ in wins) / len(wins)))
+    for label, ws in (('at most %d' % a.split, fast), ('above %d' % a.split, slow)):
+        if not ws:
+            continue
+        print('\n== %d frames %s instructions: mean %.0f' % (len(ws), label, sum(w for w, _ in ws) / len(ws)))
+        per_addr = collections.Counter()
+        for _, c in ws:
+            for pc, n in c.items():
+                for addr in tb[pc]:
+                    per_addr[addr] += n
+        addrs = sorted(per_addr)
+        out = subprocess.run(['arm-none-eabi-addr2line', '-e', a.elf, '-f', '-C'] + ['%x' % x for x in addrs],
+                             capture_output=True, text=True, check=True).stdout.splitlines()
+        by_fn, by_line = collections.Counter(), collections.Counter()
+        for i, addr in enumerate(addrs):
+            fn, ln = out[2 * i], re.sub(r' \(discriminator \d+\)', '', out[2 * i + 1])
+            by_fn[fn[:100]] += per_addr[addr] / len(ws)
+            by_line[ln] += per_addr[addr] / len(ws)
+        print('-- per function (instructions per frame)')
+        for k, v in by_fn.most_common(a.top):
+            print('%8.0f  %s' % (v, k))
+        print('-- per source line')
+        for k, v in by_line.most_common(a.top):
+            print('%8.0f  %s' % (v, k))
+
+
+if __name__ == '__main__':
+    main()
