@@ -95,8 +95,9 @@ class ConversionTracker {
   static constexpr int kIterations = 2;  ///< warm start; one more if the last step > kStepTol
   static constexpr double kStepTol = 1e-5;  ///< rad
   /// Incremental mode: a well-conditioned new conversion this far (rad) from the prediction
-  /// sends the frame through the full Gauss–Newton fit.
-  static constexpr double kRelinRad = 0.02;
+  /// sends the frame through the full Gauss–Newton fit (the linearisation is second order, so its
+  /// error at this distance is ~δ³/6 ≈ 2e-5 rad; docs/dynamic-correction.md).
+  static constexpr double kRelinRad = 0.05;
   static constexpr int kColdIterations = 6;
   /// Incremental mode, a frame sent to Gauss–Newton by a misprediction: the iterations (one more
   /// if the last step > kStepTol, as for kIterations). Measured (mwd-bench dynamic): against
@@ -262,7 +263,11 @@ class ConversionTracker {
         const T h2 = hphi * hphi;
         T d = T(0), wt = T(0);
         if (h2 > k<T>(1e-4) * amp2) {
-          d = (value(sl.f, ch) - model) / hphi;
+          // A sinusoid's second derivative is minus itself: y(φ̂ + δ) ≈ model + hφ·δ − model·δ²/2,
+          // so δ = d + (model / 2hφ)·d² with d the first-order step (error O(d³), not O(d²)).
+          const T inv_h = T(1) / hphi;
+          d = (value(sl.f, ch) - model) * inv_h;
+          d += k<T>(0.5) * model * inv_h * d * d;
           if (abs_(d) > relin) {
             if (h2 > k<T>(0.25) * amp2) return false;  // the prediction is off: relinearise all
             d = T(0);                                   // ill-conditioned and far: no information
