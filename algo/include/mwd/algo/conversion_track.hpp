@@ -144,7 +144,10 @@ class ConversionTracker {
     T pm_w[4] = {};    ///< its weight: (channel weight)·hφ²
     bool pm_valid = false;
     std::int64_t off_ns[4] = {};  ///< conversion instants of px py sx sy less f.t_ref_ns
+    std::int32_t off32[4] = {};   ///< the same in int32, if off_narrow
+    bool off_narrow = false;      ///< every |off_ns| < kNarrowNs
   };
+  static constexpr std::int64_t kNarrowNs = std::int64_t{1} << 29;  ///< ≈ 0.54 s
 
   /// One conversion in the window: channel 0 px, 1 py, 2 sx, 3 sy.
   struct Conv {
@@ -224,7 +227,13 @@ class ConversionTracker {
     s.raw = raw;
     s.rho = rho;
     s.pm_valid = false;
-    for (int ch = 0; ch < 4; ++ch) s.off_ns[ch] = tc(f, ch) - f.t_ref_ns;
+    s.off_narrow = true;
+    for (int ch = 0; ch < 4; ++ch) {
+      const std::int64_t o = tc(f, ch) - f.t_ref_ns;
+      s.off_ns[ch] = o;
+      s.off_narrow = s.off_narrow && o < kNarrowNs && o > -kNarrowNs;
+      s.off32[ch] = s.off_narrow ? static_cast<std::int32_t>(o) : 0;
+    }
     ++pending_;
   }
 
@@ -453,36 +462,60 @@ class ConversionTracker {
     const int np = deg + 4;
     const std::int64_t t0 = f.t_ref_ns;
 
-    // Conversions of the window, normalised times (computed once: sw[4·(i − lo) + ch]).
-    // The half span first, in integer ns from t0 (the largest |offset|); the offsets are formed
-    // again below rather than kept (the stack of the M0 image has no room for 24 more int64).
-    std::int64_t span_ns = 0;
-    for (int i = lo; i <= hi; ++i) {
-      const Slot& sl = slot(i);
-      const std::int64_t base = sl.f.t_ref_ns - t0;
-      for (int ch = 0; ch < 4; ++ch) {
-        const std::int64_t d = base + sl.off_ns[ch];
-        const std::int64_t ad = d < 0 ? -d : d;
-        if (ad > span_ns) span_ns = ad;
+    // Conversions of the window, normalised times (computed once: sw[4·(i − lo) + ch]), and the
+    // half span (the largest |t − t0|).
+    T sw[kMaxConv];
+    T inv_span = T(0);  // 1/s
+    bool timed = false;
+    if constexpr (!std::numeric_limits<T>::is_exact) {
+      // Floating point, offsets within ±2²⁹ ns (the usual case): in int32 ns, converted once, and
+      // one product each.
+      T span = T(0);  // ns
+      timed = true;
+      for (int i = lo; i <= hi && timed; ++i) {
+        const Slot& sl = slot(i);
+        const std::int64_t base = sl.f.t_ref_ns - t0;
+        timed = sl.off_narrow && base < kNarrowNs && base > -kNarrowNs;
+        if (!timed) break;
+        const auto b32 = static_cast<std::int32_t>(base);
+        for (int ch = 0; ch < 4; ++ch) {
+          const T v = static_cast<T>(b32 + sl.off32[ch]);
+          sw[4 * (i - lo) + ch] = v;
+          if (abs_(v) > span) span = abs_(v);
+        }
+      }
+      if (timed) {
+        if (!(span > T(0))) {  // every conversion at one instant: nothing to correct
+          prev_valid_ = false;
+          return out;
+        }
+        const T per_ns = T(1) / span;
+        for (int c = 0; c < 4 * nf; ++c) sw[c] *= per_ns;
+        inv_span = T(1) / (span * k<T>(1e-9));
       }
     }
-    if (span_ns == 0) {  // every conversion at one instant: nothing to correct
-      prev_valid_ = false;
-      return out;
-    }
-    const T inv_span = T(1) / seconds_of_ns<T>(span_ns);
-    T sw[kMaxConv];
-    // Floating point: one product per conversion (the offsets are exact in int32). Fixed point:
-    // seconds first (1 ns is ~4 LSB of Q31.32), then the scale.
-    const bool one_product = !std::numeric_limits<T>::is_exact && span_ns < (std::int64_t{1} << 30);
-    const T per_ns = one_product ? inv_span * k<T>(1e-9) : T(0);
-    for (int i = lo; i <= hi; ++i) {
-      const Slot& sl = slot(i);
-      const std::int64_t base = sl.f.t_ref_ns - t0;
-      for (int ch = 0; ch < 4; ++ch) {
-        const std::int64_t d = base + sl.off_ns[ch];
-        sw[4 * (i - lo) + ch] = one_product ? static_cast<T>(static_cast<std::int32_t>(d)) * per_ns
-                                            : seconds_of_ns<T>(d) * inv_span;
+    if (!timed) {
+      // Fixed point (1 ns is ~4 LSB of Q31.32: seconds first, then the scale) or wide offsets:
+      // the span in int64 ns, then each offset again (not kept: the M0's stack has no room).
+      std::int64_t span_ns = 0;
+      for (int i = lo; i <= hi; ++i) {
+        const Slot& sl = slot(i);
+        const std::int64_t base = sl.f.t_ref_ns - t0;
+        for (int ch = 0; ch < 4; ++ch) {
+          const std::int64_t d = base + sl.off_ns[ch];
+          const std::int64_t ad = d < 0 ? -d : d;
+          if (ad > span_ns) span_ns = ad;
+        }
+      }
+      if (span_ns == 0) {  // every conversion at one instant: nothing to correct
+        prev_valid_ = false;
+        return out;
+      }
+      inv_span = T(1) / seconds_of_ns<T>(span_ns);
+      for (int i = lo; i <= hi; ++i) {
+        const Slot& sl = slot(i);
+        const std::int64_t base = sl.f.t_ref_ns - t0;
+        for (int ch = 0; ch < 4; ++ch) sw[4 * (i - lo) + ch] = seconds_of_ns<T>(base + sl.off_ns[ch]) * inv_span;
       }
     }
 
