@@ -219,6 +219,56 @@ TEST(Fixed, Armv6mPrimitives) {
   EXPECT_EQ(Q32(0.1).raw(), fixed::detail::from_double_arith(0.1));
 }
 
+TEST(Fixed, DivisionWordPathsMatchFastPath) {
+  // The 128/64 division (on armv6-m: 32-bit words, software normalisation, reciprocal digit
+  // estimates) against div_u128 (__int128 where the compiler has it): random and edge cases.
+  std::mt19937_64 rng(4242);
+  long n = 0;
+  auto check = [&n](std::uint64_t hi, std::uint64_t lo, std::uint64_t d) {
+    if (d == 0) return;
+    hi %= d;
+    std::uint64_t r1 = 1, r2 = 2;
+    const std::uint64_t q1 = fixed::detail::div_u128_portable(hi, lo, d, r1);
+    const std::uint64_t q2 = fixed::detail::div_u128(hi, lo, d, r2);
+    ASSERT_EQ(q1, q2) << hi << ":" << lo << " / " << d;
+    ASSERT_EQ(r1, r2) << hi << ":" << lo << " / " << d;
+    ++n;
+  };
+  for (int i = 0; i < 300000; ++i) {
+    const std::uint64_t d = rng() >> (rng() % 64), lo = rng() >> (rng() % 4 == 0 ? rng() % 64 : 0);
+    check(rng(), lo, d);
+    check(d - 1, lo, d);     // hi = d − 1: the largest quotients
+    check(d - 1, ~0ull, d);  // and lo all ones
+    check(rng() >> (rng() % 64), lo, d);
+    check(0, lo, d);                     // hi = 0
+    check(rng(), lo, d | (1ull << 63));  // normalised already (no shift)
+    check(rng(), lo, (d >> 32) | 1u);    // one-word divisors
+  }
+  for (int b = 0; b < 64; ++b) {
+    for (int c = 0; c < 64; ++c) {
+      const std::uint64_t p = 1ull << b, m = ~0ull >> c;  // a divisor with one bit; all ones
+      for (const std::uint64_t d : {p, m, p + 1, p - 1, p | m >> 1}) {
+        check(d - 1, ~0ull, d);
+        check(d - 1, 0, d);
+        check(0, ~0ull >> c, d);
+        check(0, 1ull << c, d);
+        check(1ull << c, ~0ull, d);
+        check(d >> 1, m, d);
+        check(d - 2, m, d);  // hi just below d
+      }
+    }
+  }
+  EXPECT_GT(n, 1000000);
+  // The software leading-zero count (armv6-m) against the loop.
+  for (int b = 0; b < 64; ++b) {
+    const std::uint64_t v = 1ull << b;
+    ASSERT_EQ(fixed::detail::clz64_fast(v), fixed::detail::clz64(v));
+    ASSERT_EQ(fixed::detail::clz64_fast(v | (v - 1)), fixed::detail::clz64(v));
+    ASSERT_EQ(fixed::detail::clz64_fast(v | (b == 0 ? 0 : rng() >> (64 - b))), fixed::detail::clz64(v));
+  }
+  EXPECT_EQ(fixed::detail::clz64_fast(0), 64);
+}
+
 TEST(Fixed, SqrtAndHypotAccuracy) {
   ErrStat rel, hyp;
   // Integer loop counters throughout (cert-flp30-c): the point is computed from the counter.

@@ -110,13 +110,140 @@ constexpr int clz64(std::uint64_t v) {
   return n;
 }
 
+/// Leading zeros of a non-zero 32-bit word by binary search (armv6-m has no CLZ; __builtin_clz
+/// would be a library call there).
+MWD_FIXED_INLINE constexpr int clz32_soft(std::uint32_t x) {
+  int n = 0;
+  if (x < 0x10000u) {
+    n += 16;
+    x <<= 16;
+  }
+  if (x < 0x1000000u) {
+    n += 8;
+    x <<= 8;
+  }
+  if (x < 0x10000000u) {
+    n += 4;
+    x <<= 4;
+  }
+  if (x < 0x40000000u) {
+    n += 2;
+    x <<= 2;
+  }
+  if (x < 0x80000000u) n += 1;
+  return n;
+}
+
 inline int clz64_fast(std::uint64_t v) {
-#if defined(__GNUC__) || defined(__clang__)
+#if defined(MWD_FIXED_ARMV6M)
+  return v == 0 ? 64 : (hi32(v) != 0 ? clz32_soft(hi32(v)) : 32 + clz32_soft(lo32(v)));
+#elif defined(__GNUC__) || defined(__clang__)
   return v == 0 ? 64 : __builtin_clzll(v);
 #else
   return clz64(v);
 #endif
 }
+
+#if defined(MWD_FIXED_ARMV6M)
+// The 128/64 division on armv6-m, on 32-bit words and without any library call (no __udivmoddi4,
+// __clzdi2 or 64-bit shift helpers): Knuth's algorithm D in base β = 2³² on the normalised divisor;
+// each quotient digit is estimated from the top two numerator words and the top divisor word by a
+// 2-by-1 division with a precomputed reciprocal (Möller & Granlund, "Improved division by
+// invariant integers", 2011), which gives floor((u2·β + u1)/d1), then corrected downwards (at most
+// twice, Knuth's theorem B) against the full divisor. The quotient and remainder are exact, so the
+// bits equal those of the generic path below (tested against __int128 by mwd_fixed_armv6m_tests).
+
+/// floor((β² − 1)/d) − β for a normalised 32-bit d (d ≥ 2³¹, β = 2³²): the quotient of
+/// (~d)·β + (β − 1) by d (~d < d), bit by bit (no divide instruction on armv6-m).
+inline std::uint32_t reciprocal32(std::uint32_t d) {
+  std::uint32_t r = ~d, q = 0;
+  for (int i = 0; i < 32; ++i) {
+    const std::uint32_t top = r >> 31;
+    r = (r << 1) | 1u;  // the low word of the numerator is all ones
+    q <<= 1;
+    if (top != 0 || r >= d) {
+      r -= d;
+      q |= 1u;
+    }
+  }
+  return q;
+}
+
+/// floor((u1·β + u0)/d) for a normalised d and u1 < d, by the reciprocal v (Möller & Granlund).
+MWD_FIXED_INLINE std::uint32_t div2by1(std::uint32_t u1, std::uint32_t u0, std::uint32_t d, std::uint32_t v) {
+  const std::uint64_t p = mul32x32(v, u1) + (static_cast<std::uint64_t>(u1) << 32) + u0 + (1ull << 32);
+  std::uint32_t q = hi32(p);
+  std::uint32_t r = u0 - q * d;
+  if (r > lo32(p)) {
+    --q;
+    r += d;
+  }
+  if (r >= d) ++q;
+  return q;
+}
+
+/// One quotient digit of (u2·β² + u1·β + u0)/d, d = d1·β + d0 normalised, (u2·β + u1) < d;
+/// the remainder (< d) in `r`.
+MWD_FIXED_INLINE std::uint32_t div3by2(std::uint32_t u2, std::uint32_t u1, std::uint32_t u0, std::uint64_t d,
+                                       std::uint32_t v, std::uint64_t& r) {
+  const std::uint32_t d1 = hi32(d), d0 = lo32(d);
+  std::uint32_t q = u2 >= d1 ? 0xFFFFFFFFu : div2by1(u2, u1, d1, v);
+  const std::uint64_t t = mul32x32(q, d0), s = mul32x32(q, d1);
+  const std::uint64_t plo = (static_cast<std::uint64_t>(lo32(s)) << 32) + t;
+  const std::uint32_t phi = hi32(s) + static_cast<std::uint32_t>(plo < t);
+  const std::uint64_t ulo = (static_cast<std::uint64_t>(u1) << 32) | u0;
+  std::uint64_t rl = ulo - plo;
+  std::uint32_t r2 = u2 - phi - static_cast<std::uint32_t>(ulo < plo);
+  while (r2 != 0) {
+    --q;
+    const std::uint64_t n = rl + d;
+    r2 += static_cast<std::uint32_t>(n < rl);
+    rl = n;
+  }
+  r = rl;
+  return q;
+}
+
+/// (hi:lo) / d as div_u128_portable below (same contract, same quotient and remainder).
+inline std::uint64_t div_u128_armv6m(std::uint64_t hi, std::uint64_t lo, std::uint64_t d, std::uint64_t& rem) {
+  if (hi >= d) {
+    rem = 0;
+    return ~0ull;
+  }
+  std::uint32_t d1 = hi32(d), d0 = lo32(d), n3 = hi32(hi), n2 = lo32(hi), n1 = hi32(lo), n0 = lo32(lo);
+  const bool word = d1 == 0;  // d < 2³², so hi < 2³²: shift everything by one word
+  if (word) {
+    d1 = d0;
+    d0 = 0;
+    n3 = n2;
+    n2 = n1;
+    n1 = n0;
+    n0 = 0;
+  }
+  const int s = clz32_soft(d1);
+  if (s != 0) {
+    const int t = 32 - s;
+    d1 = (d1 << s) | (d0 >> t);
+    d0 <<= s;
+    n3 = (n3 << s) | (n2 >> t);
+    n2 = (n2 << s) | (n1 >> t);
+    n1 = (n1 << s) | (n0 >> t);
+    n0 <<= s;
+  }
+  const std::uint64_t dn = (static_cast<std::uint64_t>(d1) << 32) | d0;
+  const std::uint32_t v = reciprocal32(d1);
+  std::uint64_t r = 0;
+  const std::uint32_t q1 = div3by2(n3, n2, n1, dn, v, r);
+  const std::uint32_t q0 = div3by2(hi32(r), lo32(r), n0, dn, v, r);
+  std::uint32_t rh = hi32(r), rl = lo32(r);
+  if (s != 0) {
+    rl = (rl >> s) | (rh << (32 - s));
+    rh >>= s;
+  }
+  rem = word ? rh : (static_cast<std::uint64_t>(rh) << 32) | rl;
+  return (static_cast<std::uint64_t>(q1) << 32) | q0;
+}
+#endif
 
 /// (hi:lo) / d with hi < d (the quotient fits 64 bits), uint64 arithmetic only: long division in
 /// base 2³² on the normalised divisor (two quotient digits, each estimated from the top digits and
@@ -124,6 +251,9 @@ inline int clz64_fast(std::uint64_t v) {
 /// hi ≥ d (so also d = 0) is outside the contract, which every caller checks or proves; it returns
 /// the quotient 2⁶⁴ − 1 and the remainder 0, like div_u128 below, instead of shifting by 64 bits.
 inline std::uint64_t div_u128_portable(std::uint64_t hi, std::uint64_t lo, std::uint64_t d, std::uint64_t& rem) {
+#if defined(MWD_FIXED_ARMV6M)
+  return div_u128_armv6m(hi, lo, d, rem);
+#else
   if (hi >= d) {
     rem = 0;
     return ~0ull;
@@ -158,6 +288,7 @@ inline std::uint64_t div_u128_portable(std::uint64_t hi, std::uint64_t lo, std::
   }
   rem = (((n21 << 32) | n0) - q0 * d) >> s;
   return (q1 << 32) | q0;
+#endif
 }
 
 // MWD_FIXED_PORTABLE_ONLY: build the uint64-only paths everywhere (a test does, on x86-64).
