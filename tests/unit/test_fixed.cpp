@@ -267,6 +267,25 @@ TEST(Fixed, DivisionWordPathsMatchFastPath) {
     ASSERT_EQ(fixed::detail::clz64_fast(v | (b == 0 ? 0 : rng() >> (64 - b))), fixed::detail::clz64(v));
   }
   EXPECT_EQ(fixed::detail::clz64_fast(0), 64);
+  // floor(√v) of 64-bit values (on armv6-m a 32-bit loop below 2³²): r² ≤ v < (r + 1)².
+  auto check_sqrt = [](std::uint64_t v) {
+    const std::uint64_t r = fixed::detail::isqrt64_floor(v);
+    const auto sq = fixed::detail::mul_u64(r, r), sq1 = fixed::detail::mul_u64(r + 1, r + 1);
+    ASSERT_TRUE(sq.hi == 0 && sq.lo <= v) << v;
+    ASSERT_TRUE(sq1.hi != 0 || sq1.lo > v) << v;
+  };
+  for (int b = 0; b < 64; ++b) {
+    const std::uint64_t p = 1ull << b;
+    for (const std::uint64_t v : {p, p - 1, p + 1, p | (p - 1)}) check_sqrt(v);
+  }
+  for (std::uint64_t k = 0; k < 70000; ++k) {
+    check_sqrt(k * k);
+    check_sqrt(k * k - 1);
+    check_sqrt(k * k + k);
+    check_sqrt(rng() >> (rng() % 64));
+  }
+  check_sqrt(0xFFFFFFFFull * 0xFFFFFFFFull);
+  check_sqrt(~0ull);
 }
 
 TEST(Fixed, SqrtAndHypotAccuracy) {

@@ -390,7 +390,24 @@ constexpr bool less128(U128 a, U128 b) { return a.hi < b.hi || (a.hi == b.hi && 
 /// would be mispredicted half the time).
 inline std::uint64_t isqrt64_floor(std::uint64_t v) {
   if (v == 0) return 0;
+#if defined(MWD_FIXED_ARMV6M)
+  // armv6-m: values below 2³² on 32-bit words; the first bit built from a word (a variable 64-bit
+  // shift is a library call there).
+  if (hi32(v) == 0) {
+    std::uint32_t v32 = lo32(v), root32 = 0, bit32 = 1u << ((31 - clz32_soft(v32)) & ~1);
+    while (bit32 != 0) {
+      const std::uint32_t t = root32 + bit32;
+      const std::uint32_t take = 0u - static_cast<std::uint32_t>(v32 >= t);
+      v32 -= t & take;
+      root32 = (root32 >> 1) + (bit32 & take);
+      bit32 >>= 2;
+    }
+    return root32;
+  }
+  std::uint64_t root = 0, bit = static_cast<std::uint64_t>(1u << ((31 - clz32_soft(hi32(v))) & ~1)) << 32;
+#else
   std::uint64_t root = 0, bit = 1ull << ((63 - clz64_fast(v)) & ~1);
+#endif
   while (bit != 0) {
     const std::uint64_t t = root + bit;
     const std::uint64_t take = 0 - static_cast<std::uint64_t>(v >= t);  // all ones or zero
