@@ -468,31 +468,40 @@ class ConversionTracker {
     T inv_span = T(0);  // 1/s
     bool timed = false;
     if constexpr (!std::numeric_limits<T>::is_exact) {
-      // Floating point, offsets within ±2²⁹ ns (the usual case): in int32 ns, converted once, and
-      // one product each.
+      // Floating point, offsets within ±2²⁹ ns (the usual case): in int32 ns, one conversion and
+      // one product each. The half span from the window's first and last frames (the frames are
+      // in time order, so the extremes are there; were they not, |s| could exceed 1 a little,
+      // which only conditions the fit less well).
+      auto narrow_base = [&](const Slot& sl, std::int32_t& b32) {
+        const std::int64_t base = sl.f.t_ref_ns - t0;
+        b32 = static_cast<std::int32_t>(base);
+        return sl.off_narrow && base < kNarrowNs && base > -kNarrowNs;
+      };
       T span = T(0);  // ns
+      std::int32_t b32 = 0;
       timed = true;
+      for (const int i : {lo, hi}) {
+        const Slot& sl = slot(i);
+        if (!narrow_base(sl, b32)) {
+          timed = false;
+          break;
+        }
+        for (int ch = 0; ch < 4; ++ch) {
+          const T v = abs_(static_cast<T>(b32 + sl.off32[ch]));
+          if (v > span) span = v;
+        }
+      }
+      if (timed && !(span > T(0))) {  // every conversion at one instant: nothing to correct
+        prev_valid_ = false;
+        return out;
+      }
+      const T per_ns = timed ? T(1) / span : T(0);
       for (int i = lo; i <= hi && timed; ++i) {
         const Slot& sl = slot(i);
-        const std::int64_t base = sl.f.t_ref_ns - t0;
-        timed = sl.off_narrow && base < kNarrowNs && base > -kNarrowNs;
-        if (!timed) break;
-        const auto b32 = static_cast<std::int32_t>(base);
-        for (int ch = 0; ch < 4; ++ch) {
-          const T v = static_cast<T>(b32 + sl.off32[ch]);
-          sw[4 * (i - lo) + ch] = v;
-          if (abs_(v) > span) span = abs_(v);
-        }
+        timed = narrow_base(sl, b32);
+        for (int ch = 0; ch < 4 && timed; ++ch) sw[4 * (i - lo) + ch] = static_cast<T>(b32 + sl.off32[ch]) * per_ns;
       }
-      if (timed) {
-        if (!(span > T(0))) {  // every conversion at one instant: nothing to correct
-          prev_valid_ = false;
-          return out;
-        }
-        const T per_ns = T(1) / span;
-        for (int c = 0; c < 4 * nf; ++c) sw[c] *= per_ns;
-        inv_span = T(1) / (span * k<T>(1e-9));
-      }
+      if (timed) inv_span = T(1) / (span * k<T>(1e-9));
     }
     if (!timed) {
       // Fixed point (1 ns is ~4 LSB of Q31.32: seconds first, then the scale) or wide offsets:
@@ -740,7 +749,11 @@ class ConversionTracker {
     auto delta = [&](int ch) {
       const T s = sw[4 * (target - lo) + ch];
       T v = T(0);
-      for (int kk = deg; kk >= 1; --kk) v = v * s + x[kk];
+      if (deg == kDegree) {
+        MWD_TRACK_UNROLL for (int kk = kDegree; kk >= 1; --kk) v = v * s + x[kk];  // the usual case
+      } else {
+        for (int kk = deg; kk >= 1; --kk) v = v * s + x[kk];
+      }
       return v * s;
     };
     const int cg = use_m_ ? 2 : 0, cm = use_m_ ? 0 : 2;

@@ -53,7 +53,7 @@ class FrontEnd {
   }
 
   void process(const RawFrame& r, CalibratedFrame<T>& out) {
-    out = CalibratedFrame<T>{};
+    // Every field of out is written below (no reset first: it is on the MCU's per-frame path).
     algo::FrameSamples<T>& s = out.s;
     s.seq = r.seq;
     s.present = r.present;

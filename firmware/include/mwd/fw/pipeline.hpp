@@ -128,6 +128,7 @@ class Pipeline {
       : cfg_(cfg),
         solver_(make_solver_config<T>(cfg)),
         inv_b_ref_(static_cast<T>(1.0 / cfg.ref.btotal_nT)),
+        btotal_ref_f_(static_cast<float>(cfg.ref.btotal_nT)),
         vsup_min_(static_cast<T>(cfg.vsup_min_v)) {
     seed_.gtotal_ref = static_cast<T>(cfg.ref.gtotal_g);
     seed_.btotal_ref = T(1);
@@ -256,7 +257,8 @@ class Pipeline {
     FrameResult r;
     if constexpr (std::is_same_v<T, float>) {
       // In float: a single-precision FPU does double in software (~100 instructions a product);
-      // the angles are float already, and the product adds 6e-8 relative (2e-5° at 360°).
+      // the angles are float already, and the product adds 6e-8 relative (2e-5° at 360°;
+      // B-total: 0.004 nT at 50 000 nT).
       constexpr float r2d_f = static_cast<float>(r2d);
       float azi = s.azi_rad * r2d_f, tf = s.tf_rad * r2d_f;
       // Rounding of a value just below 2π can give 360; keep the documented range.
@@ -274,7 +276,8 @@ class Pipeline {
       if (r.tf_deg >= 360.0) r.tf_deg -= 360.0;
     }
     r.gtotal_g = static_cast<double>(s.gtotal_g);
-    r.btotal_nT = static_cast<double>(s.btotal_rel) * cfg_.ref.btotal_nT;
+    if constexpr (std::is_same_v<T, float>) r.btotal_nT = static_cast<double>(s.btotal_rel * btotal_ref_f_);
+    else r.btotal_nT = static_cast<double>(s.btotal_rel) * cfg_.ref.btotal_nT;
     if constexpr (std::is_same_v<T, float>) r.dip_deg = static_cast<double>(s.dip_rad * static_cast<float>(r2d));
     else r.dip_deg = static_cast<double>(s.dip_rad) * r2d;
     r.tf_type = s.tf_type;
@@ -285,6 +288,7 @@ class Pipeline {
   PipelineConfig cfg_;
   algo::SolverConfig<T> solver_;
   T inv_b_ref_;
+  float btotal_ref_f_;  ///< reference B-total (nT) for the float result path
   T vsup_min_;
   algo::SeedConfig<T> seed_{};
   algo::PhaseResampler<T> resampler_{};
