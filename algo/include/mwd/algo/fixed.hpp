@@ -342,16 +342,18 @@ inline std::int64_t mul_shift(std::int64_t a, std::int64_t b, bool& ok) {
   const std::uint64_t ub = b < 0 ? 0 - static_cast<std::uint64_t>(b) : static_cast<std::uint64_t>(b);
   U128 p = mul_u64(ua, ub);
   std::uint64_t mag_hi = 0, mag = 0;
+  // The shift counts are masked to 0..63: unchanged in the branch that is taken, and no
+  // out-of-range constant shift in the discarded ones (cppcheck evaluates those too).
   if constexpr (Sh >= 65) {
-    p = add128(p, U128{1ull << (Sh - 65), 0});
-    mag = p.hi >> (Sh - 64);
+    p = add128(p, U128{1ull << ((Sh - 65) & 63), 0});
+    mag = p.hi >> ((Sh - 64) & 63);
   } else if constexpr (Sh == 64) {
     p = add128(p, U128{0, 1ull << 63});
     mag = p.hi;
   } else {
-    p = add128(p, U128{0, 1ull << (Sh - 1)});
-    mag_hi = p.hi >> Sh;
-    mag = (p.lo >> Sh) | (p.hi << (64 - Sh));
+    p = add128(p, U128{0, 1ull << ((Sh - 1) & 63)});
+    mag_hi = p.hi >> (Sh & 63);
+    mag = (p.lo >> (Sh & 63)) | (p.hi << ((64 - Sh) & 63));
   }
   ok = mag_hi == 0 && mag < static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
   const std::int64_t m = static_cast<std::int64_t>(mag & 0x7FFFFFFFFFFFFFFFull);
@@ -595,11 +597,11 @@ class Q32 {
   constexpr std::int64_t raw() const { return raw_; }
   static constexpr Q32 max_value() { return from_raw(kMaxRaw - 1); }  ///< largest finite value
   static constexpr Q32 rail(bool negative) { return from_raw(negative ? -kMaxRaw : kMaxRaw); }
-  /// At a rail. The high word of a rail is 0x7FFFFFFF or 0x80000000: that test first (one add and
-  /// one compare on a 32-bit core), the full one only then.
+  /// At a rail. The high word of a rail is 0x7FFFFFFF or 0x80000000: that test first (two
+  /// compares on a 32-bit core), the full one only then.
   MWD_FIXED_INLINE constexpr bool saturated() const {
     const auto hi = static_cast<std::uint32_t>(static_cast<std::uint64_t>(raw_) >> 32);
-    return hi + 0x80000001u < 2u && (raw_ == kMaxRaw || raw_ == -kMaxRaw);
+    return (hi == 0x7FFFFFFFu || hi == 0x80000000u) && (raw_ == kMaxRaw || raw_ == -kMaxRaw);
   }
 
   constexpr explicit operator double() const {
