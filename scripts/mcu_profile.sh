@@ -2,9 +2,14 @@
 # Where an MCU image's instructions go, per frame: builds the cortex-m4f image with -g in
 # build/cortex-m4f-prof, runs it in QEMU with an instruction trace and profiles each frame's
 # processing window (tests/mcu/profile_trace.py; the same span as the image's insns_per_frame).
-#   scripts/mcu_profile.sh [METHOD] [OUT]     METHOD: none|seed|auto|track (default auto)
+#   scripts/mcu_profile.sh [METHOD] [OUT]     METHOD: none|seed|resample|track|auto (default auto)
 # The trace is about 1 GB in /tmp (deleted afterwards); about a minute.
 set -euo pipefail
+case "${1:-auto}" in
+  -h | --help) sed -n '2,6p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+  none | seed | resample | track | auto) ;;
+  *) echo "mcu_profile.sh: unknown method '$1' (none, seed, resample, track or auto; --help)" >&2; exit 2 ;;
+esac
 method=${1:-auto}
 out=${2:-/dev/stdout}
 root=$(cd "$(dirname "$0")/.." && pwd)
