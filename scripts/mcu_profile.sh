@@ -1,32 +1,40 @@
 #!/usr/bin/env bash
-# Where an MCU image's instructions go, per frame: builds the cortex-m4f image with -g in
-# build/cortex-m4f-prof, runs it in QEMU with an instruction trace and profiles each frame's
+# Where an MCU image's instructions go, per frame: builds the image with -g in
+# build/<core>-prof, runs it in QEMU with an instruction trace and profiles each frame's
 # processing window (tests/mcu/profile_trace.py; the same span as the image's insns_per_frame).
-#   scripts/mcu_profile.sh [METHOD] [OUT]     METHOD: none|seed|resample|track|auto (default auto)
-# The trace is about 1 GB in /tmp (deleted afterwards); about a minute.
+#   scripts/mcu_profile.sh [--core cortex-m4f|cortex-m0] [METHOD] [OUT]
+#   METHOD: none|seed|resample|track|auto (default auto); core default cortex-m4f
+# The trace is about 1 GB (M4F) to several GB (M0) in /tmp, deleted afterwards; minutes.
 set -euo pipefail
+core=cortex-m4f
+if [ "${1:-}" = --core ]; then core=${2:-}; shift 2 || shift $#; fi
+case "$core" in
+  cortex-m4f) machine=mps2-an386 bt=Release opt=-O3 ;;  # the presets' build types
+  cortex-m0) machine=microbit bt=MinSizeRel opt=-Os ;;
+  *) echo "mcu_profile.sh: unknown core '$core' (cortex-m4f or cortex-m0)" >&2; exit 2 ;;
+esac
 case "${1:-auto}" in
-  -h | --help) sed -n '2,6p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+  -h | --help) sed -n '2,7p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
   none | seed | resample | track | auto) ;;
   *) echo "mcu_profile.sh: unknown method '$1' (none, seed, resample, track or auto; --help)" >&2; exit 2 ;;
 esac
 method=${1:-auto}
 out=${2:-/dev/stdout}
 root=$(cd "$(dirname "$0")/.." && pwd)
-b=$root/build/cortex-m4f-prof
-cmake -S "$root" -B "$b" --toolchain "$root/boards/cortex-m4f/toolchain.cmake" -DCMAKE_BUILD_TYPE=Release \
-  -DMWD_BOARD=cortex-m4f -DMWD_BUILD_TESTS=OFF -DMWD_BUILD_HOST_TOOLS=OFF \
-  "-DCMAKE_CXX_FLAGS_RELEASE=-O3 -DNDEBUG -g" > "$b.log" 2>&1 || { cat "$b.log"; exit 1; }
+b=$root/build/$core-prof
+cmake -S "$root" -B "$b" --toolchain "$root/boards/$core/toolchain.cmake" -DCMAKE_BUILD_TYPE=$bt \
+  -DMWD_BOARD=$core -DMWD_BUILD_TESTS=OFF -DMWD_BUILD_HOST_TOOLS=OFF \
+  "-DCMAKE_CXX_FLAGS_${bt^^}=$opt -DNDEBUG -g" > "$b.log" 2>&1 || { cat "$b.log"; exit 1; }
 cmake --build "$b" -j2 >> "$b.log" 2>&1 || { tail -30 "$b.log"; exit 1; }
 elf=$b/bin/mwd-probe.elf
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-(cd "$tmp" && timeout 600 qemu-system-arm -M mps2-an386 -nographic -monitor none -serial none \
+(cd "$tmp" && timeout 3000 qemu-system-arm -M $machine -nographic -monitor none -serial none \
   -semihosting-config enable=on,target=native -icount shift=0,sleep=off -kernel "$elf" -append "$method" \
   -d in_asm,exec,nochain -D "$tmp/trace.log" > console.txt 2>&1)
 grep "^insns_per_frame " "$tmp/console.txt" >&2
 # Window: from the return of the counts() call on the line before mcu_main.cpp's probe->process() to the
-# entry of Probe<float>::emit.
+# entry of Probe<Scalar>::emit.
 arm-none-eabi-objdump -d "$elf" > "$tmp/dis.txt"
 line=$(( $(grep -n 'probe->process(raw' "$root/firmware/app/mcu_main.cpp" | head -1 | cut -d: -f1) - 1 ))
 start=""
@@ -36,6 +44,6 @@ while read -r a; do
   if [ "${where##*/}" = "mcu_main.cpp:$line" ]; then start=$(printf %x $((0x$a + 4))); fi
 done < <(grep "bl.*<_ZNK3mwd3hal8cortex_m12SysTickClock6countsEv>" "$tmp/dis.txt" | awk '{print $1}' | tr -d :)
 arm-none-eabi-nm -C "$elf" > "$tmp/nm.txt"
-end=$(awk '/Probe<float>::emit/ {print $1; exit}' "$tmp/nm.txt")
+end=$(awk '/fw::Probe<.*>::emit/ {print $1; exit}' "$tmp/nm.txt")
 [ -n "$start" ] && [ -n "$end" ] || { echo "mcu_profile.sh: window addresses not found (mcu_main.cpp changed?)" >&2; exit 1; }
 /usr/bin/python3 "$root/tests/mcu/profile_trace.py" "$tmp/trace.log" "$elf" "$start" "$end" > "$out"

@@ -8,7 +8,9 @@ translated block's instructions, exec logs every execution of a block (nochain: 
 A frame's window opens at the block at START (the return address of the counts() call before
 Probe::process) and closes at END (the entry of Probe::emit: the frame's result, before the CAN
 packing), as the image's own SysTick figure does; frames without a result (the method's latency)
-are left out. Windows above --split instructions (default
+are left out. Under -icount QEMU also translates blocks cut short at a given instruction count
+(cflags' count field: before an interrupt that is due, or a single I/O instruction) at the same pc;
+each pc keeps its longest listing and an execution counts the cflags' limit of it when there is one. Windows above --split instructions (default
 15000) are listed apart (frames that took the Gauss-Newton path), and each group is attributed
 per function and per source line with addr2line (inlined code: the innermost function and line).
 """
@@ -35,7 +37,8 @@ def main():
     wins = []
     wc, wt = None, 0
     rx_ins = re.compile(r'^0x([0-9a-f]+):')
-    rx_tr = re.compile(r'^Trace \d+: 0x[0-9a-f]+ \[[0-9a-f]+/([0-9a-f]+)/')
+    rx_tr = re.compile(r'^Trace \d+: 0x[0-9a-f]+ \[[0-9a-f]+/([0-9a-f]+)/[0-9a-f]+/([0-9a-f]+)\]')
+    cur_pc = None
     with open(a.trace, errors='replace') as fh:
         for line in fh:
             if line.startswith('IN:'):
@@ -45,8 +48,12 @@ def main():
             if m and cur is not None:
                 addr = int(m.group(1), 16)
                 if not cur:
-                    tb[addr] = cur  # a re-translated block replaces the old listing
+                    cur_pc = addr
+                    if addr not in tb:
+                        tb[addr] = cur
                 cur.append(addr)
+                if len(cur) > len(tb[cur_pc]):
+                    tb[cur_pc] = cur  # the longest translation at a pc is the whole block
                 continue
             m = rx_tr.match(line)
             if not m:
@@ -60,8 +67,10 @@ def main():
                 inwin = False
                 continue
             if inwin and pc in tb:
-                wc[pc] += 1
-                wt += len(tb[pc])
+                n = int(m.group(2), 16) & 0x1FF  # CF_COUNT_MASK: a block cut short at n instructions
+                n = min(n, len(tb[pc])) if n else len(tb[pc])
+                wc[(pc, n)] += 1
+                wt += n
     if not wins:
         sys.exit('profile_trace.py: no window found (check START/END against the ELF)')
     slow = [w for w in wins if w[0] > a.split]
@@ -73,8 +82,8 @@ def main():
         print('\n== %d frames %s instructions: mean %.0f' % (len(ws), label, sum(w for w, _ in ws) / len(ws)))
         per_addr = collections.Counter()
         for _, c in ws:
-            for pc, n in c.items():
-                for addr in tb[pc]:
+            for (pc, k), n in c.items():
+                for addr in tb[pc][:k]:
                     per_addr[addr] += n
         addrs = sorted(per_addr)
         out = subprocess.run(['arm-none-eabi-addr2line', '-e', a.elf, '-f', '-C'] + ['%x' % x for x in addrs],
