@@ -239,3 +239,37 @@ TEST(Derotate, ExactForAnyRotation) {
   double xr = 0, yr = 0;
   EXPECT_FALSE(algo::derotate_pair<double>(0.1, 0.2, 0.0, 1.6, xr, yr));  // 92° apart: degenerate
 }
+
+// Q31.32 seconds from ns in integers (no double detour on the M0): within 1 LSB of the exactly
+// rounded d·2³²/10⁹ (__int128 reference), exact where the integer fraction's error cannot matter,
+// and the double path beyond ±2³¹ ns.
+TEST(SecondsOfNs, FixedIsTheRoundedExactValue) {
+  using mwd::algo::Q32;
+  auto exact = [](std::int64_t d) {
+    __extension__ typedef __int128 i128;
+    const i128 n = static_cast<i128>(d < 0 ? -d : d) * (i128{1} << 32);
+    const auto q = static_cast<std::int64_t>((n + 500000000) / 1000000000);  // ties away from zero
+    return d < 0 ? -q : q;
+  };
+  std::mt19937_64 rng(99);
+  long off_by_one = 0, n = 0;
+  for (int i = 0; i < 2000000; ++i) {
+    const auto d = static_cast<std::int64_t>(rng() % 4294967295ull) - 2147483647;
+    const std::int64_t got = mwd::algo::seconds_of_ns<Q32>(d).raw(), want = exact(d);
+    ASSERT_LE(std::llabs(got - want), 1) << d;
+    off_by_one += got != want;
+    ++n;
+  }
+  EXPECT_LT(off_by_one, n / 10);  // 1 LSB = 2.3e-10 s; ties within 0.15 LSB at most
+  for (std::int64_t d : {0LL, 1LL, -1LL, 1000LL, 1000000LL, 1000000000LL, -1000000000LL, 2147483647LL, -2147483647LL}) {
+    EXPECT_LE(std::llabs(mwd::algo::seconds_of_ns<Q32>(d).raw() - exact(d)), 1) << d;
+  }
+  EXPECT_EQ(mwd::algo::seconds_of_ns<Q32>(1000000000LL).raw(), std::int64_t{1} << 32);  // 1 s
+  EXPECT_EQ(mwd::algo::seconds_of_ns<Q32>(-1000000000LL).raw(), -(std::int64_t{1} << 32));
+  // Beyond ±2³¹ ns: the double path (same value, rounded once more).
+  for (std::int64_t d : {2147483648LL, -2147483648LL, 10000000000LL, -123456789012LL}) {
+    EXPECT_LE(std::llabs(mwd::algo::seconds_of_ns<Q32>(d).raw() - exact(d)), 2) << d;
+  }
+  // Saturation far out (2³¹ s): the rail, not a wrapped value.
+  EXPECT_FALSE(isfinite(mwd::algo::seconds_of_ns<Q32>(std::int64_t{1} << 62)));
+}

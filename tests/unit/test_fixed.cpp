@@ -217,6 +217,23 @@ TEST(Fixed, Armv6mPrimitives) {
     check(std::nextafter(tie, inf));
   }
   EXPECT_EQ(Q32(0.1).raw(), fixed::detail::from_double_arith(0.1));
+#if defined(MWD_FIXED_ARMV6M)
+  // The division's reciprocal (table, two Newton steps, exact correction) against the bitwise
+  // quotient: every table boundary ±2, the ends, and random normalised divisors.
+  auto check_recip = [](std::uint32_t d) {
+    ASSERT_EQ(fixed::detail::reciprocal32(d), fixed::detail::reciprocal32_bitwise(d)) << d;
+  };
+  for (std::uint32_t i = 1024; i <= 2048; ++i) {
+    const std::uint32_t b = i == 2048 ? 0xFFFFFFFFu : i << 21;
+    for (std::uint32_t dd = 0; dd < 3; ++dd) {
+      if (b - dd >= 0x80000000u) check_recip(b - dd);
+      if (b + dd >= b) check_recip(b + dd);
+    }
+  }
+  for (int i = 0; i < 1000000; ++i) check_recip(static_cast<std::uint32_t>(rng()) | 0x80000000u);
+  for (std::uint32_t d = 0x80000000u; d < 0x80010000u; ++d) check_recip(d);
+  for (std::uint32_t d = 0xFFFFFFFFu; d > 0xFFFF0000u; --d) check_recip(d);
+#endif
 }
 
 TEST(Fixed, DivisionWordPathsMatchFastPath) {
@@ -283,6 +300,13 @@ TEST(Fixed, DivisionWordPathsMatchFastPath) {
     check_sqrt(k * k - 1);
     check_sqrt(k * k + k);
     check_sqrt(rng() >> (rng() % 64));
+    // Squares of wide roots and their neighbours (armv6-m: the Karatsuba step's correction).
+    const std::uint64_t w = static_cast<std::uint32_t>(rng()) >> (rng() % 16);
+    if (w > 1) {
+      check_sqrt(w * w);
+      check_sqrt(w * w - 1);
+      check_sqrt(w * w + 2 * w);  // the largest value with root w
+    }
   }
   check_sqrt(0xFFFFFFFFull * 0xFFFFFFFFull);
   check_sqrt(~0ull);

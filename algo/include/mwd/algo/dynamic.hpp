@@ -23,6 +23,7 @@
 #include <array>
 #include <cstdint>
 
+#include "mwd/algo/fixed.hpp"
 #include "mwd/algo/flags.hpp"
 #include "mwd/algo/scalar.hpp"
 #include "mwd/algo/static_solution.hpp"
@@ -98,6 +99,24 @@ inline float seconds_of_ns<float>(std::int64_t d) {
   if (static_cast<std::uint64_t>(d) + 999999999u <= 1999999998u)
     return static_cast<float>(static_cast<std::int32_t>(d)) * 1e-9f;
   return static_cast<float>(static_cast<double>(d) * 1e-9);
+}
+
+/// Q31.32: without the double detour, which a core without an FPU does in software (on the
+/// Cortex-M0 about 250 instructions: int64 → double, a product, double → Q31.32). For |d| < 2³¹ ns
+/// the raw value d·2³²/10⁹ = 4d + d·0.294967296 is formed in integers, the fraction as
+/// (|d|·K + 2³¹) >> 32 with K = round(0.294967296·2³²): within 0.15 LSB of the exact product before
+/// the rounding (so it is the correctly rounded value except within 0.15 LSB of a tie; 1 LSB is
+/// 2.3e-10 s). Wider differences take the double path.
+template <>
+inline Q32 seconds_of_ns<Q32>(std::int64_t d) {
+  if (static_cast<std::uint64_t>(d) + 2147483647u <= 4294967294u) {  // |d| < 2³¹, as one compare
+    const std::uint32_t m = static_cast<std::uint32_t>(d < 0 ? -d : d);
+    constexpr std::uint32_t kFrac = 1266874890u;  // round(0.294967296 · 2³²) (0.29 below it: 1266874889.71)
+    const std::uint64_t frac = (fixed::detail::mul32x32(m, kFrac) + 0x80000000u) >> 32;
+    const auto raw = static_cast<std::int64_t>((static_cast<std::uint64_t>(m) << 2) + frac);
+    return Q32::from_raw(d < 0 ? -raw : raw);
+  }
+  return static_cast<Q32>(static_cast<double>(d) * 1e-9);
 }
 
 /// Seconds between two instants, as T.

@@ -154,8 +154,8 @@ inline int clz64_fast(std::uint64_t v) {
 // bits equal those of the generic path below (tested against __int128 by mwd_fixed_armv6m_tests).
 
 /// floor((β² − 1)/d) − β for a normalised 32-bit d (d ≥ 2³¹, β = 2³²): the quotient of
-/// (~d)·β + (β − 1) by d (~d < d), bit by bit (no divide instruction on armv6-m).
-inline std::uint32_t reciprocal32(std::uint32_t d) {
+/// (~d)·β + (β − 1) by d (~d < d), bit by bit (the reference reciprocal32 is tested against).
+inline std::uint32_t reciprocal32_bitwise(std::uint32_t d) {
   std::uint32_t r = ~d, q = 0;
   for (int i = 0; i < 32; ++i) {
     const std::uint32_t top = r >> 31;
@@ -167,6 +167,48 @@ inline std::uint32_t reciprocal32(std::uint32_t d) {
     }
   }
   return q;
+}
+
+/// Table of the reciprocal's first estimate: entry i (d in [(1024 + i)·2²¹, (1025 + i)·2²¹)) is
+/// the top 16 bits of floor(2⁶⁴/((1025 + i)·2²¹)) − 2³², so that 2³² + (entry << 16) is at most
+/// 2⁶⁴/d and at least 2⁶⁴/d·(1 − 2⁻¹⁰) − 2¹⁶ (2 KiB of flash).
+struct RecipTable {
+  std::uint16_t v[1024] = {};
+  constexpr RecipTable() {
+    for (int i = 0; i < 1024; ++i) {
+      const std::uint64_t den = static_cast<std::uint64_t>(1025 + i) << 21;  // ≤ 2³²
+      // floor(2⁶⁴/den) − 2³² = floor((2⁶⁴ − 2³²·den)/den), without 2⁶⁴: den > 2³¹.
+      const std::uint64_t num = (0 - (den << 32));  // 2⁶⁴ − 2³²·den (mod 2⁶⁴; 0 when den = 2³²)
+      v[i] = static_cast<std::uint16_t>((num / den) >> 16);
+    }
+  }
+};
+inline constexpr RecipTable kRecip{};
+
+/// One Newton step V' = V + floor(V·e/2⁶⁴), e = 2⁶⁴ − d·V, on V = 2³² + v ≤ 2⁶⁴/d (an estimate from
+/// below stays below: 1/d − x' = d·(1/d − x)²); returns v'.
+MWD_FIXED_INLINE std::uint32_t recip_step(std::uint32_t d, std::uint32_t v) {
+  const std::uint64_t e = 0 - ((static_cast<std::uint64_t>(d) << 32) + mul32x32(d, v));  // > 0, < 2⁶³
+  // V·e = e·2³² + v·e; v·e = B·2³² + A with A = v·e_lo, B = v·e_hi.
+  const std::uint64_t a = mul32x32(v, lo32(e)), b = mul32x32(v, hi32(e));
+  return v + hi32(e + b + hi32(a));
+}
+
+/// floor((β² − 1)/d) − β for a normalised 32-bit d (d ≥ 2³¹): the table's estimate (relative
+/// error ≤ 2⁻¹⁰), two Newton steps (error then below 2 units), and the exact correction against
+/// the remainder (β² − 1) − d·(β + v). About a third of the bitwise loop's instructions.
+inline std::uint32_t reciprocal32(std::uint32_t d) {
+  if (d == 0x80000000u) return 0xFFFFFFFFu;  // 2⁶⁴/d = 2³³ exactly: the one V that reaches 2³³
+  std::uint32_t v = static_cast<std::uint32_t>(kRecip.v[(d >> 21) - 1024u]) << 16;
+  v = recip_step(d, v);
+  v = recip_step(d, v);
+  // r = (2⁶⁴ − 1) − d·(2³² + v) ≥ 0 (v is at most the true value); step up while r ≥ d.
+  std::uint64_t r = ~((static_cast<std::uint64_t>(d) << 32) + mul32x32(d, v));
+  while (r >= d) {
+    r -= d;
+    ++v;
+  }
+  return v;
 }
 
 /// floor((u1·β + u0)/d) for a normalised d and u1 < d, by the reciprocal v (Möller & Granlund).
@@ -390,26 +432,53 @@ constexpr bool less128(U128 a, U128 b) { return a.hi < b.hi || (a.hi == b.hi && 
 
 /// floor(√v) of a 64-bit value, bit by bit, branch-free (the test is data-dependent, so a branch
 /// would be mispredicted half the time).
+#if defined(MWD_FIXED_ARMV6M)
+/// floor(√v) of a non-zero 32-bit value, bit by bit on one word.
+MWD_FIXED_INLINE std::uint32_t isqrt32_floor(std::uint32_t v32) {
+  std::uint32_t root32 = 0, bit32 = 1u << ((31 - clz32_soft(v32)) & ~1);
+  while (bit32 != 0) {
+    const std::uint32_t t = root32 + bit32;
+    const std::uint32_t take = 0u - static_cast<std::uint32_t>(v32 >= t);
+    v32 -= t & take;
+    root32 = (root32 >> 1) + (bit32 & take);
+    bit32 >>= 2;
+  }
+  return root32;
+}
+#endif
+
 inline std::uint64_t isqrt64_floor(std::uint64_t v) {
   if (v == 0) return 0;
 #if defined(MWD_FIXED_ARMV6M)
-  // armv6-m: values below 2³² on 32-bit words; the first bit built from a word (a variable 64-bit
-  // shift is a library call there).
-  if (hi32(v) == 0) {
-    std::uint32_t v32 = lo32(v), root32 = 0, bit32 = 1u << ((31 - clz32_soft(v32)) & ~1);
-    while (bit32 != 0) {
-      const std::uint32_t t = root32 + bit32;
-      const std::uint32_t take = 0u - static_cast<std::uint32_t>(v32 >= t);
-      v32 -= t & take;
-      root32 = (root32 >> 1) + (bit32 & take);
-      bit32 >>= 2;
-    }
-    return root32;
+  // armv6-m, on 32-bit words (a variable 64-bit shift is a library call there). Below 2³²: the
+  // one-word loop. Above: one step of the Karatsuba square root (P. Zimmermann, INRIA RR-3805,
+  // 1999) from the one-word root of the top word. The value is first shifted left by an even 2k
+  // so that its top word is ≥ 2³⁰ (the step's condition), and the root shifted back by k:
+  // floor(√(v·4ᵏ)) >> k = floor(√v).
+  if (hi32(v) == 0) return isqrt32_floor(lo32(v));
+  std::uint32_t h = hi32(v), l = lo32(v);
+  const int k = clz32_soft(h) >> 1;  // 0..15
+  if (k != 0) {
+    h = (h << (2 * k)) | (l >> (32 - 2 * k));
+    l <<= 2 * k;
   }
-  std::uint64_t root = 0, bit = static_cast<std::uint64_t>(1u << ((31 - clz32_soft(hi32(v))) & ~1)) << 32;
+  // v·4ᵏ = h·2³² + a1·2¹⁶ + a0. (s1, r1) = sqrtrem(h): s1 ∈ [2¹⁵, 2¹⁶), r1 ≤ 2·s1.
+  const std::uint32_t s1 = isqrt32_floor(h), r1 = h - s1 * s1;
+  const std::uint32_t a1 = l >> 16, a0 = l & 0xFFFFu;
+  // (q, u) = divrem(r1·2¹⁶ + a1, 2·s1), the numerator halved first so that it fits a word
+  // (floor(floor(x/2)/s1) = floor(x/(2·s1))); q ≤ 2¹⁶.
+  const std::uint32_t n2 = (r1 << 15) | (a1 >> 1);
+  const std::uint32_t q = n2 / s1;
+  const std::uint32_t u = ((n2 - q * s1) << 1) | (a1 & 1u);
+  // s = s1·2¹⁶ + q; the remainder u·2¹⁶ + a0 − q² negative: s − 1 (once suffices). s may wrap to
+  // 0 (s1 = 2¹⁶ − 1, q = 2¹⁶) only when that correction follows: the root is below 2³².
+  std::uint32_t sq = (s1 << 16) + q;
+  const std::uint64_t pos = (static_cast<std::uint64_t>(u) << 16) + a0;
+  const std::uint64_t q2 = q >= 0x10000u ? (std::uint64_t{1} << 32) : static_cast<std::uint64_t>(q * q);
+  if (pos < q2) --sq;
+  return sq >> k;
 #else
   std::uint64_t root = 0, bit = 1ull << ((63 - clz64_fast(v)) & ~1);
-#endif
   while (bit != 0) {
     const std::uint64_t t = root + bit;
     const std::uint64_t take = 0 - static_cast<std::uint64_t>(v >= t);  // all ones or zero
@@ -418,6 +487,7 @@ inline std::uint64_t isqrt64_floor(std::uint64_t v) {
     bit >>= 2;
   }
   return root;
+#endif
 }
 
 /// Rounded-to-nearest integer square root of a 128-bit value: the root of the top 64 bits (even
