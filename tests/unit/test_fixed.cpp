@@ -218,6 +218,37 @@ TEST(Fixed, Armv6mPrimitives) {
   }
   EXPECT_EQ(Q32(0.1).raw(), fixed::detail::from_double_arith(0.1));
 #if defined(MWD_FIXED_ARMV6M)
+  // The product on 32-bit words (operator* on armv6-m) against mul_shift<32> on the 128-bit
+  // product: every magnitude class of either factor, both signs, and the overflow edge.
+  auto check_mul = [](std::int64_t a, std::int64_t b) {
+    bool ok = true;
+    const std::int64_t r = fixed::detail::mul_shift<32>(a, b, ok);
+    const Q32 want = ok ? Q32::from_raw(r) : Q32::rail((a < 0) != (b < 0));
+    const Q32 qa = Q32::from_raw(a), qb = Q32::from_raw(b);
+    if (qa.saturated() || qb.saturated()) return;
+    ASSERT_EQ((qa * qb).raw(), want.raw()) << a << " * " << b;
+  };
+  for (int i = 0; i < 1000000; ++i) {
+    auto a = static_cast<std::int64_t>(rng() >> (1 + rng() % 63)), b = static_cast<std::int64_t>(rng() >> (1 + rng() % 63));
+    if (rng() & 1) a = -a;
+    if (rng() & 1) b = -b;
+    check_mul(a, b);
+  }
+  for (const std::int64_t e : {0LL, 1LL, 0x7FFFFFFFLL, 0x80000000LL, 0xFFFFFFFFLL, 0x100000000LL, 0xFFFF00000000LL,
+                               0x10000FFFFFFFFLL, 0x7FFFFFFFFFFFFFFELL, 0x40000000FFFFFFFFLL, 0x5A827999FCEF3242LL}) {
+    for (const std::int64_t f : {0LL, 1LL, 0x7FFFFFFFLL, 0x80000000LL, 0xFFFFFFFFLL, 0x100000000LL, 0x1FFFFFFFFLL,
+                                 0xFFFF00000000LL, 0x10000FFFFFFFFLL, 0x5A827999FCEF3242LL, 0x7FFFFFFFFFFFFFFELL}) {
+      check_mul(e, f);
+      check_mul(-e, f);
+      check_mul(e - 1, -f);
+      check_mul(e + 1, f + 1);
+    }
+  }
+  // The rounding edge and the largest products that fit (√(2⁶³)·2¹⁶ is about 0xB504F333F9DE6484 >> 16).
+  for (std::int64_t d = -3; d <= 3; ++d) {
+    check_mul(0xB504F333F9DELL + d, 0xB504F333F9DELL);
+    check_mul(0x80000000LL + d, 0x80000000LL);
+  }
   // The division's reciprocal (table, two Newton steps, exact correction) against the bitwise
   // quotient: every table boundary ±2, the ends, and random normalised divisors.
   auto check_recip = [](std::uint32_t d) {

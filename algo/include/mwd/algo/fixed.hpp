@@ -402,6 +402,41 @@ inline std::int64_t mul_shift(std::int64_t a, std::int64_t b, bool& ok) {
   return neg ? -m : m;
 }
 
+#if defined(MWD_FIXED_ARMV6M)
+/// The Q31.32 product of two magnitudes on 32-bit words: floor((ua·ub + 2³¹)/2³²), false when it
+/// is ≥ 2⁶³ − 1 (the bits and the verdict of mul_shift<32>). With ua = a1·2³² + a0 (likewise ub)
+/// it is a1·b1·2³² + a1·b0 + a0·b1 + floor((a0·b0 + 2³¹)/2³²): the 128-bit product is never
+/// formed, a zero high word (a value below 1) skips its partial products, and a1·b1 is one
+/// MULS when both high words are below 2¹⁶ (any value below 65 536).
+MWD_FIXED_INLINE bool mul_q32_mag(std::uint64_t ua, std::uint64_t ub, std::uint64_t& out) {
+  const std::uint32_t a0 = lo32(ua), a1 = hi32(ua), b0 = lo32(ub), b1 = hi32(ub);
+  std::uint64_t m = (mul32x32(a0, b0) + 0x80000000u) >> 32;  // < 2³²; no wrap: a0·b0 ≤ 2⁶⁴ − 2³³ + 1
+  if (a1 != 0) m += mul32x32(a1, b0);                         // < 2³² + (2³² − 1)²: no wrap
+  if (b1 != 0) {
+    const std::uint64_t p = mul32x32(a0, b1);
+    m += p;
+    if (m < p) return false;  // ≥ 2⁶⁴
+    if (a1 != 0) {
+      std::uint32_t hh = 0;
+      if ((a1 | b1) < 0x10000u) {
+        hh = a1 * b1;  // < 2³²
+      } else {
+        const std::uint64_t q = mul32x32(a1, b1);
+        if (hi32(q) != 0) return false;
+        hh = lo32(q);
+      }
+      if (hh >= 0x80000000u) return false;  // a1·b1·2³² ≥ 2⁶³
+      const std::uint64_t add = static_cast<std::uint64_t>(hh) << 32;
+      m += add;
+      if (m < add) return false;
+    }
+  }
+  if (m >= 0x7FFFFFFFFFFFFFFFull) return false;
+  out = m;
+  return true;
+}
+#endif
+
 /// Rounded-to-nearest integer square root of a 128-bit value, bit by bit (the reference that the
 /// fast isqrt128 below is tested against).
 inline std::uint64_t isqrt128_bitwise(U128 n) {
@@ -701,9 +736,17 @@ class Q32 {
   friend inline Q32 operator*(Q32 a, Q32 b) {
     const bool neg = (a.raw_ < 0) != (b.raw_ < 0);
     if (a.saturated() || b.saturated()) return rail(neg);
+#if defined(MWD_FIXED_ARMV6M)
+    std::uint64_t m = 0;
+    if (!detail::mul_q32_mag(mag(a.raw_), mag(b.raw_), m)) return rail(neg);
+    Q32 q;  // |m| < 2⁶³ − 1: no rail, and −m is above −kMaxRaw (from_raw's clamp would be a no-op)
+    q.raw_ = neg ? -static_cast<std::int64_t>(m) : static_cast<std::int64_t>(m);
+    return q;
+#else
     bool ok = true;
     const std::int64_t r = detail::mul_shift<kFracBits>(a.raw_, b.raw_, ok);
     return ok ? checked(r) : rail(neg);
+#endif
   }
   friend inline Q32 operator/(Q32 a, Q32 b) {
     const bool neg = (a.raw_ < 0) != (b.raw_ < 0);
