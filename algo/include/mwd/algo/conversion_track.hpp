@@ -503,6 +503,7 @@ class ConversionTracker {
       }
       if (timed) inv_span = T(1) / (span * k<T>(1e-9));
     }
+    // cppcheck-suppress knownConditionTrueFalse ; always true only where the block above is discarded (fixed point)
     if (!timed) {
       // Fixed point (1 ns is ~4 LSB of Q31.32: seconds first, then the scale) or wide offsets:
       // the span in int64 ns, then each offset again (not kept: the M0's stack has no room).

@@ -53,6 +53,12 @@ constexpr std::uint64_t kMask32 = 0xFFFFFFFFull;
 #if defined(__ARM_ARCH_6M__) || defined(MWD_FIXED_FORCE_ARMV6M)
 #define MWD_FIXED_ARMV6M 1
 #endif
+// armv6-m: the arithmetic kernels out of line (see Q32's operators).
+#if defined(MWD_FIXED_ARMV6M) && (defined(__GNUC__) || defined(__clang__))
+#define MWD_FIXED_OUTLINE __attribute__((noinline))
+#else
+#define MWD_FIXED_OUTLINE
+#endif
 // For the few tiny helpers on every path that -Os would otherwise call out of line.
 #if defined(__GNUC__) || defined(__clang__)
 #define MWD_FIXED_INLINE inline __attribute__((always_inline))
@@ -79,6 +85,21 @@ MWD_FIXED_INLINE constexpr std::uint64_t mul32x32(std::uint32_t a, std::uint32_t
 
 constexpr std::uint32_t lo32(std::uint64_t v) { return static_cast<std::uint32_t>(v); }
 constexpr std::uint32_t hi32(std::uint64_t v) { return static_cast<std::uint32_t>(v >> 32); }
+
+/// a·b for a < 2¹⁶: two 16×32 MULS halves instead of four (armv6-m; the exact product elsewhere).
+MWD_FIXED_INLINE constexpr std::uint64_t mul16x32(std::uint32_t a, std::uint32_t b) {
+#if defined(MWD_FIXED_ARMV6M)
+  const std::uint32_t p0 = a * (b & 0xFFFFu), p1 = a * (b >> 16);  // each < 2³²
+  const std::uint32_t lo = p0 + (p1 << 16);
+  return (static_cast<std::uint64_t>((p1 >> 16) + static_cast<std::uint32_t>(lo < p0)) << 32) | lo;
+#else
+  return static_cast<std::uint64_t>(a) * b;
+#endif
+}
+/// a·b, by mul16x32 when a < 2¹⁶ (a high word of a value below 65 536).
+MWD_FIXED_INLINE constexpr std::uint64_t mul_small32(std::uint32_t a, std::uint32_t b) {
+  return a < 0x10000u ? mul16x32(a, b) : mul32x32(a, b);
+}
 
 /// Full 64×64→128 product, uint64 arithmetic only: four 32×32→64 partial products (on armv6-m
 /// only those whose factors are both non-zero: values below 1.0 have a zero high word).
@@ -619,6 +640,23 @@ constexpr InvFact make_inv_fact() {
 }
 inline constexpr InvFact kInvFact = make_inv_fact();
 
+/// The sin/cos polynomials' Q2.62 product for |a|, |b| ≤ 2⁶² (values within ±1; every operand of
+/// those polynomials is: r ∈ [−π/4, π/4], r² ≤ 0.62, 1/k! ≤ 1, and each Horner partial sum):
+/// (|a|·|b| + 2⁶¹) >> 62 with the low words' product a0·b0 left out (it is below 2⁶⁴, so below
+/// 4 units of 2⁻⁶², 2⁻³⁰ of the Q31.32 LSB the results are rounded to). Three 32×32 products on
+/// every target (the same bits everywhere) instead of the 128-bit product.
+inline std::int64_t mul_q62_short(std::int64_t a, std::int64_t b) {
+  const bool neg = (a < 0) != (b < 0);
+  const std::uint64_t ua = a < 0 ? 0 - static_cast<std::uint64_t>(a) : static_cast<std::uint64_t>(a);
+  const std::uint64_t ub = b < 0 ? 0 - static_cast<std::uint64_t>(b) : static_cast<std::uint64_t>(b);
+  const std::uint32_t a0 = lo32(ua), a1 = hi32(ua), b0 = lo32(ub), b1 = hi32(ub);  // a1, b1 ≤ 2³⁰
+  // (a1·b1·2⁶⁴ + (a1·b0 + a0·b1)·2³² + 2⁶¹) >> 62; the cross sum is below 2⁶³.
+  const std::uint64_t cross = mul32x32(a1, b0) + mul32x32(a0, b1);
+  const std::uint64_t m = (mul32x32(a1, b1) << 2) + ((cross + (1u << 29)) >> 30);
+  const auto r = static_cast<std::int64_t>(m);  // ≤ 2⁶² + 1
+  return neg ? -r : r;
+}
+
 constexpr std::int64_t kPiQ61 = 0x6487ED5110B4611BLL;     // π·2⁶¹ (truncated)
 constexpr std::int64_t kPiO2Q61 = 0x3243F6A8885A308DLL;   // π/2·2⁶¹
 constexpr std::int64_t kPiO2Q62 = 0x6487ED5110B4611ALL;   // π/2·2⁶²
@@ -706,7 +744,7 @@ class Q32 {
   /// compares on a 32-bit core), the full one only then.
   MWD_FIXED_INLINE constexpr bool saturated() const {
     const auto hi = static_cast<std::uint32_t>(static_cast<std::uint64_t>(raw_) >> 32);
-    return (hi == 0x7FFFFFFFu || hi == 0x80000000u) && (raw_ == kMaxRaw || raw_ == -kMaxRaw);
+    return rail_word(hi) && (raw_ == kMaxRaw || raw_ == -kMaxRaw);
   }
 
   constexpr explicit operator double() const {
@@ -724,30 +762,14 @@ class Q32 {
   constexpr Q32 operator-() const { return from_raw(-raw_); }
   constexpr Q32 operator+() const { return *this; }
 
-  friend constexpr Q32 operator+(Q32 a, Q32 b) {
-    if (a.saturated() || b.saturated()) return rail(a.saturated() ? a.raw_ < 0 : b.raw_ < 0);
-    const auto ua = static_cast<std::uint64_t>(a.raw_), ub = static_cast<std::uint64_t>(b.raw_);
-    const std::uint64_t s = ua + ub;
-    // Overflow: both operands have the sign the sum does not have.
-    if ((((ua ^ s) & (ub ^ s)) >> 63) != 0) return rail(a.raw_ < 0);
-    return checked(static_cast<std::int64_t>(s));
+  // + − × on raw values (add_raw, mul_raw below); the operators only wrap them. On armv6-m the
+  // kernels are out of line: there an int64 travels in two registers each way, while a Q32 by
+  // value is returned through memory (AAPCS), and inlining every use costs too much flash.
+  friend MWD_FIXED_INLINE constexpr Q32 operator+(Q32 a, Q32 b) { return raw_result(add_raw(a.raw_, b.raw_)); }
+  friend MWD_FIXED_INLINE constexpr Q32 operator-(Q32 a, Q32 b) {
+    return raw_result(add_raw(a.raw_, -b.raw_));  // −b: raw is never INT64_MIN (from_raw)
   }
-  friend constexpr Q32 operator-(Q32 a, Q32 b) { return a + (-b); }
-  friend inline Q32 operator*(Q32 a, Q32 b) {
-    const bool neg = (a.raw_ < 0) != (b.raw_ < 0);
-    if (a.saturated() || b.saturated()) return rail(neg);
-#if defined(MWD_FIXED_ARMV6M)
-    std::uint64_t m = 0;
-    if (!detail::mul_q32_mag(mag(a.raw_), mag(b.raw_), m)) return rail(neg);
-    Q32 q;  // |m| < 2⁶³ − 1: no rail, and −m is above −kMaxRaw (from_raw's clamp would be a no-op)
-    q.raw_ = neg ? -static_cast<std::int64_t>(m) : static_cast<std::int64_t>(m);
-    return q;
-#else
-    bool ok = true;
-    const std::int64_t r = detail::mul_shift<kFracBits>(a.raw_, b.raw_, ok);
-    return ok ? checked(r) : rail(neg);
-#endif
-  }
+  friend MWD_FIXED_INLINE Q32 operator*(Q32 a, Q32 b) { return raw_result(mul_raw(a.raw_, b.raw_)); }
   friend inline Q32 operator/(Q32 a, Q32 b) {
     const bool neg = (a.raw_ < 0) != (b.raw_ < 0);
     if (a.saturated() || b.saturated() || b.raw_ == 0) {
@@ -766,9 +788,9 @@ class Q32 {
     return from_raw(neg ? -m : m);
   }
 
-  Q32& operator+=(Q32 o) { return *this = *this + o; }
-  Q32& operator-=(Q32 o) { return *this = *this - o; }
-  Q32& operator*=(Q32 o) { return *this = *this * o; }
+  MWD_FIXED_INLINE Q32& operator+=(Q32 o) { return *this = *this + o; }
+  MWD_FIXED_INLINE Q32& operator-=(Q32 o) { return *this = *this - o; }
+  MWD_FIXED_INLINE Q32& operator*=(Q32 o) { return *this = *this * o; }
   Q32& operator/=(Q32 o) { return *this = *this / o; }
 
   friend constexpr bool operator==(Q32 a, Q32 b) { return a.raw_ == b.raw_; }
@@ -783,8 +805,49 @@ class Q32 {
   }
 
  private:
-  /// A computed value: one at or beyond a rail is saturated (INT64_MIN becomes the negative rail).
-  static constexpr Q32 checked(std::int64_t r) { return from_raw(r); }
+  /// The high word of a rail (0x7FFFFFFF or 0x80000000).
+  static MWD_FIXED_INLINE constexpr bool rail_word(std::uint32_t hi) { return hi == 0x7FFFFFFFu || hi == 0x80000000u; }
+  /// A kernel's result, which is never INT64_MIN.
+  static MWD_FIXED_INLINE constexpr Q32 raw_result(std::int64_t r) {
+    Q32 q;
+    q.raw_ = r;
+    return q;
+  }
+  static constexpr bool saturated_raw(std::int64_t r) { return from_raw(r).saturated(); }
+  static constexpr std::int64_t rail_raw(bool negative) { return negative ? -kMaxRaw : kMaxRaw; }
+
+  /// a + b: a rail operand gives its rail (the first one's), an overflow the rail of a's sign;
+  /// a sum at INT64_MIN becomes the negative rail.
+  MWD_FIXED_OUTLINE static constexpr std::int64_t add_raw(std::int64_t a, std::int64_t b) {
+    const auto ua = static_cast<std::uint64_t>(a), ub = static_cast<std::uint64_t>(b);
+    // Both high words away from the rails': no rail operand.
+    const auto ha = static_cast<std::uint32_t>(ua >> 32), hb = static_cast<std::uint32_t>(ub >> 32);
+    if (rail_word(ha) || rail_word(hb)) {
+      if (saturated_raw(a)) return rail_raw(a < 0);
+      if (saturated_raw(b)) return rail_raw(b < 0);
+    }
+    const std::uint64_t s = ua + ub;
+    // Overflow: both operands have the sign the sum does not have.
+    if ((((ua ^ s) & (ub ^ s)) >> 63) != 0) return rail_raw(a < 0);
+    const auto r = static_cast<std::int64_t>(s);
+    return r < -kMaxRaw ? -kMaxRaw : r;
+  }
+  /// a·b rounded to nearest (ties away from zero); a rail operand or an overflow gives the rail
+  /// of the product's sign.
+  MWD_FIXED_OUTLINE static std::int64_t mul_raw(std::int64_t a, std::int64_t b) {
+    const bool neg = (a < 0) != (b < 0);
+    if (saturated_raw(a) || saturated_raw(b)) return rail_raw(neg);
+#if defined(MWD_FIXED_ARMV6M)
+    std::uint64_t m = 0;
+    if (!detail::mul_q32_mag(mag(a), mag(b), m)) return rail_raw(neg);
+    // m < 2⁶³ − 1: not a rail, and −m is above −kMaxRaw.
+    return neg ? -static_cast<std::int64_t>(m) : static_cast<std::int64_t>(m);
+#else
+    bool ok = true;
+    const std::int64_t r = detail::mul_shift<kFracBits>(a, b, ok);
+    return ok ? from_raw(r).raw_ : rail_raw(neg);  // INT64_MIN becomes the negative rail
+#endif
+  }
   // cppcheck-suppress unusedPrivateFunction ; false positive: used by the constructors' member initializers
   static constexpr std::int64_t from_double(double v) {
 #if defined(__GNUC__) || defined(__clang__)
@@ -846,11 +909,11 @@ inline Q32 atan2(Q32 y, Q32 x) {
   const std::int64_t centre = static_cast<std::int64_t>((seg << kShift) + (1ull << (kShift - 1)));
   const std::int64_t d = static_cast<std::int64_t>(t) - centre;  // |d| ≤ 2⁵⁵
   const std::int64_t* c = detail::kAtan.c[seg];
-  bool ok = true;
+  // Every factor within ±1 (|d| ≤ 2⁵⁵, the coefficients and partial sums of atan on [0, 1]).
   std::int64_t p = c[3];
-  p = detail::mul_shift<62>(p, d, ok) + c[2];
-  p = detail::mul_shift<62>(p, d, ok) + c[1];
-  p = detail::mul_shift<62>(p, d, ok) + c[0];  // atan(t) in Q2.62, within [0, π/4]
+  p = detail::mul_q62_short(p, d) + c[2];
+  p = detail::mul_q62_short(p, d) + c[1];
+  p = detail::mul_q62_short(p, d) + c[0];  // atan(t) in Q2.62, within [0, π/4]
   if (p < 0) p = 0;
   std::int64_t a = (p + 1) >> 1;               // Q2.61
   if (swap) a = detail::kPiO2Q61 - a;
@@ -880,13 +943,14 @@ inline void sincos(Q32 v, Q32& s_out, Q32& c_out) {
   if (n >= 0) np = neg128(np);
   const U128 diff = add128(xr, np);
   const auto r = static_cast<std::int64_t>(diff.lo);
-  const std::int64_t r2 = mul_shift<62>(r, r, ok);
+  const std::int64_t r2 = mul_q62_short(r, r);  // |r| ≤ π/4 (+ the rounding of n)
   // sin r = r·(1 − r²/3! + r⁴/5! − …), cos r = 1 − r²/2! + r⁴/4! − …
-  std::int64_t ps = kInvFact.v[17];
-  for (int k = 15; k >= 1; k -= 2) ps = kInvFact.v[k] - mul_shift<62>(ps, r2, ok);
-  ps = mul_shift<62>(ps, r, ok);
-  std::int64_t pc = kInvFact.v[16];
-  for (int k = 14; k >= 0; k -= 2) pc = kInvFact.v[k] - mul_shift<62>(pc, r2, ok);
+  // Degrees 13 and 14: the first terms left out, (π/4)¹⁵/15! and (π/4)¹⁶/16!, are below 2⁻⁴⁵.
+  std::int64_t ps = kInvFact.v[13];
+  for (int k = 11; k >= 1; k -= 2) ps = kInvFact.v[k] - mul_q62_short(ps, r2);
+  ps = mul_q62_short(ps, r);
+  std::int64_t pc = kInvFact.v[14];
+  for (int k = 12; k >= 0; k -= 2) pc = kInvFact.v[k] - mul_q62_short(pc, r2);
   // Q2.62 → Q31.32, rounded (symmetrically).
   auto to32 = [](std::int64_t x) {
     const std::uint64_t m = Q32::mag(x);
