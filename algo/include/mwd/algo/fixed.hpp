@@ -18,6 +18,10 @@
 //   UMULL, no divide, no CLZ; MWD_FIXED_ARMV6M) each partial product is built from four 16×16→32
 //   MULS instead of a __aeabi_lmul call, and partial products with a zero factor word are skipped;
 //   mul_shift takes its shift as a template argument (constant shifts, no __lshrdi3/__ashldi3).
+//   The Q31.32 product there sums the words' partial products shifted into place (no 128-bit
+//   product, mul_q32_mag); + − × are out-of-line kernels on raw int64 (in and out in registers;
+//   a Q32 by value would return through memory); the division's reciprocal digit comes from a
+//   table and two Newton steps, and isqrt64 above 2³² from one Karatsuba square-root step.
 //   tests: mwd_fixed_armv6m_tests builds that code on the host (MWD_FIXED_FORCE_ARMV6M) and
 //   compares it with the __int128 paths. Q32(double) at run time is computed from the IEEE fields
 //   (integer only), at compile time with double arithmetic; both give the same bits (tested).
@@ -25,7 +29,9 @@
 // Functions (found by ADL from algo/scalar.hpp): sqrt, hypot (exact integer square root of a
 // 128-bit value, rounded to nearest), atan2 (octant reduction, one 128/64 division to a Q2.62 ratio,
 // cubic Taylor segments on a 128-entry table; ≈ 2e-10 rad), sin/cos (range reduction by n·π/2 in
-// 128 bits, Taylor polynomials on [−π/4, π/4] in Q2.62), abs, isfinite.
+// 128 bits, Taylor polynomials of degrees 13/14 on [−π/4, π/4] in Q2.62; correctly rounded to
+// Q31.32 over the tested range), abs, isfinite. The polynomials' products (sin/cos, atan2) leave
+// out the low words' product (< 4·2⁻⁶², mul_q62_short) on every target.
 // The tables are computed at compile time (constexpr double arithmetic: exactly rounded IEEE
 // operations, so every compiler produces the same integers).
 #pragma once
@@ -524,6 +530,9 @@ inline std::uint64_t isqrt64_floor(std::uint64_t v) {
   // (q, u) = divrem(r1·2¹⁶ + a1, 2·s1), the numerator halved first so that it fits a word
   // (floor(floor(x/2)/s1) = floor(x/(2·s1))); q ≤ 2¹⁶.
   const std::uint32_t n2 = (r1 << 15) | (a1 >> 1);
+  // s1 ≥ 2¹⁵ since h ≥ 2³⁰. (Unreachable otherwise; the test tells the static analyser, which
+  // cannot follow the normalisation, that the division below does not divide by zero.)
+  if (s1 == 0) return 0;
   const std::uint32_t q = n2 / s1;
   const std::uint32_t u = ((n2 - q * s1) << 1) | (a1 & 1u);
   // s = s1·2¹⁶ + q; the remainder u·2¹⁶ + a0 − q² negative: s − 1 (once suffices). s may wrap to
