@@ -189,16 +189,6 @@ TEST(Fixed, Armv6mPrimitives) {
     const auto a = static_cast<std::uint32_t>(rng() >> (rng() % 33)), b = static_cast<std::uint32_t>(rng() >> (rng() % 33));
     ASSERT_EQ(fixed::detail::mul32x32(a, b), static_cast<std::uint64_t>(a) * b) << a << " " << b;
   }
-  // The 16×32 product (two MULS halves with MWD_FIXED_ARMV6M) for every a < 2¹⁶ edge.
-  for (const std::uint32_t a : {0u, 1u, 2u, 0x7FFFu, 0x8000u, 0xFFFEu, 0xFFFFu}) {
-    for (const std::uint32_t b : edge32) ASSERT_EQ(fixed::detail::mul16x32(a, b), static_cast<std::uint64_t>(a) * b);
-  }
-  for (int i = 0; i < 200000; ++i) {
-    const auto a = static_cast<std::uint32_t>(rng() >> (48 + rng() % 16)), b = static_cast<std::uint32_t>(rng());
-    ASSERT_EQ(fixed::detail::mul16x32(a, b), static_cast<std::uint64_t>(a) * b) << a << " " << b;
-    const std::uint32_t x = b >> (rng() % 32);  // either side of 2¹⁶
-    ASSERT_EQ(fixed::detail::mul_small32(x, a), static_cast<std::uint64_t>(x) * a) << x << " " << a;
-  }
   // Double → Q32 from the bits (the run-time path) against the double arithmetic (constexpr path).
   auto check = [](double v) {
     ASSERT_EQ(fixed::detail::from_double_bits(v), fixed::detail::from_double_arith(v)) << v;

@@ -92,21 +92,6 @@ MWD_FIXED_INLINE constexpr std::uint64_t mul32x32(std::uint32_t a, std::uint32_t
 constexpr std::uint32_t lo32(std::uint64_t v) { return static_cast<std::uint32_t>(v); }
 constexpr std::uint32_t hi32(std::uint64_t v) { return static_cast<std::uint32_t>(v >> 32); }
 
-/// a·b for a < 2¹⁶: two 16×32 MULS halves instead of four (armv6-m; the exact product elsewhere).
-MWD_FIXED_INLINE constexpr std::uint64_t mul16x32(std::uint32_t a, std::uint32_t b) {
-#if defined(MWD_FIXED_ARMV6M)
-  const std::uint32_t p0 = a * (b & 0xFFFFu), p1 = a * (b >> 16);  // each < 2³²
-  const std::uint32_t lo = p0 + (p1 << 16);
-  return (static_cast<std::uint64_t>((p1 >> 16) + static_cast<std::uint32_t>(lo < p0)) << 32) | lo;
-#else
-  return static_cast<std::uint64_t>(a) * b;
-#endif
-}
-/// a·b, by mul16x32 when a < 2¹⁶ (a high word of a value below 65 536).
-MWD_FIXED_INLINE constexpr std::uint64_t mul_small32(std::uint32_t a, std::uint32_t b) {
-  return a < 0x10000u ? mul16x32(a, b) : mul32x32(a, b);
-}
-
 /// Full 64×64→128 product, uint64 arithmetic only: four 32×32→64 partial products (on armv6-m
 /// only those whose factors are both non-zero: values below 1.0 have a zero high word).
 constexpr U128 mul_u64_portable(std::uint64_t a, std::uint64_t b) {
@@ -223,7 +208,8 @@ MWD_FIXED_INLINE std::uint32_t recip_step(std::uint32_t d, std::uint32_t v) {
 
 /// floor((β² − 1)/d) − β for a normalised 32-bit d (d ≥ 2³¹): the table's estimate (relative
 /// error ≤ 2⁻¹⁰), two Newton steps (error then below 2 units), and the exact correction against
-/// the remainder (β² − 1) − d·(β + v). About a third of the bitwise loop's instructions.
+/// the remainder (β² − 1) − d·(β + v). (Against the bitwise loop: M0 `none` −4 k and `auto` −16 k
+/// instructions per frame, README S6.)
 inline std::uint32_t reciprocal32(std::uint32_t d) {
   if (d == 0x80000000u) return 0xFFFFFFFFu;  // 2⁶⁴/d = 2³³ exactly: the one V that reaches 2³³
   std::uint32_t v = static_cast<std::uint32_t>(kRecip.v[(d >> 21) - 1024u]) << 16;
