@@ -28,6 +28,7 @@
 // Fault injection, words of the command line: slow=N (frame N's work busy-waits kSlowUs more:
 // a missed deadline) and hang=N (frame N's work never returns: the watchdog).
 #include <cstdint>
+#include <limits>
 #include <new>
 
 #include "code_table.hpp"
@@ -286,6 +287,59 @@ static std::uint32_t stack_high_water() {
   return static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(__stack_top) - reinterpret_cast<std::uintptr_t>(p));
 }
 
+#if defined(MWD_FIXED_THUMB1_ASM)
+constexpr std::uint32_t kSelfTestPairs = 40000;
+struct FixedSelfTest {
+  std::uint32_t add_fast = 0, mul_fast = 0, mismatches = 0;
+};
+/// Operand pairs for the kernels: high words from the interesting classes (zero, ±small, at and
+/// around ±2¹⁵ where the assembly's product range ends, large, the rails' words) and random low
+/// words, from a fixed xorshift sequence.
+__attribute__((noinline)) FixedSelfTest fixed_self_test(std::uint32_t pairs) {
+  using mwd::algo::fixed::Q32;
+  namespace fd = mwd::algo::fixed::detail;
+  std::uint32_t x = 0x9E3779B9u;
+  auto next = [&x] {
+    x ^= x << 13;
+    x ^= x >> 17;
+    x ^= x << 5;
+    return x;
+  };
+  static constexpr std::uint32_t kHi[] = {0u,          0xFFFFFFFFu, 1u,          0xFFFFFFFEu, 0x7FFFu,     0xFFFF8000u,
+                                          0x8000u,     0xFFFF7FFFu, 0x7FFFFFFFu, 0x80000000u, 0x7FFFFFFEu, 0x80000001u,
+                                          0x3FFFFFFFu, 0xC0000000u, 0x40000000u, 0x12345u};
+  auto operand = [&]() -> std::int64_t {
+    const std::uint32_t r = next();
+    std::uint32_t hi = 0;
+    switch (r & 3u) {
+      case 0: hi = kHi[(r >> 2) & 15u]; break;
+      case 1: hi = (r >> 2) & 0xFFFFu; hi = (r & 0x80000000u) ? ~hi : hi; break;  // |v| < 2¹⁶
+      case 2: hi = (r >> 2) & 0xFu; hi = (r & 0x80000000u) ? ~hi : hi; break;     // |v| < 16
+      default: hi = next(); break;
+    }
+    std::uint32_t lo = next();
+    if ((r & 0x70u) == 0) lo = (r & 0x80u) ? 0xFFFFFFFFu : ((r & 0x100u) ? 1u : 0u);  // rails' low words
+    const std::uint64_t u = (static_cast<std::uint64_t>(hi) << 32) | lo;
+    const auto v = static_cast<std::int64_t>(u);
+    return v == std::numeric_limits<std::int64_t>::min() ? -Q32::kMaxRaw : v;  // never a raw value
+  };
+  FixedSelfTest t;
+  for (std::uint32_t i = 0; i < pairs; ++i) {
+    const std::int64_t a = operand(), b = operand();
+    std::int64_t r = 0;
+    if (fd::add_thumb1(a, b, r)) {
+      ++t.add_fast;
+      if (r != Q32::add_raw_c(a, b)) ++t.mismatches;
+    }
+    if (fd::mul_thumb1(a, b, r)) {
+      ++t.mul_fast;
+      if (r != Q32::mul_raw_c(a, b)) ++t.mismatches;
+    }
+  }
+  return t;
+}
+#endif
+
 extern "C" int mwd_firmware_main() {
   paint_stack();
   g_console.open(":tt");
@@ -312,6 +366,18 @@ extern "C" int mwd_firmware_main() {
     say(l.c_str());
   }
 
+#if defined(MWD_FIXED_THUMB1_ASM)
+  // The fixed-point kernels' Thumb-1 assembly against their C++ (fixed.hpp): every operand pair
+  // the assembly takes must give the C++'s bits; run_image.sh requires "mismatches 0" and both
+  // fast counts > 0.
+  {
+    const FixedSelfTest t = fixed_self_test(kSelfTestPairs);
+    l.clear();
+    l.str("fixed_selftest ").str(bd::kCoreName).str(" pairs ").u64(kSelfTestPairs).str(" add_fast ").u64(t.add_fast);
+    l.str(" mul_fast ").u64(t.mul_fast).str(" mismatches ").u64(t.mismatches).ch('\n');
+    say(l.c_str());
+  }
+#endif
   mwd::algo::Calibration<Scalar> cal = mwd::algo::Calibration<Scalar>::identity();
   const fw::BlobStatus st =
       fw::deserialize_calibration<Scalar>(mwd::app::table::kCalibBlob, sizeof(mwd::app::table::kCalibBlob), cal);

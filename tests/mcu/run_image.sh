@@ -48,6 +48,11 @@ if [ $rc -ne 0 ] || ! grep -q '^mwd-probe: done$' console.txt; then
 fi
 fail=0
 grep -q "^clock_check $core reads [0-9]* backwards 0\$" console.txt || { echo "FAIL: the SysTick clock read backwards (clock_check)"; fail=1; }
+# Fixed point on armv6-m: the Thumb-1 kernels against their C++ (mcu_main.cpp's fixed_self_test).
+if [ "$mode" = fixed ]; then
+  grep -q "^fixed_selftest $core pairs [0-9]* add_fast [1-9][0-9]* mul_fast [1-9][0-9]* mismatches 0\$" console.txt ||
+    { echo "FAIL: the fixed-point kernels' assembly differs from their C++ (fixed_selftest)"; grep "^fixed_selftest" console.txt; fail=1; }
+fi
 for m in $(awk -v c="$core" '$1=="insns_per_frame" && $2==c {print $3}' console.txt); do
   "$tool" --board "$core" --method "$m" --raw "raw_$m.csv" --frames-out "host_frames_$m.csv" \
     --can-log "host_can_$m.log" > "host_$m.txt"

@@ -65,6 +65,15 @@ constexpr std::uint64_t kMask32 = 0xFFFFFFFFull;
 #else
 #define MWD_FIXED_OUTLINE
 #endif
+// armv6-m compiled for the target (not the host's MWD_FIXED_FORCE_ARMV6M): the common cases of
+// + and × in Thumb-1 assembly (Q32::add_raw, Q32::mul_raw). GCC's code for the same C++ keeps
+// 64-bit values on the stack (eight low registers) and spends ~130 instructions on a product;
+// the assembly needs ~40. Same bits as the C++ (the rest of the cases are the C++ itself): the
+// image's self-test (firmware/app/mcu_main.cpp) compares both on random and edge operands, and
+// the cortex-m0 tests compare the image's results with the host's (__int128 arithmetic).
+#if defined(__ARM_ARCH_6M__) && defined(__GNUC__) && !defined(MWD_FIXED_NO_ASM)
+#define MWD_FIXED_THUMB1_ASM 1
+#endif
 // For the few tiny helpers on every path that -Os would otherwise call out of line.
 #if defined(__GNUC__) || defined(__clang__)
 #define MWD_FIXED_INLINE inline __attribute__((always_inline))
@@ -450,6 +459,112 @@ MWD_FIXED_INLINE bool mul_q32_mag(std::uint64_t ua, std::uint64_t ub, std::uint6
 }
 #endif
 
+#if defined(MWD_FIXED_THUMB1_ASM)
+/// Q32 a + b in Thumb-1 when neither operand nor the sum is at a rail's high word and the sum
+/// does not overflow (then it is the plain two's-complement sum): true and r set; else false
+/// (the caller takes add_raw_c).
+MWD_FIXED_INLINE bool add_thumb1(std::int64_t a, std::int64_t b, std::int64_t& r) {
+  std::uint32_t lo = lo32(static_cast<std::uint64_t>(a)), hi = hi32(static_cast<std::uint64_t>(a));
+  const std::uint32_t blo = lo32(static_cast<std::uint64_t>(b)), bhi = hi32(static_cast<std::uint64_t>(b));
+  std::uint32_t ovf = 0;
+  // ADDS/ADCS: V is the signed overflow of the 64-bit sum.
+  __asm__(".syntax unified\n\t"
+          "adds %0, %0, %3\n\t"
+          "adcs %1, %4\n\t"
+          "bvc 1f\n\t"
+          "movs %2, #1\n"
+          "1:"
+          : "+l"(lo), "+l"(hi), "+l"(ovf)
+          : "l"(blo), "l"(bhi)
+          : "cc");
+  // A rail's high word is 0x7FFFFFFF or 0x80000000: x + 0x80000001 ≤ 1.
+  const std::uint32_t kRail = 0x80000001u;
+  if (ovf != 0 || hi32(static_cast<std::uint64_t>(a)) + kRail <= 1u || bhi + kRail <= 1u || hi + kRail <= 1u)
+    return false;
+  r = static_cast<std::int64_t>((static_cast<std::uint64_t>(hi) << 32) | lo);
+  return true;
+}
+
+/// Q32 a·b in Thumb-1 when both high words are within [−2¹⁵, 2¹⁵) (|a|, |b| < 32 768): there the
+/// product's magnitude is below 2⁶² + 2⁴⁹, never a rail or an overflow. floor((|a|·|b| + 2³¹)/2³²)
+/// = a1·b1·2³² + a1·b0 + a0·b1 + hi(a0·b0 + 2³¹) on the magnitudes' words (a1, b1 ≤ 2¹⁵: the
+/// cross products are two MULS each, a1·b1 one), a0·b0 from four 16×16 MULS; the sign after.
+/// False otherwise (the caller takes mul_raw_c).
+MWD_FIXED_INLINE bool mul_thumb1(std::int64_t a, std::int64_t b, std::int64_t& r) {
+  const auto ha = hi32(static_cast<std::uint64_t>(a)), hb = hi32(static_cast<std::uint64_t>(b));
+  if (((ha + 0x8000u) | (hb + 0x8000u)) >= 0x10000u) return false;
+  const bool neg = (a < 0) != (b < 0);
+  const std::uint64_t ua = a < 0 ? 0 - static_cast<std::uint64_t>(a) : static_cast<std::uint64_t>(a);
+  const std::uint64_t ub = b < 0 ? 0 - static_cast<std::uint64_t>(b) : static_cast<std::uint64_t>(b);
+  std::uint32_t a0 = lo32(ua), a1 = hi32(ua), b0 = lo32(ub), b1 = hi32(ub);
+  std::uint32_t t0, t1, t2;
+  __asm__(
+      ".syntax unified\n\t"
+      // (t2:t1) = a1·b1·2³² + a1·b0 + a0·b1
+      "movs %5, #0\n\t"
+      "movs %6, #0\n\t"
+      "cmp %1, #0\n\t"
+      "beq 1f\n\t"
+      "movs %6, %1\n\t"
+      "muls %6, %3\n\t"       // a1·b1 < 2³¹
+      "uxth %4, %2\n\t"
+      "muls %4, %1\n\t"       // a1·b0l
+      "movs %5, %4\n\t"
+      "lsrs %4, %2, #16\n\t"
+      "muls %4, %1\n\t"       // a1·b0h
+      "lsls %1, %4, #16\n\t"
+      "lsrs %4, %4, #16\n\t"
+      "adds %5, %5, %1\n\t"
+      "adcs %6, %4\n"
+      "1:\n\t"
+      "cmp %3, #0\n\t"
+      "beq 2f\n\t"
+      "uxth %4, %0\n\t"
+      "muls %4, %3\n\t"       // a0l·b1
+      "movs %1, #0\n\t"
+      "adds %5, %5, %4\n\t"
+      "adcs %6, %1\n\t"
+      "lsrs %4, %0, #16\n\t"
+      "muls %4, %3\n\t"       // a0h·b1
+      "lsls %1, %4, #16\n\t"
+      "lsrs %4, %4, #16\n\t"
+      "adds %5, %5, %1\n\t"
+      "adcs %6, %4\n"
+      "2:\n\t"
+      // a0·b0 = p11·2³² + (p01 + p10)·2¹⁶ + p00 (16-bit halves)
+      "uxth %1, %0\n\t"       // a0l
+      "lsrs %0, %0, #16\n\t"  // a0h
+      "uxth %3, %2\n\t"       // b0l
+      "lsrs %2, %2, #16\n\t"  // b0h
+      "movs %4, %1\n\t"
+      "muls %4, %3\n\t"       // p00
+      "muls %1, %2\n\t"       // p01 = a0l·b0h
+      "muls %2, %0\n\t"       // p11 = b0h·a0h
+      "muls %0, %3\n\t"       // p10 = a0h·b0l
+      "adds %1, %1, %0\n\t"   // mid, carry of weight 2⁴⁸
+      "bcc 3f\n\t"
+      "movs %0, #1\n\t"
+      "lsls %0, %0, #16\n\t"
+      "adds %2, %2, %0\n"
+      "3:\n\t"
+      "lsrs %0, %1, #16\n\t"
+      "lsls %1, %1, #16\n\t"
+      "adds %4, %4, %1\n\t"   // low word of a0·b0
+      "adcs %2, %0\n\t"       // high word
+      "lsrs %4, %4, #31\n\t"  // + 2³¹: the carry out of the low word
+      "adds %2, %2, %4\n\t"   // hi(a0·b0 + 2³¹) < 2³²
+      "movs %1, #0\n\t"
+      "adds %0, %5, %2\n\t"
+      "adcs %1, %6"
+      : "+l"(a0), "+l"(a1), "+l"(b0), "+l"(b1), "=&l"(t0), "=&l"(t1), "=&l"(t2)
+      :
+      : "cc");
+  const std::uint64_t m = (static_cast<std::uint64_t>(a1) << 32) | a0;
+  r = neg ? -static_cast<std::int64_t>(m) : static_cast<std::int64_t>(m);
+  return true;
+}
+#endif
+
 /// Rounded-to-nearest integer square root of a 128-bit value, bit by bit (the reference that the
 /// fast isqrt128 below is tested against).
 inline std::uint64_t isqrt128_bitwise(U128 n) {
@@ -814,6 +929,18 @@ class Q32 {
   /// a + b: a rail operand gives its rail (the first one's), an overflow the rail of a's sign;
   /// a sum at INT64_MIN becomes the negative rail.
   MWD_FIXED_OUTLINE static constexpr std::int64_t add_raw(std::int64_t a, std::int64_t b) {
+#if defined(MWD_FIXED_THUMB1_ASM)
+    if (!__builtin_is_constant_evaluated()) {
+      std::int64_t r = 0;
+      if (detail::add_thumb1(a, b, r)) return r;
+    }
+#endif
+    return add_raw_c(a, b);
+  }
+
+ public:
+  /// add_raw in C++: every case (the reference of the assembly's; the image's self-test).
+  static constexpr std::int64_t add_raw_c(std::int64_t a, std::int64_t b) {
     const auto ua = static_cast<std::uint64_t>(a), ub = static_cast<std::uint64_t>(b);
     // Both high words away from the rails': no rail operand.
     const auto ha = static_cast<std::uint32_t>(ua >> 32), hb = static_cast<std::uint32_t>(ub >> 32);
@@ -827,9 +954,21 @@ class Q32 {
     const auto r = static_cast<std::int64_t>(s);
     return r < -kMaxRaw ? -kMaxRaw : r;
   }
+
+ private:
   /// a·b rounded to nearest (ties away from zero); a rail operand or an overflow gives the rail
   /// of the product's sign.
   MWD_FIXED_OUTLINE static std::int64_t mul_raw(std::int64_t a, std::int64_t b) {
+#if defined(MWD_FIXED_THUMB1_ASM)
+    std::int64_t r = 0;
+    if (detail::mul_thumb1(a, b, r)) return r;
+#endif
+    return mul_raw_c(a, b);
+  }
+
+ public:
+  /// mul_raw in C++: every case (the reference of the assembly's; the image's self-test).
+  static std::int64_t mul_raw_c(std::int64_t a, std::int64_t b) {
     const bool neg = (a < 0) != (b < 0);
     if (saturated_raw(a) || saturated_raw(b)) return rail_raw(neg);
 #if defined(MWD_FIXED_ARMV6M)
@@ -843,6 +982,8 @@ class Q32 {
     return ok ? from_raw(r).raw_ : rail_raw(neg);  // INT64_MIN becomes the negative rail
 #endif
   }
+
+ private:
   // cppcheck-suppress unusedPrivateFunction ; false positive: used by the constructors' member initializers
   static constexpr std::int64_t from_double(double v) {
 #if defined(__GNUC__) || defined(__clang__)
