@@ -267,6 +267,45 @@ TEST(Fixed, Armv6mPrimitives) {
 #endif
 }
 
+TEST(Fixed, ToDoubleFromTheBitsIsTheConversion) {
+  // Q32 → double from the integer (operator double on armv6-m) against the hardware conversion:
+  // every bit length, the ties of the rounding to 53 bits (even and odd mantissas, and the carry
+  // into the next power of two), both signs and the rails.
+  std::mt19937_64 rng(77);
+  long n = 0;
+  auto check = [&n](std::int64_t raw) {
+    const double want = static_cast<double>(raw) * (1.0 / 4294967296.0);
+    const double got = fixed::detail::to_double_bits(raw);
+    ASSERT_EQ(std::memcmp(&want, &got, sizeof want), 0) << raw << ": " << want << " vs " << got;
+    ++n;
+  };
+  for (int i = 0; i < 2000000; ++i) {
+    auto v = static_cast<std::int64_t>(rng() >> (1 + rng() % 63));
+    check(v);
+    check(-v);
+  }
+  for (int top = 0; top < 63; ++top) {
+    const std::uint64_t p = 1ull << top;
+    for (const std::uint64_t low : {0ull, 1ull, 2ull, 3ull}) {
+      // Above 53 bits: the half-way points (low = 1: tie to even below; 3: tie, odd, rounds up).
+      const int sh = top > 52 ? top - 52 : 0;
+      const std::uint64_t half = sh > 0 ? 1ull << (sh - 1) : 0;
+      for (const std::uint64_t u : {p, p | low, p | (low << sh), p | (low << sh) | half, p | (low << sh) | (half - 1),
+                                    p | (low << sh) | (half + 1), (p << 1) - 1, (p << 1) - 1 - half}) {
+        if (u >= (1ull << 63)) continue;
+        check(static_cast<std::int64_t>(u));
+        check(-static_cast<std::int64_t>(u));
+      }
+    }
+  }
+  check(0);
+  check(Q32::kMaxRaw);
+  check(-Q32::kMaxRaw);
+  EXPECT_GT(n, 4000000);
+  EXPECT_EQ(static_cast<double>(Q32(-2.5)), -2.5);  // the operator (bits on armv6-m)
+  EXPECT_EQ(static_cast<double>(Q32::from_raw(3)), 3.0 / 4294967296.0);
+}
+
 TEST(Fixed, DivisionWordPathsMatchFastPath) {
   // The 128/64 division (on armv6-m: 32-bit words, software normalisation, reciprocal digit
   // estimates) against div_u128 (__int128 where the compiler has it): random and edge cases.

@@ -795,6 +795,35 @@ constexpr std::int64_t from_double_arith(double v) {
 /// |v| = M·2^(E−1075) (M with the hidden bit), so |v|·2³² = M·2^(E−1043) exactly; below 2³¹ that
 /// is M shifted left, or M shifted right with the half added first (round half up on the
 /// magnitude = ties away from zero, what the reference's a − trunc(a) ≥ ½ test does exactly).
+/// raw·2⁻³² as a double from the integer (round to nearest even to 53 bits: the bits of
+/// static_cast<double>(raw)·2⁻³², tested), for cores without a double FPU, where that is a
+/// library conversion and a library product.
+inline double to_double_bits(std::int64_t raw) {
+  if (raw == 0) return 0.0;
+  const bool neg = raw < 0;
+  std::uint64_t m = neg ? 0 - static_cast<std::uint64_t>(raw) : static_cast<std::uint64_t>(raw);
+  int top = 63 - clz64_fast(m);  // the leading bit's position
+  if (top <= 52) {
+    m <<= 52 - top;
+  } else {
+    const int sh = top - 52;
+    const std::uint64_t rem = m & ((1ull << sh) - 1), half = 1ull << (sh - 1);
+    m >>= sh;
+    if (rem > half || (rem == half && (m & 1u) != 0)) {
+      ++m;
+      if (m == (1ull << 53)) {
+        m >>= 1;
+        ++top;
+      }
+    }
+  }
+  const auto biased = static_cast<std::uint64_t>(top - 32 + 1023);  // 991..1054: always normal
+  const std::uint64_t bits = (neg ? 1ull << 63 : 0) | (biased << 52) | (m & ((1ull << 52) - 1));
+  double v = 0;
+  std::memcpy(&v, &bits, sizeof v);
+  return v;
+}
+
 inline std::int64_t from_double_bits(double v) {
   std::uint64_t bits = 0;
   static_assert(sizeof bits == sizeof v, "binary64");
@@ -858,6 +887,10 @@ class Q32 {
   }
 
   constexpr explicit operator double() const {
+#if defined(MWD_FIXED_ARMV6M) && (defined(__GNUC__) || defined(__clang__))
+    // At run time from the bits (no double FPU there: a conversion and a product in software).
+    if (!__builtin_is_constant_evaluated()) return detail::to_double_bits(raw_);
+#endif
     return static_cast<double>(raw_) * (1.0 / 4294967296.0);
   }
   constexpr explicit operator float() const { return static_cast<float>(static_cast<double>(*this)); }

@@ -6,7 +6,6 @@
 #pragma once
 
 #include <cstdint>
-#include <type_traits>
 #include <string_view>
 
 #include "mwd/algo/channels.hpp"
@@ -128,7 +127,7 @@ class Pipeline {
       : cfg_(cfg),
         solver_(make_solver_config<T>(cfg)),
         inv_b_ref_(static_cast<T>(1.0 / cfg.ref.btotal_nT)),
-        btotal_ref_f_(static_cast<float>(cfg.ref.btotal_nT)),
+        btotal_ref_(static_cast<T>(cfg.ref.btotal_nT)),
         vsup_min_(static_cast<T>(cfg.vsup_min_v)) {
     seed_.gtotal_ref = static_cast<T>(cfg.ref.gtotal_g);
     seed_.btotal_ref = T(1);
@@ -252,34 +251,24 @@ class Pipeline {
     return t;
   }
 
+  /// Degrees and nT in T, then one conversion each to double: float and double give the bits of
+  /// their own arithmetic, and neither a float FPU (M4F) nor fixed point (M0) does a double
+  /// product in software (~100 and ~300 instructions each). In float the product adds 6e-8
+  /// relative (2e-5° at 360°, B-total 0.004 nT at 50 000 nT); in Q31.32 at most 2⁻³³ (1.2e-10°,
+  /// nT) against the product in double.
   FrameResult to_result(const algo::Solution<T>& s) const {
-    constexpr double r2d = 57.295779513082320876798;
+    const T r2d = algo::k<T>(57.295779513082320876798), full = algo::k<T>(360.0);
     FrameResult r;
-    if constexpr (std::is_same_v<T, float>) {
-      // In float: a single-precision FPU does double in software (~100 instructions a product);
-      // the angles are float already, and the product adds 6e-8 relative (2e-5° at 360°;
-      // B-total: 0.004 nT at 50 000 nT).
-      constexpr float r2d_f = static_cast<float>(r2d);
-      float azi = s.azi_rad * r2d_f, tf = s.tf_rad * r2d_f;
-      // Rounding of a value just below 2π can give 360; keep the documented range.
-      if (azi >= 360.0f) azi -= 360.0f;
-      if (tf >= 360.0f) tf -= 360.0f;
-      r.inc_deg = static_cast<double>(s.inc_rad * r2d_f);
-      r.azi_deg = static_cast<double>(azi);
-      r.tf_deg = static_cast<double>(tf);
-    } else {
-      r.inc_deg = static_cast<double>(s.inc_rad) * r2d;
-      r.azi_deg = static_cast<double>(s.azi_rad) * r2d;
-      r.tf_deg = static_cast<double>(s.tf_rad) * r2d;
-      // Rounding of a value just below 2π can print as 360.000000; keep the documented range.
-      if (r.azi_deg >= 360.0) r.azi_deg -= 360.0;
-      if (r.tf_deg >= 360.0) r.tf_deg -= 360.0;
-    }
+    T azi = s.azi_rad * r2d, tf = s.tf_rad * r2d;
+    // Rounding of a value just below 2π can give 360; keep the documented range.
+    if (azi >= full) azi -= full;
+    if (tf >= full) tf -= full;
+    r.inc_deg = static_cast<double>(s.inc_rad * r2d);
+    r.azi_deg = static_cast<double>(azi);
+    r.tf_deg = static_cast<double>(tf);
     r.gtotal_g = static_cast<double>(s.gtotal_g);
-    if constexpr (std::is_same_v<T, float>) r.btotal_nT = static_cast<double>(s.btotal_rel * btotal_ref_f_);
-    else r.btotal_nT = static_cast<double>(s.btotal_rel) * cfg_.ref.btotal_nT;
-    if constexpr (std::is_same_v<T, float>) r.dip_deg = static_cast<double>(s.dip_rad * static_cast<float>(r2d));
-    else r.dip_deg = static_cast<double>(s.dip_rad) * r2d;
+    r.btotal_nT = static_cast<double>(s.btotal_rel * btotal_ref_);
+    r.dip_deg = static_cast<double>(s.dip_rad * r2d);
     r.tf_type = s.tf_type;
     r.flags = s.flags;
     return r;
@@ -288,7 +277,7 @@ class Pipeline {
   PipelineConfig cfg_;
   algo::SolverConfig<T> solver_;
   T inv_b_ref_;
-  float btotal_ref_f_;  ///< reference B-total (nT) for the float result path
+  T btotal_ref_;  ///< reference B-total, nT
   T vsup_min_;
   algo::SeedConfig<T> seed_{};
   algo::PhaseResampler<T> resampler_{};
