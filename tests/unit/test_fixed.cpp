@@ -267,6 +267,66 @@ TEST(Fixed, Armv6mPrimitives) {
 #endif
 }
 
+TEST(Fixed, MomentTermsGiveTheQ32LoopsBits) {
+  // The tracker's moment sums in words (fixed::detail::moment_terms) against the Q32 loop they
+  // replace, over windows of 24 random measurements: weights, normalised times (|s| ≤ 1, with
+  // ±1 and 0 exactly) and phase offsets across their ranges, and the range ends.
+  constexpr int D = 5;
+  std::mt19937_64 rng(2024);
+  const std::int64_t one = std::int64_t{1} << 32;
+  auto pick = [&](std::int64_t lim, int edge) -> std::int64_t {
+    switch (edge) {
+      case 0: return lim - 1;
+      case 1: return -(lim - 1);
+      case 2: return 0;
+      case 3: {  // an odd multiple of 2⁻¹ (or of 2⁻¹ shifted down): products that tie
+        const auto v = static_cast<std::int64_t>((rng() % 64) | 1u) << (31 - rng() % 8);
+        return (v < lim ? v : lim - 1) * (rng() & 1 ? -1 : 1);
+      }
+      default: {
+        const auto v = static_cast<std::int64_t>(rng() % static_cast<std::uint64_t>(lim) >> (rng() % 40));
+        return rng() & 1 ? -v : v;
+      }
+    }
+  };
+  long windows = 0, terms = 0;
+  for (int t = 0; t < 20000; ++t) {
+    Q32 m[2 * D + 1] = {}, b[D + 1] = {};
+    std::int64_t mw[2 * D + 1] = {}, bw[D + 1] = {};
+    for (int c = 0; c < 24; ++c) {
+      const int e = static_cast<int>(rng() % 12);
+      std::int64_t w = pick(one << 8, e < 4 ? e : 4);
+      w = w < 0 ? -w : w;
+      if (w == 0) w = 1;
+      std::int64_t s = pick(one + 1, static_cast<int>(rng() % 12) < 4 ? static_cast<int>(rng() % 4) : 4);
+      if (rng() % 16 == 0) s = rng() & 1 ? one : -one;
+      const std::int64_t d = pick(one << 12, static_cast<int>(rng() % 12) < 4 ? static_cast<int>(rng() % 4) : 4);
+      ASSERT_TRUE(fixed::detail::moment_terms_fit(w, s, d)) << w << " " << s << " " << d;
+      const Q32 qs = Q32::from_raw(s), qd = Q32::from_raw(d);
+      Q32 q = Q32::from_raw(w);
+      for (int k = 0; k <= 2 * D; ++k) {
+        m[k] += q;
+        if (k <= D) b[k] += qd * q;
+        q *= qs;
+      }
+      fixed::detail::moment_terms<D>(w, s, d, mw, bw);
+      ++terms;
+    }
+    for (int k = 0; k <= 2 * D; ++k) ASSERT_EQ(m[k].raw(), mw[k]) << "window " << t << " m[" << k << "]";
+    for (int k = 0; k <= D; ++k) ASSERT_EQ(b[k].raw(), bw[k]) << "window " << t << " b[" << k << "]";
+    ++windows;
+  }
+  EXPECT_EQ(terms, 24 * 20000);
+  // Outside the range the caller keeps the Q32 loop.
+  EXPECT_FALSE(fixed::detail::moment_terms_fit(0, 0, 0));
+  EXPECT_FALSE(fixed::detail::moment_terms_fit(one << 8, 0, 0));
+  EXPECT_FALSE(fixed::detail::moment_terms_fit(1, one + 1, 0));
+  EXPECT_FALSE(fixed::detail::moment_terms_fit(1, -one - 1, 0));
+  EXPECT_FALSE(fixed::detail::moment_terms_fit(1, 0, one << 12));
+  EXPECT_FALSE(fixed::detail::moment_terms_fit(1, 0, -(one << 12)));
+  EXPECT_TRUE(fixed::detail::moment_terms_fit((one << 8) - 1, -one, (one << 12) - 1));
+}
+
 TEST(Fixed, ToDoubleFromTheBitsIsTheConversion) {
   // Q32 → double from the integer (operator double on armv6-m) against the hardware conversion:
   // every bit length, the ties of the rounding to 53 bits (even and odd mantissas, and the carry

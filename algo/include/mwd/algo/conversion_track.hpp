@@ -53,6 +53,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <type_traits>
 
 #include "mwd/algo/dynamic.hpp"
 #include "mwd/algo/flags.hpp"
@@ -340,6 +341,9 @@ class ConversionTracker {
   template <int D>
   void accumulate_moments(int lo, int hi, const T (&sw)[kMaxConv], T ref, T (&mom)[2 * kDegree + 1],
                           T (&bp)[kDegree + 1]) const {
+    if constexpr (std::is_same_v<T, fixed::Q32>) {
+      if (accumulate_moments_words<D>(lo, hi, sw, ref, mom, bp)) return;
+    }
     T m[static_cast<std::size_t>(2 * D + 1)] = {}, b[static_cast<std::size_t>(D + 1)] = {};  // in registers
     for (int i = lo; i <= hi; ++i) {
       const Slot& sl = slot(i);
@@ -362,6 +366,29 @@ class ConversionTracker {
     }
     for (int kk = 0; kk <= 2 * D; ++kk) mom[kk] = m[kk];
     for (int kk = 0; kk <= D; ++kk) bp[kk] = b[kk];
+  }
+
+  /// Q31.32: accumulate_moments in 32-bit words (fixed::detail::moment_terms: the same bits at
+  /// a quarter of the instructions on a Cortex-M0), when every measurement is in its range (the
+  /// usual case: weights below 256, phase offsets below 4096 rad); false (nothing written) if not.
+  template <int D>
+  bool accumulate_moments_words(int lo, int hi, const T (&sw)[kMaxConv], T ref, T (&mom)[2 * kDegree + 1],
+                                T (&bp)[kDegree + 1]) const {
+    static_assert(kMaxConv < 1024, "moment_terms: fewer than 2^10 terms");
+    std::int64_t m[static_cast<std::size_t>(2 * D + 1)] = {}, b[static_cast<std::size_t>(D + 1)] = {};
+    for (int i = lo; i <= hi; ++i) {
+      const Slot& sl = slot(i);
+      for (int ch = 0; ch < 4; ++ch) {
+        const std::int64_t w = sl.pm_w[ch].raw();
+        if (w <= 0) continue;
+        const std::int64_t s = sw[4 * (i - lo) + ch].raw(), d = (sl.pm_phi[ch] - ref).raw();
+        if (!fixed::detail::moment_terms_fit(w, s, d)) return false;
+        fixed::detail::moment_terms<D>(w, s, d, m, b);
+      }
+    }
+    for (int kk = 0; kk <= 2 * D; ++kk) mom[kk] = T::from_raw(m[kk]);
+    for (int kk = 0; kk <= D; ++kk) bp[kk] = T::from_raw(b[kk]);
+    return true;
   }
 
   static void rebase(Slot& sl, T by) {

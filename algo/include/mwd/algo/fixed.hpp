@@ -565,6 +565,49 @@ MWD_FIXED_INLINE bool mul_thumb1(std::int64_t a, std::int64_t b, std::int64_t& r
 }
 #endif
 
+/// x·y for y < 2¹⁶: two 16×32 products (MULS on armv6-m, no 64-bit library product).
+MWD_FIXED_INLINE constexpr std::uint64_t mul_small(std::uint32_t x, std::uint32_t y) {
+  return (static_cast<std::uint64_t>((x >> 16) * y) << 16) + (x & 0xFFFFu) * y;
+}
+
+/// Moment sums of one weighted measurement on Q31.32 raw values (ConversionTracker's
+/// accumulate_moments), with the bits of the Q32 loop
+///     q = w;  for k = 0..2D: { m[k] += q;  if k ≤ D: b[k] += d·q;  q = q·s }
+/// in words instead of Q32 operations: the sign of q follows s, and its magnitude is
+/// floor((|q|·|s| + 2³¹)/2³²), the Q32 product's. For 0 < w < 2⁸, |s| ≤ 1 and |d| < 2¹²
+/// (moment_terms_fit; the caller falls back to Q32 otherwise), where with fewer than 2¹⁰ terms no
+/// sum or product comes near a rail: plain two's-complement sums give the saturating ones' bits.
+/// Tested against the Q32 loop (test_fixed.cpp).
+template <int D>
+inline void moment_terms(std::int64_t w, std::int64_t s, std::int64_t d, std::int64_t* m, std::int64_t* b) {
+  const bool sneg = s < 0, dneg = d < 0;
+  const std::uint64_t us = sneg ? 0 - static_cast<std::uint64_t>(s) : static_cast<std::uint64_t>(s);
+  const std::uint64_t ud = dneg ? 0 - static_cast<std::uint64_t>(d) : static_cast<std::uint64_t>(d);
+  const std::uint32_t s0 = lo32(us), d0 = lo32(ud), d1 = hi32(ud);
+  const bool s_one = hi32(us) != 0;  // |s| = 1 exactly: |q| stays
+  std::uint64_t q = static_cast<std::uint64_t>(w);
+  bool qneg = false;
+  for (int k = 0; k <= 2 * D; ++k) {
+    m[k] = static_cast<std::int64_t>(static_cast<std::uint64_t>(m[k]) + (qneg ? 0 - q : q));
+    const std::uint32_t q0 = lo32(q), q1 = hi32(q);
+    if (k <= D) {
+      // |d·q| = d1·q1·2³² + d1·q0 + d0·q1 + hi(d0·q0 + 2³¹)   (d1 < 2¹², q1 < 2⁸)
+      std::uint64_t p = (mul32x32(d0, q0) + 0x80000000u) >> 32;
+      p += mul_small(q0, d1) + mul_small(d0, q1) + (static_cast<std::uint64_t>(d1 * q1) << 32);
+      b[k] = static_cast<std::int64_t>(static_cast<std::uint64_t>(b[k]) + (qneg != dneg ? 0 - p : p));
+    }
+    if (k < 2 * D) {
+      if (!s_one) q = ((mul32x32(q0, s0) + 0x80000000u) >> 32) + mul_small(s0, q1);
+      qneg = qneg != sneg;
+    }
+  }
+}
+/// The operands moment_terms takes (see there).
+MWD_FIXED_INLINE constexpr bool moment_terms_fit(std::int64_t w, std::int64_t s, std::int64_t d) {
+  constexpr std::int64_t kOne = std::int64_t{1} << 32;
+  return w > 0 && w < (kOne << 8) && s <= kOne && s >= -kOne && d < (kOne << 12) && d > -(kOne << 12);
+}
+
 /// Rounded-to-nearest integer square root of a 128-bit value, bit by bit (the reference that the
 /// fast isqrt128 below is tested against).
 inline std::uint64_t isqrt128_bitwise(U128 n) {
