@@ -459,44 +459,17 @@ MWD_FIXED_INLINE bool mul_q32_mag(std::uint64_t ua, std::uint64_t ub, std::uint6
 }
 #endif
 
-#if defined(MWD_FIXED_THUMB1_ASM)
-/// Q32 a + b in Thumb-1 when neither operand nor the sum is at a rail's high word and the sum
-/// does not overflow (then it is the plain two's-complement sum): true and r set; else false
-/// (the caller takes add_raw_c).
-MWD_FIXED_INLINE bool add_thumb1(std::int64_t a, std::int64_t b, std::int64_t& r) {
-  std::uint32_t lo = lo32(static_cast<std::uint64_t>(a)), hi = hi32(static_cast<std::uint64_t>(a));
-  const std::uint32_t blo = lo32(static_cast<std::uint64_t>(b)), bhi = hi32(static_cast<std::uint64_t>(b));
-  std::uint32_t ovf = 0;
-  // ADDS/ADCS: V is the signed overflow of the 64-bit sum.
-  __asm__(".syntax unified\n\t"
-          "adds %0, %0, %3\n\t"
-          "adcs %1, %4\n\t"
-          "bvc 1f\n\t"
-          "movs %2, #1\n"
-          "1:"
-          : "+l"(lo), "+l"(hi), "+l"(ovf)
-          : "l"(blo), "l"(bhi)
-          : "cc");
-  // A rail's high word is 0x7FFFFFFF or 0x80000000: x + 0x80000001 ≤ 1.
-  const std::uint32_t kRail = 0x80000001u;
-  if (ovf != 0 || hi32(static_cast<std::uint64_t>(a)) + kRail <= 1u || bhi + kRail <= 1u || hi + kRail <= 1u)
-    return false;
-  r = static_cast<std::int64_t>((static_cast<std::uint64_t>(hi) << 32) | lo);
-  return true;
+/// x·y for y < 2¹⁶: two 16×32 products (MULS on armv6-m, no 64-bit library product).
+MWD_FIXED_INLINE constexpr std::uint64_t mul_small(std::uint32_t x, std::uint32_t y) {
+  return (static_cast<std::uint64_t>((x >> 16) * y) << 16) + (x & 0xFFFFu) * y;
 }
 
-/// Q32 a·b in Thumb-1 when both high words are within [−2¹⁵, 2¹⁵) (|a|, |b| < 32 768): there the
-/// product's magnitude is below 2⁶² + 2⁴⁹, never a rail or an overflow. floor((|a|·|b| + 2³¹)/2³²)
-/// = a1·b1·2³² + a1·b0 + a0·b1 + hi(a0·b0 + 2³¹) on the magnitudes' words (a1, b1 ≤ 2¹⁵: the
-/// cross products are two MULS each, a1·b1 one), a0·b0 from four 16×16 MULS; the sign after.
-/// False otherwise (the caller takes mul_raw_c).
-MWD_FIXED_INLINE bool mul_thumb1(std::int64_t a, std::int64_t b, std::int64_t& r) {
-  const auto ha = hi32(static_cast<std::uint64_t>(a)), hb = hi32(static_cast<std::uint64_t>(b));
-  if (((ha + 0x8000u) | (hb + 0x8000u)) >= 0x10000u) return false;
-  const bool neg = (a < 0) != (b < 0);
-  const std::uint64_t ua = a < 0 ? 0 - static_cast<std::uint64_t>(a) : static_cast<std::uint64_t>(a);
-  const std::uint64_t ub = b < 0 ? 0 - static_cast<std::uint64_t>(b) : static_cast<std::uint64_t>(b);
-  std::uint32_t a0 = lo32(ua), a1 = hi32(ua), b0 = lo32(ub), b1 = hi32(ub);
+/// floor((x·y + 2³¹)/2³²) (the Q31.32 product of magnitudes) for high words x1, y1 ≤ 2¹⁵:
+/// x1·y1·2³² + x1·y0 + x0·y1 + hi(x0·y0 + 2³¹) < 2⁶² + 2⁴⁹, no overflow. In Thumb-1 assembly
+/// on armv6-m (the cross products two MULS each, x1·y1 one, x0·y0 four 16×16 MULS).
+MWD_FIXED_INLINE std::uint64_t mulmag_small(std::uint64_t x, std::uint64_t y) {
+#if defined(MWD_FIXED_THUMB1_ASM)
+  std::uint32_t a0 = lo32(x), a1 = hi32(x), b0 = lo32(y), b1 = hi32(y);
   std::uint32_t t0, t1, t2;
   __asm__(
       ".syntax unified\n\t"
@@ -559,16 +532,56 @@ MWD_FIXED_INLINE bool mul_thumb1(std::int64_t a, std::int64_t b, std::int64_t& r
       : "+l"(a0), "+l"(a1), "+l"(b0), "+l"(b1), "=&l"(t0), "=&l"(t1), "=&l"(t2)
       :
       : "cc");
-  const std::uint64_t m = (static_cast<std::uint64_t>(a1) << 32) | a0;
+  return (static_cast<std::uint64_t>(a1) << 32) | a0;
+#else
+  const std::uint32_t x0 = lo32(x), x1 = hi32(x), y0 = lo32(y), y1 = hi32(y);
+  return ((mul32x32(x0, y0) + 0x80000000u) >> 32) + mul_small(x0, y1) + mul_small(y0, x1) +
+         (static_cast<std::uint64_t>(x1 * y1) << 32);
+#endif
+}
+
+#if defined(MWD_FIXED_THUMB1_ASM)
+/// Q32 a + b in Thumb-1 when neither operand nor the sum is at a rail's high word and the sum
+/// does not overflow (then it is the plain two's-complement sum): true and r set; else false
+/// (the caller takes add_raw_c).
+MWD_FIXED_INLINE bool add_thumb1(std::int64_t a, std::int64_t b, std::int64_t& r) {
+  std::uint32_t lo = lo32(static_cast<std::uint64_t>(a)), hi = hi32(static_cast<std::uint64_t>(a));
+  const std::uint32_t blo = lo32(static_cast<std::uint64_t>(b)), bhi = hi32(static_cast<std::uint64_t>(b));
+  std::uint32_t ovf = 0;
+  // ADDS/ADCS: V is the signed overflow of the 64-bit sum.
+  __asm__(".syntax unified\n\t"
+          "adds %0, %0, %3\n\t"
+          "adcs %1, %4\n\t"
+          "bvc 1f\n\t"
+          "movs %2, #1\n"
+          "1:"
+          : "+l"(lo), "+l"(hi), "+l"(ovf)
+          : "l"(blo), "l"(bhi)
+          : "cc");
+  // A rail's high word is 0x7FFFFFFF or 0x80000000: x + 0x80000001 ≤ 1.
+  const std::uint32_t kRail = 0x80000001u;
+  if (ovf != 0 || hi32(static_cast<std::uint64_t>(a)) + kRail <= 1u || bhi + kRail <= 1u || hi + kRail <= 1u)
+    return false;
+  r = static_cast<std::int64_t>((static_cast<std::uint64_t>(hi) << 32) | lo);
+  return true;
+}
+
+/// Q32 a·b in Thumb-1 when both high words are within [−2¹⁵, 2¹⁵) (|a|, |b| < 32 768): there the
+/// product's magnitude is below 2⁶² + 2⁴⁹, never a rail or an overflow. floor((|a|·|b| + 2³¹)/2³²)
+/// = a1·b1·2³² + a1·b0 + a0·b1 + hi(a0·b0 + 2³¹) on the magnitudes' words (a1, b1 ≤ 2¹⁵: the
+/// cross products are two MULS each, a1·b1 one), a0·b0 from four 16×16 MULS; the sign after.
+/// False otherwise (the caller takes mul_raw_c).
+MWD_FIXED_INLINE bool mul_thumb1(std::int64_t a, std::int64_t b, std::int64_t& r) {
+  const auto ha = hi32(static_cast<std::uint64_t>(a)), hb = hi32(static_cast<std::uint64_t>(b));
+  if (((ha + 0x8000u) | (hb + 0x8000u)) >= 0x10000u) return false;
+  const bool neg = (a < 0) != (b < 0);
+  const std::uint64_t ua = a < 0 ? 0 - static_cast<std::uint64_t>(a) : static_cast<std::uint64_t>(a);
+  const std::uint64_t ub = b < 0 ? 0 - static_cast<std::uint64_t>(b) : static_cast<std::uint64_t>(b);
+  const std::uint64_t m = mulmag_small(ua, ub);
   r = neg ? -static_cast<std::int64_t>(m) : static_cast<std::int64_t>(m);
   return true;
 }
 #endif
-
-/// x·y for y < 2¹⁶: two 16×32 products (MULS on armv6-m, no 64-bit library product).
-MWD_FIXED_INLINE constexpr std::uint64_t mul_small(std::uint32_t x, std::uint32_t y) {
-  return (static_cast<std::uint64_t>((x >> 16) * y) << 16) + (x & 0xFFFFu) * y;
-}
 
 /// Moment sums of one weighted measurement on Q31.32 raw values (ConversionTracker's
 /// accumulate_moments), with the bits of the Q32 loop
@@ -581,23 +594,18 @@ MWD_FIXED_INLINE constexpr std::uint64_t mul_small(std::uint32_t x, std::uint32_
 template <int D>
 inline void moment_terms(std::int64_t w, std::int64_t s, std::int64_t d, std::int64_t* m, std::int64_t* b) {
   const bool sneg = s < 0, dneg = d < 0;
-  const std::uint64_t us = sneg ? 0 - static_cast<std::uint64_t>(s) : static_cast<std::uint64_t>(s);
-  const std::uint64_t ud = dneg ? 0 - static_cast<std::uint64_t>(d) : static_cast<std::uint64_t>(d);
-  const std::uint32_t s0 = lo32(us), d0 = lo32(ud), d1 = hi32(ud);
-  const bool s_one = hi32(us) != 0;  // |s| = 1 exactly: |q| stays
-  std::uint64_t q = static_cast<std::uint64_t>(w);
+  const std::uint64_t us = sneg ? 0 - static_cast<std::uint64_t>(s) : static_cast<std::uint64_t>(s);  // ≤ 2³²
+  const std::uint64_t ud = dneg ? 0 - static_cast<std::uint64_t>(d) : static_cast<std::uint64_t>(d);  // < 2⁴⁴
+  std::uint64_t q = static_cast<std::uint64_t>(w);  // < 2⁴⁰, never grows (|s| ≤ 1)
   bool qneg = false;
   for (int k = 0; k <= 2 * D; ++k) {
     m[k] = static_cast<std::int64_t>(static_cast<std::uint64_t>(m[k]) + (qneg ? 0 - q : q));
-    const std::uint32_t q0 = lo32(q), q1 = hi32(q);
     if (k <= D) {
-      // |d·q| = d1·q1·2³² + d1·q0 + d0·q1 + hi(d0·q0 + 2³¹)   (d1 < 2¹², q1 < 2⁸)
-      std::uint64_t p = (mul32x32(d0, q0) + 0x80000000u) >> 32;
-      p += mul_small(q0, d1) + mul_small(d0, q1) + (static_cast<std::uint64_t>(d1 * q1) << 32);
+      const std::uint64_t p = mulmag_small(ud, q);
       b[k] = static_cast<std::int64_t>(static_cast<std::uint64_t>(b[k]) + (qneg != dneg ? 0 - p : p));
     }
     if (k < 2 * D) {
-      if (!s_one) q = ((mul32x32(q0, s0) + 0x80000000u) >> 32) + mul_small(s0, q1);
+      q = mulmag_small(q, us);
       qneg = qneg != sneg;
     }
   }
