@@ -444,27 +444,36 @@ class ConversionTracker {
   template <int N>
   MWD_TRACK_NOINLINE static bool solve_spd_n(T (&h)[kMaxParams][kMaxParams], T (&b)[kMaxParams], T (&x)[kMaxParams]) {
     constexpr int n = N;
+    // Fixed point: each pivot's reciprocal once, then products (a Q31.32 division costs ~400
+    // instructions on a Cortex-M0, a product ~40): 6 divisions instead of 27. Floating point
+    // keeps the divisions (one instruction each on an FPU).
+    constexpr bool kRecip = std::numeric_limits<T>::is_exact;
+    [[maybe_unused]] T inv[kMaxParams];  // fixed point only
     MWD_TRACK_UNROLL for (int j = 0; j < n; ++j) {
       T d = h[j][j];
       MWD_TRACK_UNROLL for (int kk = 0; kk < j; ++kk) d -= h[j][kk] * h[j][kk];
       if (!(d > T(0)) || !isfinite_(d)) return false;
       const T l = sqrt_(d);
       h[j][j] = l;
+      if constexpr (kRecip) inv[j] = T(1) / l;
       MWD_TRACK_UNROLL for (int i = j + 1; i < n; ++i) {
         T v = h[i][j];
         MWD_TRACK_UNROLL for (int kk = 0; kk < j; ++kk) v -= h[i][kk] * h[j][kk];
-        h[i][j] = v / l;
+        if constexpr (kRecip) h[i][j] = v * inv[j];
+        else h[i][j] = v / l;
       }
     }
     MWD_TRACK_UNROLL for (int i = 0; i < n; ++i) {
       T v = b[i];
       MWD_TRACK_UNROLL for (int kk = 0; kk < i; ++kk) v -= h[i][kk] * x[kk];
-      x[i] = v / h[i][i];
+      if constexpr (kRecip) x[i] = v * inv[i];
+      else x[i] = v / h[i][i];
     }
     MWD_TRACK_UNROLL for (int i = n - 1; i >= 0; --i) {
       T v = x[i];
       MWD_TRACK_UNROLL for (int kk = i + 1; kk < n; ++kk) v -= h[kk][i] * x[kk];
-      x[i] = v / h[i][i];
+      if constexpr (kRecip) x[i] = v * inv[i];
+      else x[i] = v / h[i][i];
     }
     MWD_TRACK_UNROLL for (int i = 0; i < n; ++i)
       if (!isfinite_(x[i])) return false;
