@@ -331,6 +331,8 @@ __attribute__((noinline)) FixedSelfTest fixed_self_test(std::uint32_t pairs) {
       ++t.add_fast;
       if (r != Q32::add_raw_c(a, b)) ++t.mismatches;
     }
+    const auto a0 = static_cast<std::uint32_t>(a), b1 = static_cast<std::uint32_t>(static_cast<std::uint64_t>(b) >> 32);
+    if (fd::mul32x32(a0, b1) != fd::mul32x32_c(a0, b1)) ++t.mismatches;
     if (fd::mul_thumb1(a, b, r)) {
       ++t.mul_fast;
       if (r != Q32::mul_raw_c(a, b)) ++t.mismatches;

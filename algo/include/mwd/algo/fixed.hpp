@@ -84,7 +84,40 @@ constexpr std::uint64_t kMask32 = 0xFFFFFFFFull;
 /// 32×32→64 unsigned product. armv6-m has only MULS (32×32→32), and GCC calls __aeabi_lmul
 /// (a 64×64 product) for a widening uint64 multiply; four 16×16→32 products (Hacker's Delight
 /// mulhu, no carries to propagate) are about 20 instructions instead.
-MWD_FIXED_INLINE constexpr std::uint64_t mul32x32(std::uint32_t a, std::uint32_t b) {
+#if defined(MWD_FIXED_THUMB1_ASM)
+// In Thumb-1 assembly on the target (GCC's code for the C++ below takes ~25 instructions; this
+// 17): not constexpr there (no asm in constant evaluation before C++20; nothing needs it).
+MWD_FIXED_INLINE std::uint64_t mul32x32(std::uint32_t a, std::uint32_t b) {
+  std::uint32_t al = a, bl = b, ah, bh, t;
+  __asm__(
+      ".syntax unified\n\t"
+      "lsrs %[ah], %[al], #16\n\t"
+      "uxth %[al], %[al]\n\t"
+      "lsrs %[bh], %[bl], #16\n\t"
+      "uxth %[bl], %[bl]\n\t"
+      "movs %[t], %[al]\n\t"
+      "muls %[t], %[bl]\n\t"        // p00 = al·bl
+      "muls %[al], %[bh]\n\t"       // p01 = al·bh
+      "muls %[bh], %[ah]\n\t"       // p11 = bh·ah
+      "muls %[ah], %[bl]\n\t"       // p10 = ah·bl
+      "adds %[al], %[al], %[ah]\n\t"  // mid = p01 + p10, carry of weight 2⁴⁸
+      "bcc 1f\n\t"
+      "movs %[ah], #1\n\t"
+      "lsls %[ah], %[ah], #16\n\t"
+      "adds %[bh], %[bh], %[ah]\n"
+      "1:\n\t"
+      "lsrs %[ah], %[al], #16\n\t"
+      "lsls %[al], %[al], #16\n\t"
+      "adds %[t], %[t], %[al]\n\t"  // low word
+      "adcs %[bh], %[ah]"             // high word
+      : [al] "+l"(al), [bl] "+l"(bl), [ah] "=&l"(ah), [bh] "=&l"(bh), [t] "=&l"(t)
+      :
+      : "cc");
+  return (static_cast<std::uint64_t>(bh) << 32) | t;
+}
+#endif
+/// mul32x32 in C++ (the assembly's reference in the image's self-test).
+MWD_FIXED_INLINE constexpr std::uint64_t mul32x32_c(std::uint32_t a, std::uint32_t b) {
 #if defined(MWD_FIXED_ARMV6M)
   const std::uint32_t a0 = a & 0xFFFFu, a1 = a >> 16, b0 = b & 0xFFFFu, b1 = b >> 16;
   const std::uint32_t p00 = a0 * b0;
@@ -97,13 +130,19 @@ MWD_FIXED_INLINE constexpr std::uint64_t mul32x32(std::uint32_t a, std::uint32_t
   return static_cast<std::uint64_t>(a) * b;  // one UMULL (or a mul instruction) elsewhere
 #endif
 }
+#if !defined(MWD_FIXED_THUMB1_ASM)
+MWD_FIXED_INLINE constexpr std::uint64_t mul32x32(std::uint32_t a, std::uint32_t b) { return mul32x32_c(a, b); }
+#define MWD_FIXED_MUL_CONSTEXPR constexpr
+#else
+#define MWD_FIXED_MUL_CONSTEXPR inline  // mul32x32 is assembly there
+#endif
 
 constexpr std::uint32_t lo32(std::uint64_t v) { return static_cast<std::uint32_t>(v); }
 constexpr std::uint32_t hi32(std::uint64_t v) { return static_cast<std::uint32_t>(v >> 32); }
 
 /// Full 64×64→128 product, uint64 arithmetic only: four 32×32→64 partial products (on armv6-m
 /// only those whose factors are both non-zero: values below 1.0 have a zero high word).
-constexpr U128 mul_u64_portable(std::uint64_t a, std::uint64_t b) {
+MWD_FIXED_MUL_CONSTEXPR U128 mul_u64_portable(std::uint64_t a, std::uint64_t b) {
   const std::uint32_t a0 = lo32(a), a1 = hi32(a), b0 = lo32(b), b1 = hi32(b);
 #if defined(MWD_FIXED_ARMV6M)
   const std::uint64_t p00 = mul32x32(a0, b0);
