@@ -896,15 +896,14 @@ inline double to_double_bits(std::int64_t raw) {
   if (top <= 52) {
     m <<= 52 - top;
   } else {
-    const int sh = top - 52;
-    const std::uint64_t rem = m & ((1ull << sh) - 1), half = 1ull << (sh - 1);
+    const int sh = top - 52;  // 1..10
+    const std::uint64_t low = (std::uint64_t{1} << sh) - 1, half = (low >> 1) + 1;
+    const std::uint64_t rem = m & low;
     m >>= sh;
-    if (rem > half || (rem == half && (m & 1u) != 0)) {
-      ++m;
-      if (m == (1ull << 53)) {
-        m >>= 1;
-        ++top;
-      }
+    if (rem > half || (rem == half && (m & 1u) != 0)) ++m;
+    if ((m >> 53) != 0) {  // rounded up to the next power of two
+      m >>= 1;
+      ++top;
     }
   }
   const auto biased = static_cast<std::uint64_t>(top - 32 + 1023);  // 991..1054: always normal
