@@ -11,6 +11,8 @@
 // and one console line per method:
 //     insns_per_frame <core> <method> <N>   (QEMU -icount shift=0: one instruction per ns)
 //     result_hash <core> <method> <hex>     (FNV-1a over every result's bits)
+// and at boot, on armv6-m (fixed point with the Thumb-1 kernels of fixed.hpp):
+//     fixed_selftest <core> pairs <N> add_fast <A> mul_fast <M> mismatches <K>
 // The instructions per frame are the SysTick counts spent in Probe::process for one frame up to
 // its result (front end, correction, solution, QC), converted with the instructions per count
 // measured at boot on a loop of known length; the CAN packing of the result that follows (and the

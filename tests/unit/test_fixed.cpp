@@ -336,7 +336,10 @@ TEST(Fixed, ToDoubleFromTheBitsIsTheConversion) {
   auto check = [&n](std::int64_t raw) {
     const double want = static_cast<double>(raw) * (1.0 / 4294967296.0);
     const double got = fixed::detail::to_double_bits(raw);
-    ASSERT_EQ(std::memcmp(&want, &got, sizeof want), 0) << raw << ": " << want << " vs " << got;
+    std::uint64_t bw = 0, bg = 0;
+    std::memcpy(&bw, &want, sizeof bw);
+    std::memcpy(&bg, &got, sizeof bg);
+    ASSERT_EQ(bw, bg) << raw << ": " << want << " vs " << got;
     ++n;
   };
   for (int i = 0; i < 2000000; ++i) {

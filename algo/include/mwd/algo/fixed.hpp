@@ -500,7 +500,7 @@ MWD_FIXED_INLINE bool mul_q32_mag(std::uint64_t ua, std::uint64_t ub, std::uint6
 
 /// x·y for y < 2¹⁶: two 16×32 products (MULS on armv6-m, no 64-bit library product).
 MWD_FIXED_INLINE constexpr std::uint64_t mul_small(std::uint32_t x, std::uint32_t y) {
-  return (static_cast<std::uint64_t>((x >> 16) * y) << 16) + (x & 0xFFFFu) * y;
+  return (static_cast<std::uint64_t>((x >> 16) * y) << 16) + static_cast<std::uint64_t>((x & 0xFFFFu) * y);
 }
 
 /// floor((x·y + 2³¹)/2³²) (the Q31.32 product of magnitudes) for high words x1, y1 ≤ 2¹⁵:
@@ -906,7 +906,7 @@ inline double to_double_bits(std::int64_t raw) {
       ++top;
     }
   }
-  const auto biased = static_cast<std::uint64_t>(top - 32 + 1023);  // 991..1054: always normal
+  const std::uint64_t biased = static_cast<unsigned>(top) + 991u;  // top − 32 + 1023: 991..1054, always normal
   const std::uint64_t bits = (neg ? 1ull << 63 : 0) | (biased << 52) | (m & ((1ull << 52) - 1));
   double v = 0;
   std::memcpy(&v, &bits, sizeof v);
