@@ -881,10 +881,6 @@ constexpr std::int64_t from_double_arith(double v) {
   return neg ? -t : t;
 }
 
-/// The same bits as from_double_arith from the IEEE-754 binary64 fields, integer arithmetic only.
-/// |v| = M·2^(E−1075) (M with the hidden bit), so |v|·2³² = M·2^(E−1043) exactly; below 2³¹ that
-/// is M shifted left, or M shifted right with the half added first (round half up on the
-/// magnitude = ties away from zero, what the reference's a − trunc(a) ≥ ½ test does exactly).
 /// raw·2⁻³² as a double from the integer (round to nearest even to 53 bits: the bits of
 /// static_cast<double>(raw)·2⁻³², tested), for cores without a double FPU, where that is a
 /// library conversion and a library product.
@@ -913,6 +909,10 @@ inline double to_double_bits(std::int64_t raw) {
   return v;
 }
 
+/// The same bits as from_double_arith from the IEEE-754 binary64 fields, integer arithmetic only.
+/// |v| = M·2^(E−1075) (M with the hidden bit), so |v|·2³² = M·2^(E−1043) exactly; below 2³¹ that
+/// is M shifted left, or M shifted right with the half added first (round half up on the
+/// magnitude = ties away from zero, what the reference's a − trunc(a) ≥ ½ test does exactly).
 inline std::int64_t from_double_bits(double v) {
   std::uint64_t bits = 0;
   static_assert(sizeof bits == sizeof v, "binary64");
