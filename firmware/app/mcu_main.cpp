@@ -295,7 +295,7 @@ struct FixedSelfTest {
   std::uint32_t add_fast = 0, mul_fast = 0, mismatches = 0;
 };
 /// Operand pairs for the kernels: high words from the interesting classes (zero, ±small, at and
-/// around ±2¹⁵ where the assembly's product range ends, large, the rails' words) and random low
+/// around ±2¹⁵ and ±2¹⁶ where the assembly's product range ends, large, the rails' words) and random low
 /// words, from a fixed xorshift sequence.
 __attribute__((noinline)) FixedSelfTest fixed_self_test(std::uint32_t pairs) {
   using mwd::algo::fixed::Q32;
@@ -309,7 +309,7 @@ __attribute__((noinline)) FixedSelfTest fixed_self_test(std::uint32_t pairs) {
   };
   static constexpr std::uint32_t kHi[] = {0u,          0xFFFFFFFFu, 1u,          0xFFFFFFFEu, 0x7FFFu,     0xFFFF8000u,
                                           0x8000u,     0xFFFF7FFFu, 0x7FFFFFFFu, 0x80000000u, 0x7FFFFFFEu, 0x80000001u,
-                                          0x3FFFFFFFu, 0xC0000000u, 0x40000000u, 0x12345u};
+                                          0xFFFFu,     0xFFFF0000u, 0x40000000u, 0x10000u};
   auto operand = [&]() -> std::int64_t {
     const std::uint32_t r = next();
     std::uint32_t hi = 0;
@@ -325,20 +325,31 @@ __attribute__((noinline)) FixedSelfTest fixed_self_test(std::uint32_t pairs) {
     const auto v = static_cast<std::int64_t>(u);
     return v == std::numeric_limits<std::int64_t>::min() ? -Q32::kMaxRaw : v;  // never a raw value
   };
+  // Edge pairs first: sums at INT64_MIN (the C++ gives the negative rail), next to the rails and
+  // overflowing; products at the ends of the assembly's range (a1·b1 = 2³⁰, a1 = 2¹⁶).
+  static constexpr std::uint64_t kEdges[][2] = {
+      {0x8000000100000000u, 0xFFFFFFFF00000000u}, {0xFFFFFFFF00000000u, 0x8000000100000000u},
+      {0x8000000100000001u, 0xFFFFFFFEFFFFFFFFu}, {0x7FFFFFFEFFFFFFFFu, 1u},
+      {0x7FFFFFFE00000000u, 0x0000000100000000u}, {0x4000000000000000u, 0x4000000000000000u},
+      {0x0000800000000000u, 0x0000800000000000u}, {0x00007FFFFFFFFFFFu, 0x0000800000000000u},
+      {0x0000FFFFFFFFFFFFu, 0x00003FFFFFFFFFFFu}, {0x0001000000000000u, 0x0000000100000000u},
+      {0xFFFF000000000000u, 0xFFFFC00000000001u}, {0xFFFF800000000000u, 0x0000800000000000u}};
   FixedSelfTest t;
+  for (const auto& e : kEdges) {
+    const auto a = static_cast<std::int64_t>(e[0]), b = static_cast<std::int64_t>(e[1]);
+    if (fd::add_raw_thumb1(a, b) != Q32::add_raw_c(a, b)) ++t.mismatches;
+    if (fd::mul_raw_thumb1(a, b) != Q32::mul_raw_c(a, b)) ++t.mismatches;
+  }
   for (std::uint32_t i = 0; i < pairs; ++i) {
     const std::int64_t a = operand(), b = operand();
-    std::int64_t r = 0;
-    if (fd::add_thumb1(a, b, r)) {
-      ++t.add_fast;
-      if (r != Q32::add_raw_c(a, b)) ++t.mismatches;
-    }
+    if (fd::add_thumb1_fits(a, b)) ++t.add_fast;
+    if (fd::add_raw_thumb1(a, b) != Q32::add_raw_c(a, b)) ++t.mismatches;
     const auto a0 = static_cast<std::uint32_t>(a), b1 = static_cast<std::uint32_t>(static_cast<std::uint64_t>(b) >> 32);
     if (fd::mul32x32(a0, b1) != fd::mul32x32_c(a0, b1)) ++t.mismatches;
-    if (fd::mul_thumb1(a, b, r)) {
-      ++t.mul_fast;
-      if (r != Q32::mul_raw_c(a, b)) ++t.mismatches;
-    }
+    // The whole assembly product, its way out to mul_raw_c included; mul_fast counts the pairs
+    // it takes itself.
+    if (fd::mul_thumb1_fits(a, b)) ++t.mul_fast;
+    if (fd::mul_raw_thumb1(a, b) != Q32::mul_raw_c(a, b)) ++t.mismatches;
   }
   return t;
 }

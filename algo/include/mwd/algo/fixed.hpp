@@ -580,46 +580,35 @@ MWD_FIXED_INLINE std::uint64_t mulmag_small(std::uint64_t x, std::uint64_t y) {
 }
 
 #if defined(MWD_FIXED_THUMB1_ASM)
-/// Q32 a + b in Thumb-1 when neither operand nor the sum is at a rail's high word and the sum
-/// does not overflow (then it is the plain two's-complement sum): true and r set; else false
-/// (the caller takes add_raw_c).
-MWD_FIXED_INLINE bool add_thumb1(std::int64_t a, std::int64_t b, std::int64_t& r) {
-  std::uint32_t lo = lo32(static_cast<std::uint64_t>(a)), hi = hi32(static_cast<std::uint64_t>(a));
-  const std::uint32_t blo = lo32(static_cast<std::uint64_t>(b)), bhi = hi32(static_cast<std::uint64_t>(b));
-  std::uint32_t ovf = 0;
-  // ADDS/ADCS: V is the signed overflow of the 64-bit sum.
-  __asm__(".syntax unified\n\t"
-          "adds %0, %0, %3\n\t"
-          "adcs %1, %4\n\t"
-          "bvc 1f\n\t"
-          "movs %2, #1\n"
-          "1:"
-          : "+l"(lo), "+l"(hi), "+l"(ovf)
-          : "l"(blo), "l"(bhi)
-          : "cc");
-  // A rail's high word is 0x7FFFFFFF or 0x80000000: x + 0x80000001 ≤ 1.
-  const std::uint32_t kRail = 0x80000001u;
-  if (ovf != 0 || hi32(static_cast<std::uint64_t>(a)) + kRail <= 1u || bhi + kRail <= 1u || hi + kRail <= 1u)
-    return false;
-  r = static_cast<std::int64_t>((static_cast<std::uint64_t>(hi) << 32) | lo);
-  return true;
+/// The operand pairs Q32's assembly sum (add_raw_thumb1) takes itself: neither operand nor the
+/// sum has a rail's high word (0x7FFFFFFF or 0x80000000) and the sum does not overflow; then it
+/// is the plain two's-complement sum.
+MWD_FIXED_INLINE constexpr bool add_thumb1_fits(std::int64_t a, std::int64_t b) {
+  const auto ua = static_cast<std::uint64_t>(a), ub = static_cast<std::uint64_t>(b), us = ua + ub;
+  const std::uint32_t kRail = 0x80000001u;  // x + 0x80000001 ≤ 1 only for a rail's high word
+  return (((ua ^ us) & (ub ^ us)) >> 63) == 0 && hi32(ua) + kRail > 1u && hi32(ub) + kRail > 1u &&
+         hi32(us) + kRail > 1u;
 }
+/// Q32 a + b (raw values; the bits of Q32::add_raw_c) as one Thumb-1 function: the pairs of
+/// add_thumb1_fits in assembly, the others by a call of add_raw_c. Naked, defined after Q32.
+template <int kOneCopy = 0>  // a template: one copy in the image (naked functions cannot be inline)
+__attribute__((naked)) std::int64_t add_raw_thumb1(std::int64_t a, std::int64_t b);
 
-/// Q32 a·b in Thumb-1 when both high words are within [−2¹⁵, 2¹⁵) (|a|, |b| < 32 768): there the
-/// product's magnitude is below 2⁶² + 2⁴⁹, never a rail or an overflow. floor((|a|·|b| + 2³¹)/2³²)
-/// = a1·b1·2³² + a1·b0 + a0·b1 + hi(a0·b0 + 2³¹) on the magnitudes' words (a1, b1 ≤ 2¹⁵: the
-/// cross products are two MULS each, a1·b1 one), a0·b0 from four 16×16 MULS; the sign after.
-/// False otherwise (the caller takes mul_raw_c).
-MWD_FIXED_INLINE bool mul_thumb1(std::int64_t a, std::int64_t b, std::int64_t& r) {
-  const auto ha = hi32(static_cast<std::uint64_t>(a)), hb = hi32(static_cast<std::uint64_t>(b));
-  if (((ha + 0x8000u) | (hb + 0x8000u)) >= 0x10000u) return false;
-  const bool neg = (a < 0) != (b < 0);
+/// The operands Q32's assembly product (mul_raw_thumb1) takes itself: magnitudes' high words
+/// a1, b1 < 2¹⁶ with a1·b1 < 2³⁰. There floor((|a|·|b| + 2³¹)/2³²) = a1·b1·2³² + a1·b0 + a0·b1 +
+/// hi(a0·b0 + 2³¹) < 2⁶² + 2⁵⁰: never a rail or an overflow (the rails' high words are 2³¹ − 1).
+/// The cross products are two MULS each, a1·b1 one, a0·b0 four 16×16 MULS.
+MWD_FIXED_INLINE constexpr bool mul_thumb1_fits(std::int64_t a, std::int64_t b) {
   const std::uint64_t ua = a < 0 ? 0 - static_cast<std::uint64_t>(a) : static_cast<std::uint64_t>(a);
   const std::uint64_t ub = b < 0 ? 0 - static_cast<std::uint64_t>(b) : static_cast<std::uint64_t>(b);
-  const std::uint64_t m = mulmag_small(ua, ub);
-  r = neg ? -static_cast<std::int64_t>(m) : static_cast<std::int64_t>(m);
-  return true;
+  const std::uint32_t a1 = hi32(ua), b1 = hi32(ub);
+  return ((a1 | b1) >> 16) == 0 && ((a1 * b1) >> 30) == 0;
 }
+/// Q32 a·b (the raw values; the bits of Q32::mul_raw_c) as one Thumb-1 function: the operands of
+/// mul_thumb1_fits in assembly, every other pair (rails, large values) by a call of mul_raw_c.
+/// Naked (AAPCS by hand: a in r0:r1, b in r2:r3, the product in r0:r1), defined after Q32.
+template <int kOneCopy = 0>  // a template: one copy in the image (naked functions cannot be inline)
+__attribute__((naked)) std::int64_t mul_raw_thumb1(std::int64_t a, std::int64_t b);
 #endif
 
 /// Moment sums of one weighted measurement on Q31.32 raw values (ConversionTracker's
@@ -1050,15 +1039,14 @@ class Q32 {
 
   /// a + b: a rail operand gives its rail (the first one's), an overflow the rail of a's sign;
   /// a sum at INT64_MIN becomes the negative rail.
-  MWD_FIXED_OUTLINE static constexpr std::int64_t add_raw(std::int64_t a, std::int64_t b) {
 #if defined(MWD_FIXED_THUMB1_ASM)
-    if (!__builtin_is_constant_evaluated()) {
-      std::int64_t r = 0;
-      if (detail::add_thumb1(a, b, r)) return r;
-    }
-#endif
+  MWD_FIXED_INLINE static constexpr std::int64_t add_raw(std::int64_t a, std::int64_t b) {
+    if (!__builtin_is_constant_evaluated()) return detail::add_raw_thumb1(a, b);
     return add_raw_c(a, b);
   }
+#else
+  MWD_FIXED_OUTLINE static constexpr std::int64_t add_raw(std::int64_t a, std::int64_t b) { return add_raw_c(a, b); }
+#endif
 
  public:
   /// add_raw in C++: every case (the reference of the assembly's; the image's self-test).
@@ -1080,13 +1068,11 @@ class Q32 {
  private:
   /// a·b rounded to nearest (ties away from zero); a rail operand or an overflow gives the rail
   /// of the product's sign.
-  MWD_FIXED_OUTLINE static std::int64_t mul_raw(std::int64_t a, std::int64_t b) {
 #if defined(MWD_FIXED_THUMB1_ASM)
-    std::int64_t r = 0;
-    if (detail::mul_thumb1(a, b, r)) return r;
+  MWD_FIXED_INLINE static std::int64_t mul_raw(std::int64_t a, std::int64_t b) { return detail::mul_raw_thumb1(a, b); }
+#else
+  MWD_FIXED_OUTLINE static std::int64_t mul_raw(std::int64_t a, std::int64_t b) { return mul_raw_c(a, b); }
 #endif
-    return mul_raw_c(a, b);
-  }
 
  public:
   /// mul_raw in C++: every case (the reference of the assembly's; the image's self-test).
@@ -1123,6 +1109,147 @@ class Q32 {
 
   std::int64_t raw_ = 0;
 };
+
+#if defined(MWD_FIXED_THUMB1_ASM)
+/// The assembly's way out for the operands it does not take (C linkage: called from its asm).
+extern "C" __attribute__((used)) inline std::int64_t mwd_q32_mul_raw_c(std::int64_t a, std::int64_t b) {
+  return Q32::mul_raw_c(a, b);
+}
+extern "C" __attribute__((used)) inline std::int64_t mwd_q32_add_raw_c(std::int64_t a, std::int64_t b) {
+  return Q32::add_raw_c(a, b);
+}
+namespace detail {
+template <int kOneCopy>
+__attribute__((naked)) std::int64_t add_raw_thumb1(std::int64_t /*a*/, std::int64_t /*b*/) {
+  __asm__(
+      ".syntax unified\n\t"
+      "push {r4, r5, lr}\n\t"
+      "movs r4, #1\n\t"
+      "lsls r4, r4, #31\n\t"
+      "adds r4, r4, #1\n\t"  // 0x80000001: x + it <= 1 only for a rail's high word
+      "adds r5, r1, r4\n\t"
+      "cmp r5, #1\n\t"
+      "bls 9f\n\t"
+      "adds r5, r3, r4\n\t"
+      "cmp r5, #1\n\t"
+      "bls 9f\n\t"
+      "movs r5, r1\n\t"  // a's high word, for the way out
+      "adds r0, r0, r2\n\t"
+      "adcs r1, r3\n\t"
+      "bvs 8f\n\t"  // signed overflow
+      "adds r4, r1, r4\n\t"
+      "cmp r4, #1\n\t"
+      "bls 8f\n\t"
+      "pop {r4, r5, pc}\n"
+      "8:\n\t"
+      "subs r0, r0, r2\n\t"  // a again
+      "movs r1, r5\n"
+      "9:\n\t"
+      "pop {r4, r5}\n\t"
+      "sub sp, #4\n\t"  // 8-byte alignment for the call
+      "bl mwd_q32_add_raw_c\n\t"
+      "add sp, #4\n\t"
+      "pop {pc}");
+}
+// The operands stay on the stack for the call of mul_raw_c; r7's bit 31 is the product's sign.
+template <int kOneCopy>
+__attribute__((naked)) std::int64_t mul_raw_thumb1(std::int64_t /*a*/, std::int64_t /*b*/) {
+  __asm__(
+      ".syntax unified\n\t"
+      "push {r0, r1, r2, r3, r4, r5, r6, r7, lr}\n\t"
+      "movs r7, r1\n\t"
+      "eors r7, r3\n\t"
+      "cmp r1, #0\n\t"  // |a|
+      "bge 1f\n\t"
+      "movs r4, #0\n\t"
+      "rsbs r0, r0, #0\n\t"
+      "sbcs r4, r1\n\t"
+      "movs r1, r4\n"
+      "1:\n\t"
+      "cmp r3, #0\n\t"  // |b|
+      "bge 2f\n\t"
+      "movs r4, #0\n\t"
+      "rsbs r2, r2, #0\n\t"
+      "sbcs r4, r3\n\t"
+      "movs r3, r4\n"
+      "2:\n\t"
+      "movs r4, r1\n\t"  // mul_thumb1_fits: a1, b1 < 2^16, a1*b1 < 2^30
+      "orrs r4, r3\n\t"
+      "lsrs r4, r4, #16\n\t"
+      "bne 9f\n\t"
+      "movs r6, r1\n\t"
+      "muls r6, r3\n\t"  // (r6:r5) = a1*b1*2^32 + a1*b0 + a0*b1
+      "lsrs r4, r6, #30\n\t"
+      "bne 9f\n\t"
+      "movs r5, #0\n\t"
+      "cmp r1, #0\n\t"
+      "beq 3f\n\t"
+      "uxth r4, r2\n\t"
+      "muls r4, r1\n\t"  // a1*b0l
+      "movs r5, r4\n\t"
+      "lsrs r4, r2, #16\n\t"
+      "muls r4, r1\n\t"  // a1*b0h
+      "lsls r1, r4, #16\n\t"
+      "lsrs r4, r4, #16\n\t"
+      "adds r5, r5, r1\n\t"
+      "adcs r6, r4\n"
+      "3:\n\t"
+      "cmp r3, #0\n\t"
+      "beq 4f\n\t"
+      "uxth r4, r0\n\t"
+      "muls r4, r3\n\t"  // a0l*b1
+      "movs r1, #0\n\t"
+      "adds r5, r5, r4\n\t"
+      "adcs r6, r1\n\t"
+      "lsrs r4, r0, #16\n\t"
+      "muls r4, r3\n\t"  // a0h*b1
+      "lsls r1, r4, #16\n\t"
+      "lsrs r4, r4, #16\n\t"
+      "adds r5, r5, r1\n\t"
+      "adcs r6, r4\n"
+      "4:\n\t"
+      "uxth r1, r0\n\t"  // a0*b0 from 16-bit halves
+      "lsrs r0, r0, #16\n\t"
+      "uxth r3, r2\n\t"
+      "lsrs r2, r2, #16\n\t"
+      "movs r4, r1\n\t"
+      "muls r4, r3\n\t"  // p00
+      "muls r1, r2\n\t"  // p01 = a0l*b0h
+      "muls r2, r0\n\t"  // p11 = b0h*a0h
+      "muls r0, r3\n\t"  // p10 = a0h*b0l
+      "adds r1, r1, r0\n\t"
+      "bcc 5f\n\t"
+      "movs r0, #1\n\t"
+      "lsls r0, r0, #16\n\t"
+      "adds r2, r2, r0\n"
+      "5:\n\t"
+      "lsrs r0, r1, #16\n\t"
+      "lsls r1, r1, #16\n\t"
+      "adds r4, r4, r1\n\t"  // low word of a0*b0
+      "adcs r2, r0\n\t"      // its high word
+      "lsrs r4, r4, #31\n\t"
+      "adds r2, r2, r4\n\t"  // hi(a0*b0 + 2^31)
+      "movs r1, #0\n\t"
+      "adds r0, r5, r2\n\t"
+      "adcs r1, r6\n\t"
+      "cmp r7, #0\n\t"  // the sign
+      "bge 6f\n\t"
+      "movs r4, #0\n\t"
+      "rsbs r0, r0, #0\n\t"
+      "sbcs r4, r1\n\t"
+      "movs r1, r4\n"
+      "6:\n\t"
+      "add sp, #16\n\t"
+      "pop {r4, r5, r6, r7, pc}\n"
+      "9:\n\t"
+      "pop {r0, r1, r2, r3, r4, r5, r6, r7}\n\t"
+      "sub sp, #4\n\t"  // 8-byte alignment for the call
+      "bl mwd_q32_mul_raw_c\n\t"
+      "add sp, #4\n\t"
+      "pop {pc}");
+}
+}  // namespace detail
+#endif
 
 // ---- functions, found by argument-dependent lookup ----
 
