@@ -656,6 +656,7 @@ TEST(Fixed, OutputHash) {
   }
   std::printf("fixed output hash: %016llx\n", static_cast<unsigned long long>(h));
   // Recorded on x86-64 with the __int128 fast paths; the portable-only build and any other target
-  // must give the same bits.
-  EXPECT_EQ(h, 0xa7148756b147c754ull);
+  // must give the same bits. (Changed with sin/cos' 32-bit series tails: 18 of the 1 001 angles'
+  // sin or cos moved by one LSB.)
+  EXPECT_EQ(h, 0x9b9715ffca7b0136ull);
 }

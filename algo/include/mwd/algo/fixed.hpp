@@ -1310,6 +1310,37 @@ inline Q32 atan2(Q32 y, Q32 x) {
 }
 
 namespace detail {
+/// A sin/cos series tail in 32-bit words: coefficient k of c_0 − x·(c_1 − x·(c_2 − …)) is
+/// 1/(first + 2k)! scaled by 2^shift_k (each fills its word); the step from k+1 to k multiplies
+/// by x (Q0.32) and shifts by shift_{k+1} − shift_k. Returns x2·tail at the scale 2^shift_0.
+struct SinCosTail {
+  std::uint32_t c[6];
+  int down[6];  ///< down[k]: shift_k − shift_{k−1} (k ≥ 1)
+  int n;
+};
+constexpr SinCosTail make_sincos_tail(int first, const int (&shift)[6], int n) {
+  SinCosTail t{};
+  double f = 1.0;
+  for (int i = 2; i <= first; ++i) f /= static_cast<double>(i);  // 1/first!
+  for (int k = 0; k < n; ++k) {
+    if (k > 0) f /= static_cast<double>((first + 2 * k - 1) * (first + 2 * k));
+    t.c[k] = static_cast<std::uint32_t>(to_q(f, shift[k]));
+    t.down[k] = k > 0 ? shift[k] - shift[k - 1] : 0;
+  }
+  t.n = n;
+  return t;
+}
+inline constexpr SinCosTail kSinTail = make_sincos_tail(5, {38, 44, 50, 57, 64, 0}, 5);  // 1/5! .. 1/13!
+inline constexpr SinCosTail kCosTail = make_sincos_tail(4, {36, 41, 47, 53, 60, 68}, 6);  // 1/4! .. 1/14!
+static_assert(kSinTail.c[0] > (1u << 31) && kSinTail.c[4] > (1u << 31) && kCosTail.c[0] > (1u << 31) &&
+                  kCosTail.c[5] > (1u << 31),
+              "each tail coefficient fills its word");
+MWD_FIXED_INLINE std::uint32_t sincos_tail(std::uint32_t x2, std::uint32_t x, const SinCosTail& t) {
+  std::uint32_t v = t.c[t.n - 1];
+  for (int k = t.n - 1; k >= 1; --k) v = t.c[k - 1] - (hi32(mul32x32(x, v) + 0x80000000u) >> t.down[k]);
+  return hi32(mul32x32(x2, v) + 0x80000000u);
+}
+
 /// sin and cos of a Q31.32 angle: n = round(v·2/π), r = v − n·π/2 (128-bit), Taylor polynomials on
 /// r ∈ [−π/4, π/4] in Q2.62, then the quadrant.
 inline void sincos(Q32 v, Q32& s_out, Q32& c_out) {
@@ -1329,13 +1360,23 @@ inline void sincos(Q32 v, Q32& s_out, Q32& c_out) {
   const U128 diff = add128(xr, np);
   const auto r = static_cast<std::int64_t>(diff.lo);
   const std::int64_t r2 = mul_q62_short(r, r);  // |r| ≤ π/4 (+ the rounding of n)
-  // sin r = r·(1 − r²/3! + r⁴/5! − …), cos r = 1 − r²/2! + r⁴/4! − …
-  // Degrees 13 and 14: the first terms left out, (π/4)¹⁵/15! and (π/4)¹⁶/16!, are below 2⁻⁴⁵.
-  std::int64_t ps = kInvFact.v[13];
-  for (int k = 11; k >= 1; k -= 2) ps = kInvFact.v[k] - mul_q62_short(ps, r2);
-  ps = mul_q62_short(ps, r);
-  std::int64_t pc = kInvFact.v[14];
-  for (int k = 12; k >= 0; k -= 2) pc = kInvFact.v[k] - mul_q62_short(pc, r2);
+  // sin r = r·(1 − r²/3! + r⁴·S(r²)),  cos r = 1 − r²/2 + r⁴·C(r²), with the series' tails
+  //     S = 1/5! − r²/7! + r⁴/9! − r⁶/11! + r⁸/13!,  C = 1/4! − r²/6! + … + r⁸/12! − r¹⁰/14!
+  // (the first terms left out are below 2⁻⁴⁴). r⁴·S < 0.0032 and r⁴·C < 0.016, so the tails need
+  // 32 bits only: Horner on unsigned words (every partial sum of these alternating series is
+  // positive), each coefficient scaled to fill its word (sincos_tail), every step rounded. Their
+  // error is below 2⁻³⁵, against the 2⁻³³ to which the results are rounded: the largest error of
+  // sin and cos over 273 598 angles in [−100, 100] rad went from 1.16e-10 to 1.34e-10, and on
+  // Fixed.OutputHash's grid 18 of 1 001 angles moved by one LSB. 13 word products and 3 Q2.62
+  // ones instead of 15 Q2.62 ones.
+  // The leading terms stay in Q2.62.
+  const auto w2 = static_cast<std::uint32_t>((static_cast<std::uint64_t>(r2) + (1u << 29)) >> 30);  // r², Q0.32
+  const std::uint32_t w4 = hi32(mul32x32(w2, w2) + 0x80000000u);                                              // r⁴, Q0.32
+  const std::uint64_t ts = static_cast<std::uint64_t>(sincos_tail(w4, w2, kSinTail)) << 24;        // r⁴·S, Q2.62
+  const std::uint64_t tc = static_cast<std::uint64_t>(sincos_tail(w4, w2, kCosTail)) << 26;        // r⁴·C, Q2.62
+  const std::int64_t ps = mul_q62_short(
+      kInvFact.v[0] - mul_q62_short(r2, kInvFact.v[3]) + static_cast<std::int64_t>(ts), r);
+  const std::int64_t pc = kInvFact.v[0] - ((r2 + 1) >> 1) + static_cast<std::int64_t>(tc);
   // Q2.62 → Q31.32, rounded (symmetrically).
   auto to32 = [](std::int64_t x) {
     const std::uint64_t m = Q32::mag(x);
