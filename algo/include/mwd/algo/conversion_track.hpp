@@ -29,8 +29,8 @@
 // still moved a phase by > kStepTol; always running three changed nothing measurable in
 // mwd-bench dynamic, one alone lost the track at 5 ms slots), each 24 sin + 24 cos,
 // normal equations from moments (the Hankel structure of the polynomial block) and one 9×9
-// Cholesky solve (kDegree + 4 unknowns); then 8 sin/cos for the de-rotation and 1 atan2 for the
-// newest frame's raw phase: 104 sin/cos + 1 atan2 (a cold start: kColdIterations = 6).
+// Cholesky solve (kDegree + 4 unknowns; LDLᵀ in fixed point); then 8 sin/cos for the de-rotation
+// and 1 atan2 for the newest frame's raw phase: 104 sin/cos + 1 atan2 (a cold start: kColdIterations = 6).
 // The window and degree were chosen by measurement (mwd-bench dynamic): a degree above the
 // number of frames − 1 follows the noise of the pairs inside a frame; a shorter window or a lower
 // degree leaves model error at 5 Hz torsion. Lag 1 (n−4..n+1, degree 5) reached 1.26× the
@@ -108,7 +108,10 @@ class ConversionTracker {
   static constexpr int kColdPrior = 4;   ///< weight (frames) of the axial-channel prior on a at a start
 
   ConversionTracker() = default;
-  explicit ConversionTracker(const TrackConfig<T>& cfg) : cfg_(cfg) {}
+  explicit ConversionTracker(const TrackConfig<T>& cfg)
+      : cfg_(cfg),
+        ws_g_((cfg.sigma_g * cfg.sigma_g) / (cfg.sigma_m * cfg.sigma_m)),
+        ws_m_((cfg.sigma_m * cfg.sigma_m) / (cfg.sigma_g * cfg.sigma_g)) {}
 
   /// Feeds a frame. Ready frames (in order) are taken with pop().
   void push(const TimedFrame<T>& f) {
@@ -243,8 +246,7 @@ class ConversionTracker {
   /// conversion disagrees with the prediction by more than kRelinRad, or the solve fails: the
   /// caller then runs the full Gauss–Newton fit.
   bool fit_incremental(int lo, int hi, int deg, std::int64_t t0, const T (&sw)[kMaxConv], T (&x)[kMaxParams]) {
-    const T sp = use_m_ ? cfg_.sigma_m : cfg_.sigma_g, ss = use_m_ ? cfg_.sigma_g : cfg_.sigma_m;
-    const T ws = (sp * sp) / (ss * ss);
+    const T ws = use_m_ ? ws_m_ : ws_g_;  // the secondary's weight, (σp/σs)²
     const T relin = k<T>(kRelinRad);
     for (int i = lo; i <= hi; ++i) {
       Slot& sl = slot(i);
@@ -427,8 +429,8 @@ class ConversionTracker {
     queue(correct(target));
   }
 
-  /// Solves H x = b (H symmetric positive definite, n×n) by Cholesky; false if not. Sizes known at
-  /// compile time, so that the loops unroll (MWD_TRACK_UNROLL).
+  /// Solves H x = b (H symmetric positive definite, n×n) by Cholesky (fixed point: LDLᵀ); false if
+  /// not. Sizes known at compile time, so that the loops unroll (MWD_TRACK_UNROLL).
   static bool solve_spd(T (&h)[kMaxParams][kMaxParams], T (&b)[kMaxParams], int n, T (&x)[kMaxParams]) {
     if (n == kDegree + 1) return solve_spd_n<kDegree + 1>(h, b, x);  // the incremental fit
     if (n < 1 || n > kMaxParams) return false;
@@ -444,36 +446,59 @@ class ConversionTracker {
   template <int N>
   MWD_TRACK_NOINLINE static bool solve_spd_n(T (&h)[kMaxParams][kMaxParams], T (&b)[kMaxParams], T (&x)[kMaxParams]) {
     constexpr int n = N;
-    // Fixed point: each pivot's reciprocal once, then products (a Q31.32 division costs ~400
-    // instructions on a Cortex-M0, a product ~40): 6 divisions instead of 27. Floating point
-    // keeps the divisions (one instruction each on an FPU).
-    constexpr bool kRecip = std::numeric_limits<T>::is_exact;
-    [[maybe_unused]] T inv[kMaxParams];  // fixed point only
-    MWD_TRACK_UNROLL for (int j = 0; j < n; ++j) {
-      T d = h[j][j];
-      MWD_TRACK_UNROLL for (int kk = 0; kk < j; ++kk) d -= h[j][kk] * h[j][kk];
-      if (!(d > T(0)) || !isfinite_(d)) return false;
-      const T l = sqrt_(d);
-      h[j][j] = l;
-      if constexpr (kRecip) inv[j] = T(1) / l;
-      MWD_TRACK_UNROLL for (int i = j + 1; i < n; ++i) {
-        T v = h[i][j];
-        MWD_TRACK_UNROLL for (int kk = 0; kk < j; ++kk) v -= h[i][kk] * h[j][kk];
-        if constexpr (kRecip) h[i][j] = v * inv[j];
-        else h[i][j] = v / l;
+    if constexpr (std::numeric_limits<T>::is_exact) {
+      // Fixed point: LDLᵀ, L unit lower triangular (below the diagonal of h), E = L·D (above it:
+      // the solve reads only the lower triangle of h). Each pivot's reciprocal once and no
+      // square root (a Q31.32 division costs ~400 instructions on a Cortex-M0, a square root
+      // ~450, a product ~50): 6 divisions, 0 roots, and n products fewer than the Cholesky's.
+      T dinv[kMaxParams];
+      MWD_TRACK_UNROLL for (int j = 0; j < n; ++j) {
+        T d = h[j][j];
+        MWD_TRACK_UNROLL for (int kk = 0; kk < j; ++kk) d -= h[j][kk] * h[kk][j];  // L_jk·E_jk
+        if (!(d > T(0)) || !isfinite_(d)) return false;
+        dinv[j] = T(1) / d;
+        MWD_TRACK_UNROLL for (int i = j + 1; i < n; ++i) {
+          T e = h[i][j];
+          MWD_TRACK_UNROLL for (int kk = 0; kk < j; ++kk) e -= h[i][kk] * h[kk][j];  // L_ik·E_jk
+          h[j][i] = e;             // E_ij
+          h[i][j] = e * dinv[j];   // L_ij
+        }
       }
-    }
-    MWD_TRACK_UNROLL for (int i = 0; i < n; ++i) {
-      T v = b[i];
-      MWD_TRACK_UNROLL for (int kk = 0; kk < i; ++kk) v -= h[i][kk] * x[kk];
-      if constexpr (kRecip) x[i] = v * inv[i];
-      else x[i] = v / h[i][i];
-    }
-    MWD_TRACK_UNROLL for (int i = n - 1; i >= 0; --i) {
-      T v = x[i];
-      MWD_TRACK_UNROLL for (int kk = i + 1; kk < n; ++kk) v -= h[kk][i] * x[kk];
-      if constexpr (kRecip) x[i] = v * inv[i];
-      else x[i] = v / h[i][i];
+      MWD_TRACK_UNROLL for (int i = 0; i < n; ++i) {  // L z = b
+        T v = b[i];
+        MWD_TRACK_UNROLL for (int kk = 0; kk < i; ++kk) v -= h[i][kk] * x[kk];
+        x[i] = v;
+      }
+      MWD_TRACK_UNROLL for (int i = 0; i < n; ++i) x[i] = x[i] * dinv[i];  // D y = z
+      MWD_TRACK_UNROLL for (int i = n - 1; i >= 0; --i) {                 // Lᵀ x = y
+        T v = x[i];
+        MWD_TRACK_UNROLL for (int kk = i + 1; kk < n; ++kk) v -= h[kk][i] * x[kk];
+        x[i] = v;
+      }
+    } else {
+      // Floating point: Cholesky with divisions (one instruction each on an FPU).
+      MWD_TRACK_UNROLL for (int j = 0; j < n; ++j) {
+        T d = h[j][j];
+        MWD_TRACK_UNROLL for (int kk = 0; kk < j; ++kk) d -= h[j][kk] * h[j][kk];
+        if (!(d > T(0)) || !isfinite_(d)) return false;
+        const T l = sqrt_(d);
+        h[j][j] = l;
+        MWD_TRACK_UNROLL for (int i = j + 1; i < n; ++i) {
+          T v = h[i][j];
+          MWD_TRACK_UNROLL for (int kk = 0; kk < j; ++kk) v -= h[i][kk] * h[j][kk];
+          h[i][j] = v / l;
+        }
+      }
+      MWD_TRACK_UNROLL for (int i = 0; i < n; ++i) {
+        T v = b[i];
+        MWD_TRACK_UNROLL for (int kk = 0; kk < i; ++kk) v -= h[i][kk] * x[kk];
+        x[i] = v / h[i][i];
+      }
+      MWD_TRACK_UNROLL for (int i = n - 1; i >= 0; --i) {
+        T v = x[i];
+        MWD_TRACK_UNROLL for (int kk = i + 1; kk < n; ++kk) v -= h[kk][i] * x[kk];
+        x[i] = v / h[i][i];
+      }
     }
     MWD_TRACK_UNROLL for (int i = 0; i < n; ++i)
       if (!isfinite_(x[i])) return false;
@@ -602,8 +627,7 @@ class ConversionTracker {
       }
 
       // Weights (relative): primary 1, secondary (σp/σs)².
-      const T sp = use_m_ ? cfg_.sigma_m : cfg_.sigma_g, ss = use_m_ ? cfg_.sigma_g : cfg_.sigma_m;
-      const T ws = (sp * sp) / (ss * ss);
+      const T ws = use_m_ ? ws_m_ : ws_g_;
       // The amplitude prior: information of amp_n_ frames (one frame gives about 1/σ² per amplitude
       // component: two conversions with unit sensitivity² summed).
       T prior_p = static_cast<T>(amp_n_), prior_s = static_cast<T>(amp_n_) * ws;
@@ -847,9 +871,20 @@ class ConversionTracker {
       const T mag = sqrt_(zx * zx + zy * zy);
       if (mag > T(0) && isfinite_(mag)) {
         const T wx = -sx_of(out), wy = sy_of(out);
-        const T fa = mag, fr = (wx * zx + wy * zy) / mag, fi = (wy * zx - wx * zy) / mag;
+        T fr, fi;
+        if constexpr (std::numeric_limits<T>::is_exact) {  // fixed point: one division, not two
+          const T inv = T(1) / mag;
+          fr = (wx * zx + wy * zy) * inv;
+          fi = (wy * zx - wx * zy) * inv;
+        } else {
+          fr = (wx * zx + wy * zy) / mag;
+          fi = (wy * zx - wx * zy) / mag;
+        }
+        const T fa = mag;
         if (amp_n_ < kAmpFrames) ++amp_n_;
-        const T al = T(1) / static_cast<T>(amp_n_);
+        // 1/kAmpFrames is exact in every scalar (a power of two): no division once it is reached.
+        static_assert((kAmpFrames & (kAmpFrames - 1)) == 0, "kAmpFrames is a power of two");
+        const T al = amp_n_ == kAmpFrames ? k<T>(1.0 / kAmpFrames) : T(1) / static_cast<T>(amp_n_);
         amp_a_ += al * (fa - amp_a_);
         amp_r_ += al * (fr - amp_r_);
         amp_i_ += al * (fi - amp_i_);
@@ -869,6 +904,10 @@ class ConversionTracker {
   T sy_of(const CorrectedFrame<T>& c) const { return use_m_ ? c.g.y() : c.m.y(); }
 
   TrackConfig<T> cfg_{};
+  /// The secondary triad's relative weight (σp/σs)², primary g (ws_g_) or m (ws_m_): the same
+  /// expression as in the fit, once.
+  T ws_g_ = (cfg_.sigma_g * cfg_.sigma_g) / (cfg_.sigma_m * cfg_.sigma_m);
+  T ws_m_ = (cfg_.sigma_m * cfg_.sigma_m) / (cfg_.sigma_g * cfg_.sigma_g);
   Slot store_[kMaxFrames]{};
   /// The window as a ring of indices into store_: window frame i is store_[ring_[i]].
   std::uint8_t ring_[kMaxFrames] = {0, 1, 2, 3, 4, 5};

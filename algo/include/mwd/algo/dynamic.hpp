@@ -22,6 +22,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 
 #include "mwd/algo/fixed.hpp"
 #include "mwd/algo/flags.hpp"
@@ -139,8 +140,15 @@ bool derotate_pair(T x, T y, T dx, T dy, T& x_ref, T& y_ref) {
     return false;
   }
   // [cx −sx; sy cy]·[u; v] = [−x; y]
-  const T u = (-x * cy + sx * y) / det;
-  const T v = (cx * y + sy * x) / det;
+  T u, v;
+  if constexpr (std::numeric_limits<T>::is_exact) {  // fixed point: one division, not two
+    const T inv = T(1) / det;
+    u = (-x * cy + sx * y) * inv;
+    v = (cx * y + sy * x) * inv;
+  } else {
+    u = (-x * cy + sx * y) / det;
+    v = (cx * y + sy * x) / det;
+  }
   x_ref = -u;
   y_ref = v;
   return true;

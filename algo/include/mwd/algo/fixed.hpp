@@ -1368,12 +1368,11 @@ inline void sincos(Q32 v, Q32& s_out, Q32& c_out) {
   // error is below 2⁻³⁵, against the 2⁻³³ to which the results are rounded: the largest error of
   // sin and cos over 273 598 angles in [−100, 100] rad went from 1.16e-10 to 1.34e-10, and on
   // Fixed.OutputHash's grid 18 of 1 001 angles moved by one LSB. 13 word products and 3 Q2.62
-  // ones instead of 15 Q2.62 ones.
-  // The leading terms stay in Q2.62.
-  const auto w2 = static_cast<std::uint32_t>((static_cast<std::uint64_t>(r2) + (1u << 29)) >> 30);  // r², Q0.32
-  const std::uint32_t w4 = hi32(mul32x32(w2, w2) + 0x80000000u);                                              // r⁴, Q0.32
-  const std::uint64_t ts = static_cast<std::uint64_t>(sincos_tail(w4, w2, kSinTail)) << 24;        // r⁴·S, Q2.62
-  const std::uint64_t tc = static_cast<std::uint64_t>(sincos_tail(w4, w2, kCosTail)) << 26;        // r⁴·C, Q2.62
+  // ones instead of 15 Q2.62 ones. The leading terms stay in Q2.62.
+  const auto w2 = static_cast<std::uint32_t>((static_cast<std::uint64_t>(r2) + (1u << 29)) >> 30);  // r²
+  const std::uint32_t w4 = hi32(mul32x32(w2, w2) + 0x80000000u);  // r⁴ (both Q0.32)
+  const std::uint64_t ts = static_cast<std::uint64_t>(sincos_tail(w4, w2, kSinTail)) << 24;  // r⁴·S, Q2.62
+  const std::uint64_t tc = static_cast<std::uint64_t>(sincos_tail(w4, w2, kCosTail)) << 26;  // r⁴·C, Q2.62
   const std::int64_t ps = mul_q62_short(
       kInvFact.v[0] - mul_q62_short(r2, kInvFact.v[3]) + static_cast<std::int64_t>(ts), r);
   const std::int64_t pc = kInvFact.v[0] - ((r2 + 1) >> 1) + static_cast<std::int64_t>(tc);

@@ -20,6 +20,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 
 #include "mwd/algo/flags.hpp"
 #include "mwd/algo/scalar.hpp"
@@ -104,12 +105,29 @@ Solution<T> solve_static(const Vec3<T>& g, const Vec3<T>& m, const SolverConfig<
     const T gxy = hypot_(g.x(), g.y());
     s.gtotal_g = gn;
     s.inc_rad = atan2_(gxy, g.z());
-    st = gxy / gn;
-    ct = g.z() / gn;
+    // Fixed point: each norm's reciprocal once, then products (two divisions instead of four; a
+    // Q31.32 division costs ~400 instructions on a Cortex-M0). Floating point divides. (Scaling
+    // the azimuth's terms by gxy·gn instead, with no division at all, loses 0.05° near vertical in
+    // fixed point: the products of small values keep only their absolute resolution.)
+    constexpr bool kRecip = std::numeric_limits<T>::is_exact;
+    if constexpr (kRecip) {
+      const T inv_gn = T(1) / gn;
+      st = gxy * inv_gn;
+      ct = g.z() * inv_gn;
+    } else {
+      st = gxy / gn;
+      ct = g.z() / gn;
+    }
     if (gxy > cfg.min_horizontal_rel * gn) {
       gtf_defined = true;
-      sp = g.y() / gxy;
-      cp = -g.x() / gxy;
+      if constexpr (kRecip) {
+        const T inv_gxy = T(1) / gxy;
+        sp = g.y() * inv_gxy;
+        cp = -g.x() * inv_gxy;
+      } else {
+        sp = g.y() / gxy;
+        cp = -g.x() / gxy;
+      }
       s.gtf_rad = wrap_2pi(atan2_(g.y(), -g.x()));
     } else {
       s.flags |= kFlagAziUndefined;
