@@ -65,12 +65,13 @@ constexpr std::uint64_t kMask32 = 0xFFFFFFFFull;
 #else
 #define MWD_FIXED_OUTLINE
 #endif
-// armv6-m compiled for the target (not the host's MWD_FIXED_FORCE_ARMV6M): the common cases of
-// + and × in Thumb-1 assembly (Q32::add_raw, Q32::mul_raw). GCC's code for the same C++ keeps
+// armv6-m compiled for the target (not the host's MWD_FIXED_FORCE_ARMV6M): + and × as naked
+// Thumb-1 functions (add_raw_thumb1, mul_raw_thumb1: the common cases in assembly, a call of the
+// C++ for the rest), the word products in inline assembly. GCC's code for the same C++ keeps
 // 64-bit values on the stack (eight low registers) and spends ~130 instructions on a product;
-// the assembly needs ~40. Same bits as the C++ (the rest of the cases are the C++ itself): the
-// image's self-test (firmware/app/mcu_main.cpp) compares both on random and edge operands, and
-// the cortex-m0 tests compare the image's results with the host's (__int128 arithmetic).
+// the assembly ~50 with its call. Same bits as the C++: the image's self-test
+// (firmware/app/mcu_main.cpp) compares both on random and edge operands, and the cortex-m0 tests
+// compare the image's results with the host's (__int128 arithmetic).
 #if defined(__ARM_ARCH_6M__) && defined(__GNUC__) && !defined(MWD_FIXED_NO_ASM)
 #define MWD_FIXED_THUMB1_ASM 1
 #endif
