@@ -20,6 +20,11 @@ import sys
 NODE = re.compile(r'^node: \{ title: "([^"]+)" label: "([^"]*)"(.*)\}')
 EDGE = re.compile(r'^edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
 SIZE = re.compile(r"\\n(\d+) bytes \(([a-z,]+)\)")
+# label substring -> (bytes pushed, the function its assembly calls); see main().
+NAKED = {
+    "detail::mul_raw_thumb1(": (36, "mwd_q32_mul_raw_c"),
+    "detail::add_raw_thumb1(": (12, "mwd_q32_add_raw_c"),
+}
 
 
 def short(title):
@@ -52,7 +57,23 @@ def main():
             m = EDGE.match(line)
             if m:
                 calls.setdefault(short(m.group(1)), []).append(short(m.group(2)))
+    # Naked assembly functions (algo/include/mwd/algo/fixed.hpp, armv6-m): GCC reports 0 bytes
+    # for them and does not see the calls inside the assembly. Their pushes and calls, from the
+    # assembly (keep in step with it): × pushes r0-r7 and lr (36 bytes) and on its way out calls
+    # mwd_q32_mul_raw_c; + pushes r4, r5 and lr (12 bytes) and calls mwd_q32_add_raw_c. Charged
+    # as frame + callee (an over-estimate: the call is made with 8 bytes left on the stack).
     problems = []
+    for n, label in labels.items():
+        known = False
+        for key, (nbytes, callee) in NAKED.items():
+            if key in label:
+                known = True
+                frames[n] = max(frames.get(n, 0), nbytes)
+                kinds.setdefault(n, "static")
+                calls.setdefault(n, []).append(callee)
+        # A new assembly kernel (named *_thumb1 by convention) must be entered in NAKED.
+        if not known and "_thumb1(" in label and frames.get(n) == 0:
+            problems.append(f"{n}: a 0-byte *_thumb1 function not in NAKED (naked assembly?)")
     for n, k in kinds.items():
         if k != "static":
             problems.append(f"{n}: {k} stack frame")

@@ -1153,6 +1153,8 @@ __attribute__((naked)) std::int64_t add_raw_thumb1(std::int64_t /*a*/, std::int6
       "pop {pc}");
 }
 // The operands stay on the stack for the call of mul_raw_c; r7's bit 31 is the product's sign.
+// GCC reports a naked function's frame as 0 bytes: tests/mcu/stack_budget.py (NAKED) charges both
+// functions' pushes and their calls of the C++ (keep it in step with the assembly).
 template <int kOneCopy>
 __attribute__((naked)) std::int64_t mul_raw_thumb1(std::int64_t /*a*/, std::int64_t /*b*/) {
   __asm__(
