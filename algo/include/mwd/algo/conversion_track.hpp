@@ -30,7 +30,8 @@
 // mwd-bench dynamic, one alone lost the track at 5 ms slots), each 24 sin + 24 cos,
 // normal equations from moments (the Hankel structure of the polynomial block) and one 9×9
 // Cholesky solve (kDegree + 4 unknowns; LDLᵀ in fixed point); then 8 sin/cos for the de-rotation
-// and 1 atan2 for the newest frame's raw phase: 104 sin/cos + 1 atan2 (a cold start: kColdIterations = 6).
+// and 1 atan2 for the newest frame's raw phase: 104 sin/cos + 1 atan2 (a cold start:
+// kColdIterations = 6).
 // The window and degree were chosen by measurement (mwd-bench dynamic): a degree above the
 // number of frames − 1 follows the noise of the pairs inside a frame; a shorter window or a lower
 // degree leaves model error at 5 Hz torsion. Lag 1 (n−4..n+1, degree 5) reached 1.26× the
@@ -108,10 +109,7 @@ class ConversionTracker {
   static constexpr int kColdPrior = 4;   ///< weight (frames) of the axial-channel prior on a at a start
 
   ConversionTracker() = default;
-  explicit ConversionTracker(const TrackConfig<T>& cfg)
-      : cfg_(cfg),
-        ws_g_((cfg.sigma_g * cfg.sigma_g) / (cfg.sigma_m * cfg.sigma_m)),
-        ws_m_((cfg.sigma_m * cfg.sigma_m) / (cfg.sigma_g * cfg.sigma_g)) {}
+  explicit ConversionTracker(const TrackConfig<T>& cfg) : cfg_(cfg) {}  // ws_g_, ws_m_ from cfg_ below
 
   /// Feeds a frame. Ready frames (in order) are taken with pop().
   void push(const TimedFrame<T>& f) {
@@ -872,14 +870,7 @@ class ConversionTracker {
       if (mag > T(0) && isfinite_(mag)) {
         const T wx = -sx_of(out), wy = sy_of(out);
         T fr, fi;
-        if constexpr (std::numeric_limits<T>::is_exact) {  // fixed point: one division, not two
-          const T inv = T(1) / mag;
-          fr = (wx * zx + wy * zy) * inv;
-          fi = (wy * zx - wx * zy) * inv;
-        } else {
-          fr = (wx * zx + wy * zy) / mag;
-          fi = (wy * zx - wx * zy) / mag;
-        }
+        divide_both(wx * zx + wy * zy, wy * zx - wx * zy, mag, fr, fi);
         const T fa = mag;
         if (amp_n_ < kAmpFrames) ++amp_n_;
         // 1/kAmpFrames is exact in every scalar (a power of two): no division once it is reached.
@@ -904,8 +895,8 @@ class ConversionTracker {
   T sy_of(const CorrectedFrame<T>& c) const { return use_m_ ? c.g.y() : c.m.y(); }
 
   TrackConfig<T> cfg_{};
-  /// The secondary triad's relative weight (σp/σs)², primary g (ws_g_) or m (ws_m_): the same
-  /// expression as in the fit, once.
+  /// The secondary triad's relative weight (σp/σs)², primary g (ws_g_) or m (ws_m_), once per
+  /// tracker (their initialisers follow cfg_'s, which is declared first).
   T ws_g_ = (cfg_.sigma_g * cfg_.sigma_g) / (cfg_.sigma_m * cfg_.sigma_m);
   T ws_m_ = (cfg_.sigma_m * cfg_.sigma_m) / (cfg_.sigma_g * cfg_.sigma_g);
   Slot store_[kMaxFrames]{};

@@ -22,7 +22,6 @@
 
 #include <array>
 #include <cstdint>
-#include <limits>
 
 #include "mwd/algo/fixed.hpp"
 #include "mwd/algo/flags.hpp"
@@ -141,14 +140,7 @@ bool derotate_pair(T x, T y, T dx, T dy, T& x_ref, T& y_ref) {
   }
   // [cx −sx; sy cy]·[u; v] = [−x; y]
   T u, v;
-  if constexpr (std::numeric_limits<T>::is_exact) {  // fixed point: one division, not two
-    const T inv = T(1) / det;
-    u = (-x * cy + sx * y) * inv;
-    v = (cx * y + sy * x) * inv;
-  } else {
-    u = (-x * cy + sx * y) / det;
-    v = (cx * y + sy * x) / det;
-  }
+  divide_both(-x * cy + sx * y, cx * y + sy * x, det, u, v);
   x_ref = -u;
   y_ref = v;
   return true;

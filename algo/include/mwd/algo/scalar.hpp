@@ -92,6 +92,21 @@ bool isfinite_(T v) { return detail::do_isfinite(v); }
 template <class T>
 T hypot_(T x, T y) { return detail::do_hypot(x, y); }
 
+/// a/d and b/d: floating point divides; fixed point takes d's reciprocal once and multiplies (a
+/// Q31.32 division costs ~400 instructions on a Cortex-M0, a product ~50).
+template <class T>
+void divide_both(T a, T b, T d, T& a_out, T& b_out) {
+  static_assert(std::numeric_limits<T>::is_specialized, "include the scalar's header (fixed.hpp for Q32) first");
+  if constexpr (std::numeric_limits<T>::is_exact) {
+    const T inv = T(1) / d;
+    a_out = a * inv;
+    b_out = b * inv;
+  } else {
+    a_out = a / d;
+    b_out = b / d;
+  }
+}
+
 template <class T>
 bool all_finite(const Vec3<T>& v) {
   return isfinite_(v.x()) && isfinite_(v.y()) && isfinite_(v.z());

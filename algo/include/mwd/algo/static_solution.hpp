@@ -20,7 +20,6 @@
 #pragma once
 
 #include <cstdint>
-#include <limits>
 
 #include "mwd/algo/flags.hpp"
 #include "mwd/algo/scalar.hpp"
@@ -105,29 +104,13 @@ Solution<T> solve_static(const Vec3<T>& g, const Vec3<T>& m, const SolverConfig<
     const T gxy = hypot_(g.x(), g.y());
     s.gtotal_g = gn;
     s.inc_rad = atan2_(gxy, g.z());
-    // Fixed point: each norm's reciprocal once, then products (two divisions instead of four; a
-    // Q31.32 division costs ~400 instructions on a Cortex-M0). Floating point divides. (Scaling
-    // the azimuth's terms by gxy·gn instead, with no division at all, loses 0.05° near vertical in
-    // fixed point: the products of small values keep only their absolute resolution.)
-    constexpr bool kRecip = std::numeric_limits<T>::is_exact;
-    if constexpr (kRecip) {
-      const T inv_gn = T(1) / gn;
-      st = gxy * inv_gn;
-      ct = g.z() * inv_gn;
-    } else {
-      st = gxy / gn;
-      ct = g.z() / gn;
-    }
+    // Fixed point: each norm's reciprocal once (divide_both: two divisions instead of four).
+    // (Scaling the azimuth's terms by gxy·gn instead, with no division at all, loses 0.05° near
+    // vertical in fixed point: the products of small values keep only their absolute resolution.)
+    divide_both(gxy, g.z(), gn, st, ct);
     if (gxy > cfg.min_horizontal_rel * gn) {
       gtf_defined = true;
-      if constexpr (kRecip) {
-        const T inv_gxy = T(1) / gxy;
-        sp = g.y() * inv_gxy;
-        cp = -g.x() * inv_gxy;
-      } else {
-        sp = g.y() / gxy;
-        cp = -g.x() / gxy;
-      }
+      divide_both(g.y(), -g.x(), gxy, sp, cp);
       s.gtf_rad = wrap_2pi(atan2_(g.y(), -g.x()));
     } else {
       s.flags |= kFlagAziUndefined;
