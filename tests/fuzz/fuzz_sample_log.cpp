@@ -89,16 +89,23 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (auto c : p.order) want = static_cast<std::uint8_t>(want | algo::bit(c));
   for (const Frame& fr : p.frames) {
     if ((fr.present & want) != want || (fr.flags & algo::kFlagMissing)) return 0;
-    for (auto c : p.order)
-      if (std::llabs(fr.t(c)) > 1000000000000000LL) return 0;
+    for (std::size_t i = 0; i < algo::kNumChannels; ++i)
+      if (fr.has(static_cast<algo::Channel>(i)) && std::llabs(fr.t(static_cast<algo::Channel>(i))) > 1000000000000000LL)
+        return 0;
   }
   char* buf = nullptr;
   std::size_t len = 0;
   std::FILE* out = open_memstream(&buf, &len);
   mwd::sim::write_samples_header(out);
   for (const Frame& fr : p.frames) {
-    // The rows in time order (the original order: clean means monotone), ties in poll order.
+    // Every channel the frame holds: the poll order's, then any other (a later frame may carry a
+    // channel the first one lacked, vsup or temp say; the assembler keeps it). In time order (the
+    // original order: clean means monotone), ties in poll order, the poll order's first channel first.
     std::vector<algo::Channel> rows = p.order;
+    for (std::size_t i = 0; i < algo::kNumChannels; ++i) {
+      const auto c = static_cast<algo::Channel>(i);
+      if (fr.has(c) && !(want & algo::bit(c))) rows.push_back(c);
+    }
     for (std::size_t i = 1; i < rows.size(); ++i)
       for (std::size_t k = i; k > 0 && fr.t(rows[k]) < fr.t(rows[k - 1]); --k) std::swap(rows[k], rows[k - 1]);
     for (auto c : rows) mwd::sim::write_sample_row(out, fr.t(c), c, fr[c], fr.flags);
@@ -110,8 +117,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (std::size_t k = 0; k < p.frames.size(); ++k) {
     const Frame &a = p.frames[k], &b = q.frames[k];
     if (a.present != b.present || a.flags != b.flags || a.seq != b.seq) fail("round trip: other frame");
-    for (auto c : p.order)
-      if (std::memcmp(&a[c], &b[c], sizeof(double)) != 0 || a.t(c) != b.t(c)) fail("round trip: other value");
+    for (std::size_t i = 0; i < algo::kNumChannels; ++i) {
+      const auto c = static_cast<algo::Channel>(i);
+      if (a.has(c) && (std::memcmp(&a[c], &b[c], sizeof(double)) != 0 || a.t(c) != b.t(c)))
+        fail("round trip: other value");
+    }
   }
   std::free(buf);
   return 0;

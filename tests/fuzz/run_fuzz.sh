@@ -42,5 +42,24 @@ dict=()
 [ -f "$src/tests/fuzz/$target.dict" ] && dict=(-dict="$src/tests/fuzz/$target.dict")
 # -timeout: one input running 20 s is a hang. Not lower: on a loaded shared machine a stall of a few
 # seconds (CPU steal) made 5 s report inputs as timeouts that run in milliseconds.
+# The fuzzer's own log goes to a file: on a failure its last lines (the invariant or sanitizer
+# report) and the failing input, base64, are printed last, where a truncated CI log still shows
+# them (save it with `base64 -d` and rerun: "$bin" FILE).
+log="$out/fuzz_$target.log"
+rm -f "$out/artifacts/${target}-"*
+rc=0
 "$bin" -max_total_time="$secs" -print_final_stats=1 -timeout=20 -rss_limit_mb=1024 "${dict[@]}" \
-  -artifact_prefix="$out/artifacts/${target}-" "$out/corpus/$target" "$src/tests/fuzz/corpus/$target"
+  -artifact_prefix="$out/artifacts/${target}-" "$out/corpus/$target" "$src/tests/fuzz/corpus/$target" \
+  >"$log" 2>&1 || rc=$?
+if [ "$rc" -eq 0 ]; then
+  grep -E '^(#[0-9]+[[:space:]]+DONE|stat::number_of_executed_units|stat::peak_rss_mb)' "$log" || tail -3 "$log"
+  exit 0
+fi
+echo "fuzz_$target FAILED (exit $rc); the end of its log ($log):"
+tail -n 40 "$log"
+for a in "$out/artifacts/${target}-"*; do
+  [ -f "$a" ] || continue
+  echo "failing input $a ($(stat -c %s "$a") bytes), base64:"
+  head -c 8192 "$a" | base64
+done
+exit "$rc"
