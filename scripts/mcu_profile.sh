@@ -22,6 +22,7 @@ method=${1:-auto}
 out=${2:-/dev/stdout}
 root=$(cd "$(dirname "$0")/.." && pwd)
 b=$root/build/$core-prof
+mkdir -p "$root/build"  # a fresh clone has none yet (the log below sits beside the build tree)
 cmake -S "$root" -B "$b" --toolchain "$root/boards/$core/toolchain.cmake" -DCMAKE_BUILD_TYPE=$bt \
   -DMWD_BOARD=$core -DMWD_BUILD_TESTS=OFF -DMWD_BUILD_HOST_TOOLS=OFF \
   "-DCMAKE_CXX_FLAGS_${bt^^}=$opt -DNDEBUG -g" > "$b.log" 2>&1 || { cat "$b.log"; exit 1; }

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "mwd/algo/calibration.hpp"
+#include "mwd/algo/fixed.hpp"
 #include "mwd/fw/calib_blob.hpp"
 #include "mwd/fw/crc.hpp"
 #include "mwd/sim/calib_json.hpp"
@@ -377,6 +378,12 @@ TEST(CalibrationChecks, RefusesBadValues) {
       {[](Calibration<double>& c) { c.temp_min_c = c.temp_max_c; }, "temp_max_c"},
       {[](Calibration<double>& c) { c.vsup_nominal_v = 0; }, "vsup_nominal_v"},
       {[](Calibration<double>& c) { c.temp_ref_c = -HUGE_VAL; }, "temp_ref_c"},
+      // Finite but beyond ±1e6: a float the fixed-point probe would hold at its rail (±2.1e9),
+      // found by fuzz_calib_blob; the bound itself is inclusive.
+      {[](Calibration<double>& c) { c.mag.bias[0].c[1] = 3e10; }, "mag.bias_nT"},
+      {[](Calibration<double>& c) { c.accel.misalignment(2, 1) = -1.000001e6; }, "accel.misalignment"},
+      {[](Calibration<double>& c) { c.vsup_nominal_v = 2e6; }, "vsup_nominal_v"},
+      {[](Calibration<double>& c) { c.temp_min_c = -5e9; }, "temp_min_c"},
   };
   for (const Case& k : cases) {
     Calibration<double> c = ok;
@@ -390,6 +397,17 @@ TEST(CalibrationChecks, RefusesBadValues) {
   Calibration<double> c = ok;
   c.accel.misalignment(0, 0) = -1;
   EXPECT_TRUE(check_calibration(c).ok());
+  // The magnitude bound is inclusive, and the same in every scalar.
+  c = ok;
+  c.mag.bias[1].c[0] = 1e6;
+  c.mag.bias[2].c[0] = -1e6;
+  EXPECT_TRUE(check_calibration(c).ok());
+  EXPECT_TRUE(check_calibration(c.cast<float>()).ok());
+  EXPECT_TRUE(check_calibration(c.cast<mwd::algo::Q32>()).ok());
+  c.mag.bias[2].c[0] = -1.5e6;
+  EXPECT_STREQ(check_calibration(c).what, "magnitude beyond 1e6 (no calibration is that large)");
+  EXPECT_FALSE(check_calibration(c.cast<float>()).ok());
+  EXPECT_FALSE(check_calibration(c.cast<mwd::algo::Q32>()).ok());
 }
 
 // ------------------------------------------------------------------------------------ the blob

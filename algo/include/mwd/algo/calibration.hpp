@@ -212,18 +212,32 @@ struct CalibrationIssue {
   bool ok() const { return key == nullptr; }
 };
 
+/// The largest magnitude check_calibration accepts in any number of a calibration. No real one
+/// comes near (biases are below 1e5 nT and 50 g, temperatures within ±1000 °C), and every value
+/// within it is held exactly enough by every scalar: Q31.32 ends at ±2.1e9, so a finite float
+/// beyond that would sit at the fixed-point probe's rail.
+inline constexpr double kCalibMaxAbs = 1e6;
+
 namespace detail {
+/// Empty if v is finite and within ±kCalibMaxAbs; else what is wrong with it.
+template <class T>
+const char* calib_number_issue(const T& v) {
+  if (!isfinite_(v)) return "not a finite number";
+  if (!(abs_(v) <= k<T>(kCalibMaxAbs))) return "magnitude beyond 1e6 (no calibration is that large)";
+  return nullptr;
+}
+
 template <class T>
 CalibrationIssue check_triad_finite(const TriadCal<T>& t, const char* bias_key, const char* scale_key,
                                     const char* mis_key) {
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 4; ++j) {
       const auto a = static_cast<std::size_t>(i), b = static_cast<std::size_t>(j);
-      if (!isfinite_(t.bias[a].c[b])) return {bias_key, i, j, "not a finite number"};
-      if (!isfinite_(t.scale[a].c[b])) return {scale_key, i, j, "not a finite number"};
+      if (const char* w = calib_number_issue(t.bias[a].c[b])) return {bias_key, i, j, w};
+      if (const char* w = calib_number_issue(t.scale[a].c[b])) return {scale_key, i, j, w};
     }
     for (int j = 0; j < 3; ++j) {
-      if (!isfinite_(t.misalignment(i, j))) return {mis_key, i, j, "not a finite number"};
+      if (const char* w = calib_number_issue(t.misalignment(i, j))) return {mis_key, i, j, w};
     }
   }
   return {};
@@ -242,15 +256,14 @@ CalibrationIssue check_triad_values(const TriadCal<T>& t, const char* scale_key,
 }  // namespace detail
 
 /// The checks a calibration must pass before the probe uses it (a blob failing them is kBadValue):
-/// every number finite; every scale c0 within [0.5, 2]; |det(misalignment)| within [0.8, 1.25];
-/// temp_min_c < temp_max_c; vsup_nominal_v > 0.
+/// every number finite and within ±kCalibMaxAbs; every scale c0 within [0.5, 2];
+/// |det(misalignment)| within [0.8, 1.25]; temp_min_c < temp_max_c; vsup_nominal_v > 0.
 template <class T>
 CalibrationIssue check_calibration(const Calibration<T>& c) {
-  constexpr const char* kNotFinite = "not a finite number";
-  if (!isfinite_(c.temp_ref_c)) return {"temp_ref_c", -1, -1, kNotFinite};
-  if (!isfinite_(c.temp_min_c)) return {"temp_min_c", -1, -1, kNotFinite};
-  if (!isfinite_(c.temp_max_c)) return {"temp_max_c", -1, -1, kNotFinite};
-  if (!isfinite_(c.vsup_nominal_v)) return {"vsup_nominal_v", -1, -1, kNotFinite};
+  if (const char* w = detail::calib_number_issue(c.temp_ref_c)) return {"temp_ref_c", -1, -1, w};
+  if (const char* w = detail::calib_number_issue(c.temp_min_c)) return {"temp_min_c", -1, -1, w};
+  if (const char* w = detail::calib_number_issue(c.temp_max_c)) return {"temp_max_c", -1, -1, w};
+  if (const char* w = detail::calib_number_issue(c.vsup_nominal_v)) return {"vsup_nominal_v", -1, -1, w};
   CalibrationIssue r = detail::check_triad_finite(c.accel, "accel.bias_g", "accel.scale", "accel.misalignment");
   if (!r.ok()) return r;
   r = detail::check_triad_finite(c.mag, "mag.bias_nT", "mag.scale", "mag.misalignment");
