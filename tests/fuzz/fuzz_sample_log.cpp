@@ -89,9 +89,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (auto c : p.order) want = static_cast<std::uint8_t>(want | algo::bit(c));
   for (const Frame& fr : p.frames) {
     if ((fr.present & want) != want || (fr.flags & algo::kFlagMissing)) return 0;
-    for (std::size_t i = 0; i < algo::kNumChannels; ++i)
-      if (fr.has(static_cast<algo::Channel>(i)) && std::llabs(fr.t(static_cast<algo::Channel>(i))) > 1000000000000000LL)
-        return 0;
+    for (std::size_t i = 0; i < algo::kNumChannels; ++i) {
+      const auto c = static_cast<algo::Channel>(i);
+      if (fr.has(c) && std::llabs(fr.t(c)) > 1000000000000000LL) return 0;
+    }
   }
   char* buf = nullptr;
   std::size_t len = 0;

@@ -45,8 +45,11 @@ dict=()
 # The fuzzer's own log goes to a file: on a failure its last lines (the invariant or sanitizer
 # report) and the failing input, base64, are printed last, where a truncated CI log still shows
 # them (save it with `base64 -d` and rerun: "$bin" FILE).
+# Earlier runs' artifacts stay (a crash input is not thrown away by a rerun); only this run's
+# are printed (newer than the stamp).
 log="$out/fuzz_$target.log"
-rm -f "$out/artifacts/${target}-"*
+stamp="$out/artifacts/.${target}-run"
+touch "$stamp"
 rc=0
 "$bin" -max_total_time="$secs" -print_final_stats=1 -timeout=20 -rss_limit_mb=1024 "${dict[@]}" \
   -artifact_prefix="$out/artifacts/${target}-" "$out/corpus/$target" "$src/tests/fuzz/corpus/$target" \
@@ -58,7 +61,7 @@ fi
 echo "fuzz_$target FAILED (exit $rc); the end of its log ($log):"
 tail -n 40 "$log"
 for a in "$out/artifacts/${target}-"*; do
-  [ -f "$a" ] || continue
+  [ -f "$a" ] && [ "$a" -nt "$stamp" ] || continue
   echo "failing input $a ($(stat -c %s "$a") bytes), base64:"
   head -c 8192 "$a" | base64
 done
