@@ -15,6 +15,7 @@ each pc keeps its longest listing and an execution counts the cflags' limit of i
 per function and per source line with addr2line (inlined code: the innermost function and line).
 """
 import argparse
+import bisect
 import collections
 import re
 import subprocess
@@ -31,6 +32,24 @@ def main():
     ap.add_argument('--top', type=int, default=30, help='rows per listing')
     a = ap.parse_args()
     start, end = int(a.start, 16), int(a.end, 16)
+    # Function ranges (for the inclusive listing: a shadow call stack over the executed blocks).
+    syms = []
+    for ln in subprocess.run(['arm-none-eabi-nm', '-C', '-S', '--defined-only', a.elf], capture_output=True,
+                             text=True, check=True).stdout.splitlines():
+        f = ln.split(' ', 3)
+        if len(f) == 4 and f[2] in 'tTwW':
+            syms.append((int(f[0], 16) & ~1, int(f[1], 16), f[3][:100]))
+    syms.sort()
+    sym_starts = [x[0] for x in syms]
+    fn_cache = {}
+
+    def fn_of(pc):
+        if pc not in fn_cache:
+            i = bisect.bisect_right(sym_starts, pc) - 1
+            fn_cache[pc] = syms[i] if i >= 0 and pc < syms[i][0] + max(syms[i][1], 2) else (pc, 0, '?')
+        return fn_cache[pc]
+    incl = collections.Counter()  # function -> instructions inside it or its callees
+    stack = []
     tb = {}  # block start -> its instruction addresses
     cur = None
     inwin = False
@@ -62,8 +81,10 @@ def main():
             pc = int(m.group(1), 16)
             if pc == start:  # a window still open had no result (the method's latency): dropped
                 inwin, wc, wt = True, collections.Counter(), 0
+                wincl, stack = collections.Counter(), []
             if inwin and pc == end:
                 wins.append((wt, wc))
+                incl.update(wincl)
                 inwin = False
                 continue
             if inwin and pc in tb:
@@ -71,11 +92,28 @@ def main():
                 n = min(n, len(tb[pc])) if n else len(tb[pc])
                 wc[(pc, n)] += 1
                 wt += n
+                f = fn_of(pc)
+                if pc == f[0]:
+                    stack.append(f[2])  # entry: a call
+                elif f[2] in stack:
+                    del stack[len(stack) - 1 - stack[::-1].index(f[2]) + 1:]  # a return to it
+                elif stack:
+                    stack[-1] = f[2]  # a tail call or a jump into the middle
+                else:
+                    stack.append(f[2])
+                for name in set(stack):
+                    wincl[name] += n
     if not wins:
         sys.exit('profile_trace.py: no window found (check START/END against the ELF)')
     slow = [w for w in wins if w[0] > a.split]
     fast = [w for w in wins if w[0] <= a.split]
     print('frames %d, mean %.0f instructions' % (len(wins), sum(w for w, _ in wins) / len(wins)))
+    tot = sorted(w for w, _ in wins)
+    print('per frame: min %d, median %d, 90th %d, max %d' % (tot[0], tot[len(tot) // 2], tot[len(tot) * 9 // 10],
+                                                              tot[-1]))
+    print('-- inclusive per function (instructions per frame, with its callees)')
+    for k, v in incl.most_common(a.top * 2):
+        print('%8.0f  %s' % (v / len(wins), k))
     for label, ws in (('at most %d' % a.split, fast), ('above %d' % a.split, slow)):
         if not ws:
             continue

@@ -660,3 +660,65 @@ TEST(Fixed, OutputHash) {
   // sin or cos moved by one LSB.)
   EXPECT_EQ(h, 0x9b9715ffca7b0136ull);
 }
+
+TEST(Fixed, RecipIsWithinItsBoundAndTheSameOnEveryTarget) {
+  // recip (the reciprocal that recip_ and quot_ multiply by): relative error below 2⁻³⁰ against the
+  // exact 2⁶⁴/|raw| at every magnitude, the specials, and one hash of its bits that the armv6-m
+  // build (reciprocal32 from its table and Newton steps) must give as well.
+  std::mt19937_64 rng(31337);
+  double worst = 0;
+  long n = 0;
+  auto check = [&](std::int64_t raw) {
+    const Q32 v = Q32::from_raw(raw);
+    const Q32 r = recip(v);
+    const long double exact = 18446744073709551616.0L / static_cast<long double>(raw);  // 2⁶⁴/raw
+    if (std::fabs(exact) >= 9.2e18L) {  // at the end of the range (|raw| ≤ 2): the rail or next to it
+      EXPECT_TRUE(r.saturated() || std::fabs(static_cast<long double>(r.raw())) >= 9.2e18L) << raw;
+      return;
+    }
+    ASSERT_FALSE(r.saturated()) << raw;
+    const long double rel = std::fabs(static_cast<long double>(r.raw()) / exact - 1.0L);
+    // Below 2⁻³⁰ relative, or within one LSB where the quotient itself has fewer bits.
+    const long double lsb = 1.0L / std::fabs(exact);
+    EXPECT_LE(rel, 1.0L / 1073741824.0L + lsb) << raw;
+    worst = std::max(worst, static_cast<double>(rel > lsb ? rel - lsb : 0.0L));
+    ++n;
+  };
+  for (int b = 0; b < 63; ++b) {
+    const auto p = static_cast<std::int64_t>(1ull << b);
+    for (std::int64_t off : {-1, 0, 1}) {
+      if (p + off >= 1 && p + off < Q32::kMaxRaw) {
+        check(p + off);
+        check(-(p + off));
+      }
+    }
+    for (int i = 0; i < 20000; ++i) {
+      const std::uint64_t x = rng() >> (63 - b);  // below 2^(b+1)
+      if (x >= 1 && x < static_cast<std::uint64_t>(Q32::kMaxRaw)) check((i & 1) ? -static_cast<std::int64_t>(x) : static_cast<std::int64_t>(x));
+    }
+  }
+  std::printf("recip: %ld values, worst relative error beyond one LSB %.2e (bound 2^-30 = %.2e)\n", n, worst,
+              1.0 / 1073741824.0);
+  EXPECT_EQ(recip(Q32()), Q32::rail(false));
+  EXPECT_EQ(recip(Q32::rail(false)).raw(), 0);
+  EXPECT_EQ(recip(Q32::rail(true)).raw(), 0);
+  EXPECT_EQ(recip(Q32::from_raw(1)), Q32::rail(false));
+  EXPECT_EQ(recip(Q32::from_raw(-1)), Q32::rail(true));
+  EXPECT_EQ(recip(Q32(1)), Q32(1));
+  EXPECT_EQ(recip(Q32(-4)), k<Q32>(-0.25));
+  EXPECT_EQ(recip_(2.0), 0.5);  // floating point: the rounded quotient
+  EXPECT_EQ(quot_(1.0, 3.0), 1.0 / 3.0);
+  EXPECT_LE(std::fabs(d(quot_(Q32(1), Q32(3))) - 1.0 / 3.0), 1e-9);
+
+  std::uint64_t h = 1469598103934665603ull;
+  for (int i = 0; i < 200000; ++i) {
+    const std::int64_t raw = static_cast<std::int64_t>(rng() >> (1 + i % 63));
+    const std::uint64_t bits = static_cast<std::uint64_t>(recip(Q32::from_raw(i & 2 ? -raw : raw)).raw());
+    for (int k8 = 0; k8 < 8; ++k8) {
+      h ^= (bits >> (8 * k8)) & 0xFFu;
+      h *= 1099511628211ull;
+    }
+  }
+  std::printf("recip hash: %016llx\n", static_cast<unsigned long long>(h));
+  EXPECT_EQ(h, 0x6cd01a7eb62ac226ull);  // recorded on x86-64; the armv6-m build gives the same
+}

@@ -275,7 +275,7 @@ class ConversionTracker {
         if (h2 > k<T>(1e-4) * amp2) {
           // A sinusoid's second derivative is minus itself: y(φ̂ + δ) ≈ model + hφ·δ − model·δ²/2,
           // so δ = d + (model / 2hφ)·d² with d the first-order step (error O(d³), not O(d²)).
-          const T inv_h = T(1) / hphi;
+          const T inv_h = recip_(hphi);
           d = (value(sl.f, ch) - model) * inv_h;
           d += k<T>(0.5) * model * inv_h * d * d;
           if (abs_(d) > relin) {
@@ -446,15 +446,15 @@ class ConversionTracker {
     constexpr int n = N;
     if constexpr (std::numeric_limits<T>::is_exact) {
       // Fixed point: LDLᵀ, L unit lower triangular (below the diagonal of h), E = L·D (above it:
-      // the solve reads only the lower triangle of h). Each pivot's reciprocal once and no
-      // square root (a Q31.32 division costs ~400 instructions on a Cortex-M0, a square root
-      // ~450, a product ~50): 6 divisions, 0 roots, and n products fewer than the Cholesky's.
+      // the solve reads only the lower triangle of h). Each pivot's reciprocal once (recip_) and
+      // no square root (on a Cortex-M0 a recip_ costs ~200 instructions, a square root ~450, a
+      // product ~50): n reciprocals, 0 roots, and n products fewer than the Cholesky's.
       T dinv[kMaxParams];
       MWD_TRACK_UNROLL for (int j = 0; j < n; ++j) {
         T d = h[j][j];
         MWD_TRACK_UNROLL for (int kk = 0; kk < j; ++kk) d -= h[j][kk] * h[kk][j];  // L_jk·E_jk
         if (!(d > T(0)) || !isfinite_(d)) return false;
-        dinv[j] = T(1) / d;
+        dinv[j] = recip_(d);  // within 2⁻³⁰ relative: a pivot needs no rounded quotient
         MWD_TRACK_UNROLL for (int i = j + 1; i < n; ++i) {
           T e = h[i][j];
           MWD_TRACK_UNROLL for (int kk = 0; kk < j; ++kk) e -= h[i][kk] * h[kk][j];  // L_ik·E_jk
@@ -580,7 +580,7 @@ class ConversionTracker {
         prev_valid_ = false;
         return out;
       }
-      inv_span = T(1) / seconds_of_ns<T>(span_ns);
+      inv_span = recip_(seconds_of_ns<T>(span_ns));
       for (int i = lo; i <= hi; ++i) {
         const Slot& sl = slot(i);
         const std::int64_t base = sl.f.t_ref_ns - t0;

@@ -1270,6 +1270,45 @@ inline Q32 sqrt(Q32 v) {
   return Q32::from_raw(static_cast<std::int64_t>(detail::isqrt128(detail::U128{r >> 32, r << 32})));
 }
 
+namespace detail {
+/// floor((2⁶⁴ − 1)/d) − 2³² for a normalised d (d ≥ 2³¹), the value of reciprocal32, on every
+/// target: on armv6-m reciprocal32 itself (no 64-bit division there), elsewhere the quotient's low
+/// word (the quotient lies in [2³², 2³³)).
+MWD_FIXED_INLINE std::uint32_t reciprocal32_any(std::uint32_t d) {
+#if defined(MWD_FIXED_ARMV6M)
+  return reciprocal32(d);
+#else
+  return static_cast<std::uint32_t>(~0ull / d);
+#endif
+}
+}  // namespace detail
+
+/// 1/v to a relative error below 2⁻³⁰, for a reciprocal that is multiplied by next (recip_ in
+/// scalar.hpp). It is not the rounded quotient Q32(1)/v: it is the reciprocal of v's top 32
+/// significant bits, floor((2⁶⁴ − 1)/d1), shifted into place and rounded, about 200 instructions
+/// on a Cortex-M0 against a division's 1000. The same bits on every target. 1/0 gives the positive
+/// rail, 1/rail 0 (as Q32(1)/v does), and a quotient beyond the range (|v| = 2⁻³²) its rail.
+inline Q32 recip(Q32 v) {
+  if (v.saturated()) return Q32();
+  if (v.raw() == 0) return Q32::rail(false);
+  const bool neg = v.raw() < 0;
+  const std::uint64_t u = Q32::mag(v.raw());  // 1 ≤ u < 2⁶³
+  const int n = detail::clz64_fast(u);         // 1..63
+  if (n == 63) return Q32::rail(neg);           // u = 1: 2⁶⁴ is beyond the range
+  const std::uint32_t d1 = detail::hi32(u << n);  // ≥ 2³¹
+  // 2⁶⁴/u = 2^(64+n)/(u·2ⁿ) with u·2ⁿ ∈ [d1·2³², (d1 + 1)·2³²), so 2⁶⁴/u ≈ r·2^(n−32).
+  const std::uint64_t r = (1ull << 32) + detail::reciprocal32_any(d1);  // < 2³³
+  std::uint64_t q = r;
+  if (n < 32) {
+    const int sh = 32 - n;
+    q = (r + (1ull << (sh - 1))) >> sh;  // rounded
+  } else if (n > 32) {
+    q = r << (n - 32);  // n ≤ 62: below 2³³·2³⁰ = 2⁶³, and r < 2³³ − 1 when n = 62 (u ≥ 2)
+  }
+  const auto m = static_cast<std::int64_t>(q);
+  return Q32::from_raw(neg ? -m : m);
+}
+
 /// √(a² + b²) without intermediate overflow (exact 128-bit sum of squares).
 inline Q32 hypot(Q32 a, Q32 b) {
   if (a.saturated() || b.saturated()) return Q32::rail(false);

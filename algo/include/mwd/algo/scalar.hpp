@@ -70,6 +70,10 @@ template <class T>
 T do_hypot(T x, T y) { return hypot(x, y); }
 template <class T>
 bool do_isfinite(T v) { return isfinite(v); }
+inline float recip(float v) { return 1.0f / v; }
+inline double recip(double v) { return 1.0 / v; }
+template <class T>
+T do_recip(T v) { return recip(v); }
 }  // namespace detail
 
 template <class T>
@@ -92,13 +96,29 @@ bool isfinite_(T v) { return detail::do_isfinite(v); }
 template <class T>
 T hypot_(T x, T y) { return detail::do_hypot(x, y); }
 
-/// a/d and b/d: floating point divides; fixed point takes d's reciprocal once and multiplies (a
-/// Q31.32 division costs ~400 instructions on a Cortex-M0, a product ~50).
+/// 1/v, for a reciprocal that is multiplied by next: floating point divides (1/v exactly rounded),
+/// fixed point takes its own faster reciprocal, within 2⁻³⁰ relative (fixed.hpp recip: ~200
+/// instructions on a Cortex-M0 against a Q31.32 division's ~1000).
+template <class T>
+T recip_(T v) { return detail::do_recip(v); }
+/// a/b: floating point divides; fixed point multiplies by recip_(b) (within 2⁻³⁰ relative).
+template <class T>
+T quot_(T a, T b) {
+  static_assert(std::numeric_limits<T>::is_specialized, "include the scalar's header (fixed.hpp for Q32) first");
+  if constexpr (std::numeric_limits<T>::is_exact) {
+    return a * recip_(b);
+  } else {
+    return a / b;
+  }
+}
+
+/// a/d and b/d: floating point divides; fixed point takes d's reciprocal once (recip_) and
+/// multiplies.
 template <class T>
 void divide_both(T a, T b, T d, T& a_out, T& b_out) {
   static_assert(std::numeric_limits<T>::is_specialized, "include the scalar's header (fixed.hpp for Q32) first");
   if constexpr (std::numeric_limits<T>::is_exact) {
-    const T inv = T(1) / d;
+    const T inv = recip_(d);
     a_out = a * inv;
     b_out = b * inv;
   } else {

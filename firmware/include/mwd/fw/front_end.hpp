@@ -39,13 +39,19 @@ class FrontEnd {
     const double lsb_v = board.vref_v / static_cast<double>(board.code_max);
     for (std::size_t i = 0; i < algo::kNumChannels; ++i) {
       const double gain = lsb_v / board.analog[i].volts_per_unit;
-      gain_[i] = static_cast<T>(gain);
-      // A scalar that holds the per-code gain too coarsely (fixed point: a 31-bit converter's
-      // 2e-9 g/code is 8 LSB of Q31.32) divides by the codes per unit instead, which it holds to
-      // full relative precision. float and double hold the gain to < 1e-7 and keep the product.
-      const double held = static_cast<double>(gain_[i]);
-      divide_[i] = !(held - gain <= 1e-7 * std::fabs(gain) && gain - held <= 1e-7 * std::fabs(gain));
-      codes_per_unit_[i] = static_cast<T>(1.0 / gain);
+      // The per-code gain as gain·2^k times 2^−k, k the largest in [0, 32] with the full scale
+      // code_max·gain·2^k ≤ 2²⁹. A power of two scales exactly, so float and double get the bits of
+      // code·gain; fixed point holds gain·2^k to full relative precision (a 16-bit converter's
+      // 3.8e-5 g/code alone would be 6e-6 relative in Q31.32), 2^−k exactly, and the full scale
+      // stays inside its fast product (code·gain·2^k < 2²⁹): two products instead of a division.
+      const double full = std::fabs(gain) * static_cast<double>(board.code_max);
+      double scaled = gain, un = 1.0;  // gain·2^k and 2^−k (doubling and halving are exact)
+      for (int kk = 0; kk < 32 && full > 0.0 && full * 2.0 <= 0x1p29 * un; ++kk) {  // full·2^(k+1) ≤ 2²⁹
+        scaled *= 2.0;
+        un *= 0.5;
+      }
+      gain_scaled_[i] = static_cast<T>(scaled);
+      unscale_[i] = static_cast<T>(un);
       offset_[i] = static_cast<T>(-board.analog[i].offset_v / board.analog[i].volts_per_unit);
     }
     spike_g_ = static_cast<T>(cfg.spike_margin * cfg.g_ref);
@@ -63,7 +69,7 @@ class FrontEnd {
     for (std::size_t i = 0; i < algo::kNumChannels; ++i) {
       const bool has = (r.present >> i) & 1u;
       const T code = static_cast<T>(r.code[i]);
-      s.value[i] = has ? (divide_[i] ? code / codes_per_unit_[i] : code * gain_[i]) + offset_[i] : T(0);
+      s.value[i] = has ? (code * gain_scaled_[i]) * unscale_[i] + offset_[i] : T(0);
       // Stuck: the identical code frame after frame.
       if (board_.stuck_frames > 0 && has) {
         if (r.code[i] == last_code_[i] && have_last_[i]) {
@@ -106,8 +112,7 @@ class FrontEnd {
   const BoardConfig& board_;
   algo::Calibration<T> cal_;
   bool calibrated_;
-  std::array<T, algo::kNumChannels> gain_{}, offset_{}, codes_per_unit_{};
-  std::array<bool, algo::kNumChannels> divide_{};
+  std::array<T, algo::kNumChannels> gain_scaled_{}, unscale_{}, offset_{};
   std::array<std::int32_t, algo::kNumChannels> last_code_{};
   std::array<std::uint16_t, algo::kNumChannels> same_count_{};
   std::array<bool, algo::kNumChannels> have_last_{};
