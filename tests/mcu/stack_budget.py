@@ -24,6 +24,7 @@ SIZE = re.compile(r"\\n(\d+) bytes \(([a-z,]+)\)")
 NAKED = {
     "detail::mul_raw_thumb1(": (36, "mwd_q32_mul_raw_c"),
     "detail::add_raw_thumb1(": (12, "mwd_q32_add_raw_c"),
+    "detail::moment_terms32_thumb1(": (36, None),  # push {r4-r7, lr} and r8-r11; calls nothing
 }
 
 
@@ -70,7 +71,8 @@ def main():
                 known = True
                 frames[n] = max(frames.get(n, 0), nbytes)
                 kinds.setdefault(n, "static")
-                calls.setdefault(n, []).append(callee)
+                if callee:
+                    calls.setdefault(n, []).append(callee)
         # A new assembly kernel (named *_thumb1 by convention) must be entered in NAKED.
         if not known and "_thumb1(" in label and frames.get(n) == 0:
             problems.append(f"{n}: a 0-byte *_thumb1 function not in NAKED (naked assembly?)")

@@ -368,14 +368,16 @@ class ConversionTracker {
     for (int kk = 0; kk <= D; ++kk) bp[kk] = b[kk];
   }
 
-  /// Q31.32: accumulate_moments in 32-bit words (fixed::detail::moment_terms: the same bits at
-  /// a quarter of the instructions on a Cortex-M0), when every measurement is in its range (the
-  /// usual case: weights below 256, phase offsets below 4096 rad); false (nothing written) if not.
+  /// Q31.32: accumulate_moments in block-scaled 32-bit words (fixed::detail::moment_terms32), when every measurement is in its
+  /// range (moment_terms_fit: the usual case, weights below 256 and phase offsets below 4096 rad);
+  /// false (nothing written) if not. One pass finds the window's largest weight and |offset|, which
+  /// fix the two block shifts; the second accumulates; the sums then go back to Q31.32.
   template <int D>
   bool accumulate_moments_words(int lo, int hi, const T (&sw)[kMaxConv], T ref, T (&mom)[2 * kDegree + 1],
                                 T (&bp)[kDegree + 1]) const {
-    static_assert(kMaxConv < 1024, "moment_terms: fewer than 2^10 terms");
-    std::int64_t m[static_cast<std::size_t>(2 * D + 1)] = {}, b[static_cast<std::size_t>(D + 1)] = {};
+    static_assert(kMaxConv <= 32, "moment_terms32: at most 32 terms");
+    static_assert(D == fixed::detail::MomentSums::kD, "moment_terms32 is for degree 5");
+    std::uint64_t wmax = 0, dmax = 0;
     for (int i = lo; i <= hi; ++i) {
       const Slot& sl = slot(i);
       for (int ch = 0; ch < 4; ++ch) {
@@ -383,11 +385,42 @@ class ConversionTracker {
         if (w <= 0) continue;
         const std::int64_t s = sw[4 * (i - lo) + ch].raw(), d = (sl.pm_phi[ch] - ref).raw();
         if (!fixed::detail::moment_terms_fit(w, s, d)) return false;
-        fixed::detail::moment_terms<D>(w, s, d, m, b);
+        const std::uint64_t ud = T::mag(d);
+        if (static_cast<std::uint64_t>(w) > wmax) wmax = static_cast<std::uint64_t>(w);
+        if (ud > dmax) dmax = ud;
       }
     }
-    for (int kk = 0; kk <= 2 * D; ++kk) mom[kk] = T::from_raw(m[kk]);
-    for (int kk = 0; kk <= D; ++kk) bp[kk] = T::from_raw(b[kk]);
+    // W = w·2^ew below 2³² (the largest weight's top bit at bit 31), D = d·2^ed below 2³¹.
+    const int ew = wmax == 0 ? 0 : fixed::detail::clz64_fast(wmax) - 32;  // −8..31
+    const int ed = dmax == 0 ? 0 : fixed::detail::clz64_fast(dmax) - 33;  // −13..30
+    auto scaled = [](std::uint64_t v, int sh, std::uint64_t cap) {
+      const std::uint64_t r = sh >= 0 ? v << sh : (v + (1ull << (-sh - 1))) >> -sh;  // rounded
+      return r > cap ? cap : r;
+    };
+    fixed::detail::MomentSums& acc = moment_scratch_;
+    acc = fixed::detail::MomentSums{};
+    for (int i = lo; i <= hi; ++i) {
+      const Slot& sl = slot(i);
+      for (int ch = 0; ch < 4; ++ch) {
+        const std::int64_t w = sl.pm_w[ch].raw();
+        if (w <= 0) continue;
+        const std::int64_t s = sw[4 * (i - lo) + ch].raw(), d = (sl.pm_phi[ch] - ref).raw();
+        const auto wq = static_cast<std::uint32_t>(scaled(static_cast<std::uint64_t>(w), ew, 0xFFFFFFFFu));
+        const auto dm = static_cast<std::uint32_t>(scaled(T::mag(d), ed, 0x7FFFFFFFu));
+        const auto us = static_cast<std::uint32_t>((T::mag(s) + 1u) >> 1);  // |s| in Q1.31, ≤ 2³¹
+        fixed::detail::moment_terms32(wq, us, s < 0, d < 0, dm, acc);
+      }
+    }
+    // Back to Q31.32: M·2^−ew, and B·2⁵·2^−(ew+ed+32) (B holds w·d·s^k·2^(ew+ed−5) in raw units).
+    auto unscale = [](std::int64_t v, int sh) -> std::int64_t {  // v·2^−sh, rounded; sh ≥ −8
+      if (sh <= 0) return static_cast<std::int64_t>(static_cast<std::uint64_t>(v) << -sh);
+      if (sh >= 63) return 0;
+      const std::uint64_t mg = v < 0 ? 0 - static_cast<std::uint64_t>(v) : static_cast<std::uint64_t>(v);
+      const auto r = static_cast<std::int64_t>((mg + (1ull << (sh - 1))) >> sh);
+      return v < 0 ? -r : r;
+    };
+    for (int kk = 0; kk <= 2 * D; ++kk) mom[kk] = T::from_raw(unscale(acc.m_pos[kk] - acc.m_neg[kk], ew));
+    for (int kk = 0; kk <= D; ++kk) bp[kk] = T::from_raw(unscale(acc.b_pos[kk] - acc.b_neg[kk], ew + ed + 27));
     return true;
   }
 
@@ -918,6 +951,10 @@ class ConversionTracker {
   int amp_n_ = 0;
   T amp_a_ = T(0), amp_r_ = T(0), amp_i_ = T(0);
   FrameQueue<T, kQueue> out_{};
+  // Q31.32: accumulate_moments_words' sums (272 bytes: here, not on the M0's full stack).
+  struct NoScratch {};
+  using MomentScratch = std::conditional_t<std::is_same_v<T, fixed::Q32>, fixed::detail::MomentSums, NoScratch>;
+  mutable MomentScratch moment_scratch_{};
 };
 
 }  // namespace mwd::algo

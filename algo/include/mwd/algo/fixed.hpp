@@ -36,6 +36,7 @@
 // operations, so every compiler produces the same integers).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <limits>
@@ -499,87 +500,6 @@ MWD_FIXED_INLINE bool mul_q32_mag(std::uint64_t ua, std::uint64_t ub, std::uint6
 }
 #endif
 
-/// x·y for y < 2¹⁶: two 16×32 products (MULS on armv6-m, no 64-bit library product).
-MWD_FIXED_INLINE constexpr std::uint64_t mul_small(std::uint32_t x, std::uint32_t y) {
-  return (static_cast<std::uint64_t>((x >> 16) * y) << 16) + static_cast<std::uint64_t>((x & 0xFFFFu) * y);
-}
-
-/// floor((x·y + 2³¹)/2³²) (the Q31.32 product of magnitudes) for high words x1, y1 ≤ 2¹⁵:
-/// x1·y1·2³² + x1·y0 + x0·y1 + hi(x0·y0 + 2³¹) < 2⁶² + 2⁴⁹, no overflow. In Thumb-1 assembly
-/// on armv6-m (the cross products two MULS each, x1·y1 one, x0·y0 four 16×16 MULS).
-MWD_FIXED_INLINE std::uint64_t mulmag_small(std::uint64_t x, std::uint64_t y) {
-#if defined(MWD_FIXED_THUMB1_ASM)
-  std::uint32_t a0 = lo32(x), a1 = hi32(x), b0 = lo32(y), b1 = hi32(y);
-  std::uint32_t t0, t1, t2;
-  __asm__(
-      ".syntax unified\n\t"
-      // (t2:t1) = a1·b1·2³² + a1·b0 + a0·b1
-      "movs %5, #0\n\t"
-      "movs %6, #0\n\t"
-      "cmp %1, #0\n\t"
-      "beq 1f\n\t"
-      "movs %6, %1\n\t"
-      "muls %6, %3\n\t"       // a1·b1 < 2³¹
-      "uxth %4, %2\n\t"
-      "muls %4, %1\n\t"       // a1·b0l
-      "movs %5, %4\n\t"
-      "lsrs %4, %2, #16\n\t"
-      "muls %4, %1\n\t"       // a1·b0h
-      "lsls %1, %4, #16\n\t"
-      "lsrs %4, %4, #16\n\t"
-      "adds %5, %5, %1\n\t"
-      "adcs %6, %4\n"
-      "1:\n\t"
-      "cmp %3, #0\n\t"
-      "beq 2f\n\t"
-      "uxth %4, %0\n\t"
-      "muls %4, %3\n\t"       // a0l·b1
-      "movs %1, #0\n\t"
-      "adds %5, %5, %4\n\t"
-      "adcs %6, %1\n\t"
-      "lsrs %4, %0, #16\n\t"
-      "muls %4, %3\n\t"       // a0h·b1
-      "lsls %1, %4, #16\n\t"
-      "lsrs %4, %4, #16\n\t"
-      "adds %5, %5, %1\n\t"
-      "adcs %6, %4\n"
-      "2:\n\t"
-      // a0·b0 = p11·2³² + (p01 + p10)·2¹⁶ + p00 (16-bit halves)
-      "uxth %1, %0\n\t"       // a0l
-      "lsrs %0, %0, #16\n\t"  // a0h
-      "uxth %3, %2\n\t"       // b0l
-      "lsrs %2, %2, #16\n\t"  // b0h
-      "movs %4, %1\n\t"
-      "muls %4, %3\n\t"       // p00
-      "muls %1, %2\n\t"       // p01 = a0l·b0h
-      "muls %2, %0\n\t"       // p11 = b0h·a0h
-      "muls %0, %3\n\t"       // p10 = a0h·b0l
-      "adds %1, %1, %0\n\t"   // mid, carry of weight 2⁴⁸
-      "bcc 3f\n\t"
-      "movs %0, #1\n\t"
-      "lsls %0, %0, #16\n\t"
-      "adds %2, %2, %0\n"
-      "3:\n\t"
-      "lsrs %0, %1, #16\n\t"
-      "lsls %1, %1, #16\n\t"
-      "adds %4, %4, %1\n\t"   // low word of a0·b0
-      "adcs %2, %0\n\t"       // high word
-      "lsrs %4, %4, #31\n\t"  // + 2³¹: the carry out of the low word
-      "adds %2, %2, %4\n\t"   // hi(a0·b0 + 2³¹) < 2³²
-      "movs %1, #0\n\t"
-      "adds %0, %5, %2\n\t"
-      "adcs %1, %6"
-      : "+l"(a0), "+l"(a1), "+l"(b0), "+l"(b1), "=&l"(t0), "=&l"(t1), "=&l"(t2)
-      :
-      : "cc");
-  return (static_cast<std::uint64_t>(a1) << 32) | a0;
-#else
-  const std::uint32_t x0 = lo32(x), x1 = hi32(x), y0 = lo32(y), y1 = hi32(y);
-  return ((mul32x32(x0, y0) + 0x80000000u) >> 32) + mul_small(x0, y1) + mul_small(y0, x1) +
-         (static_cast<std::uint64_t>(x1 * y1) << 32);
-#endif
-}
-
 #if defined(MWD_FIXED_THUMB1_ASM)
 /// The operand pairs Q32's assembly sum (add_raw_thumb1) takes itself: neither operand nor the
 /// sum has a rail's high word (0x7FFFFFFF or 0x80000000) and the sum does not overflow; then it
@@ -612,34 +532,56 @@ template <int kOneCopy = 0>  // a template: one copy in the image (naked functio
 __attribute__((naked)) std::int64_t mul_raw_thumb1(std::int64_t a, std::int64_t b);
 #endif
 
-/// Moment sums of one weighted measurement on Q31.32 raw values (ConversionTracker's
-/// accumulate_moments), with the bits of the Q32 loop
-///     q = w;  for k = 0..2D: { m[k] += q;  if k ≤ D: b[k] += d·q;  q = q·s }
-/// in words instead of Q32 operations: the sign of q follows s, and its magnitude is
-/// floor((|q|·|s| + 2³¹)/2³²), the Q32 product's. For 0 < w < 2⁸, |s| ≤ 1 and |d| < 2¹²
-/// (moment_terms_fit; the caller falls back to Q32 otherwise), where with fewer than 2¹⁰ terms no
-/// sum or product comes near a rail: plain two's-complement sums give the saturating ones' bits.
-/// Tested against the Q32 loop (test_fixed.cpp).
-template <int D>
-inline void moment_terms(std::int64_t w, std::int64_t s, std::int64_t d, std::int64_t* m, std::int64_t* b) {
-  const bool sneg = s < 0, dneg = d < 0;
-  const std::uint64_t us = sneg ? 0 - static_cast<std::uint64_t>(s) : static_cast<std::uint64_t>(s);  // ≤ 2³²
-  const std::uint64_t ud = dneg ? 0 - static_cast<std::uint64_t>(d) : static_cast<std::uint64_t>(d);  // < 2⁴⁴
-  std::uint64_t q = static_cast<std::uint64_t>(w);  // < 2⁴⁰, never grows (|s| ≤ 1)
-  bool qneg = false;
+/// The tracker's block-scaled moment sums for degree 5 (ConversionTracker::accumulate_moments_words,
+/// Q31.32): positive and negative terms apart, so that each term is one plain 64-bit add; the
+/// sums are pos − neg (exact: integers, no overflow for at most 32 terms, see moment_terms32).
+struct MomentSums {
+  static constexpr int kD = 5;
+  std::int64_t m_pos[2 * kD + 1], m_neg[2 * kD + 1], b_pos[kD + 1], b_neg[kD + 1];
+};
+static_assert(offsetof(MomentSums, m_neg) == 88 && offsetof(MomentSums, b_pos) == 176 &&
+                  offsetof(MomentSums, b_neg) == 224 && sizeof(MomentSums) == 272,
+              "the bank offsets moment_terms32_thumb1 uses");
+
+/// One weighted measurement's terms of the moment sums in block-scaled 32-bit words: with W the
+/// weight and |Dd| the phase offset's magnitude, each scaled by one power of two per window (block
+/// scaling: the largest weight fills 32 bits, the largest |offset| 31), S = |s| in Q1.31 (≤ 2³¹),
+///     q = W;  for k = 0..10: { m[k] += ±q;  if k ≤ 5: b[k] += ±(|Dd|·q) >> 5;  q = (q·S + 2³⁰) >> 31 }
+/// the terms into the bank of their sign (that of s^k, and of Dd·s^k). One 32×32→64 product per
+/// term (17 instructions on a Cortex-M0) where the Q32 loop took a Q31.32 product (~50). q never
+/// grows (S ≤ 2³¹), so with at most 32 terms the banks stay below 32·2⁵⁸ (b) and 32·2³² (m).
+/// Each product is rounded to 2⁻³² of the window's largest weight (Q31.32 rounds to 2⁻³²
+/// absolute); tested against exact sums (test_fixed.cpp). On the M0 in Thumb-1 assembly
+/// (moment_terms32_thumb1, the same sums: integer adds in any order).
+inline void moment_terms32_c(std::uint32_t w, std::uint32_t us, bool sneg, bool dneg, std::uint32_t ud,
+                             MomentSums& acc) {
+  constexpr int D = MomentSums::kD;
+  std::uint32_t q = w;
   for (int k = 0; k <= 2 * D; ++k) {
-    m[k] = static_cast<std::int64_t>(static_cast<std::uint64_t>(m[k]) + (qneg ? 0 - q : q));
-    if (k <= D) {
-      const std::uint64_t p = mulmag_small(ud, q);
-      b[k] = static_cast<std::int64_t>(static_cast<std::uint64_t>(b[k]) + (qneg != dneg ? 0 - p : p));
-    }
-    if (k < 2 * D) {
-      q = mulmag_small(q, us);
-      qneg = qneg != sneg;
-    }
+    const bool qneg = sneg && (k & 1) != 0;
+    (qneg ? acc.m_neg : acc.m_pos)[k] += static_cast<std::int64_t>(q);
+    if (k <= D) (qneg != dneg ? acc.b_neg : acc.b_pos)[k] += static_cast<std::int64_t>(mul32x32(ud, q) >> 5);
+    if (k < 2 * D) q = static_cast<std::uint32_t>((mul32x32(q, us) + 0x40000000u) >> 31);
   }
 }
-/// The operands moment_terms takes (see there).
+#if defined(MWD_FIXED_THUMB1_ASM)
+/// moment_terms32_c in Thumb-1 assembly: r0 = W, r1 = S, r2 = |Dd|, r3 = &acc with sneg in bit 0
+/// and dneg in bit 1 (acc is 8-byte aligned). Naked, fully unrolled; defined after Q32.
+template <int kOneCopy = 0>  // a template: one copy in the image (naked functions cannot be inline)
+__attribute__((naked)) void moment_terms32_thumb1(std::uint32_t w, std::uint32_t us, std::uint32_t ud,
+                                                  std::uintptr_t acc_and_signs);
+#endif
+inline void moment_terms32(std::uint32_t w, std::uint32_t us, bool sneg, bool dneg, std::uint32_t ud,
+                           MomentSums& acc) {
+#if defined(MWD_FIXED_THUMB1_ASM)
+  static_assert(alignof(MomentSums) >= 4, "two flag bits below the address");
+  moment_terms32_thumb1(w, us, ud, reinterpret_cast<std::uintptr_t>(&acc) | (sneg ? 1u : 0u) | (dneg ? 2u : 0u));
+#else
+  moment_terms32_c(w, us, sneg, dneg, ud, acc);
+#endif
+}
+/// The measurements accumulate_moments_words takes (weight, normalised time, phase offset; raw
+/// Q31.32): 0 < w < 2⁸, |s| ≤ 1, |d| < 2¹²; the caller keeps the Q32 loop otherwise.
 MWD_FIXED_INLINE constexpr bool moment_terms_fit(std::int64_t w, std::int64_t s, std::int64_t d) {
   constexpr std::int64_t kOne = std::int64_t{1} << 32;
   return w > 0 && w < (kOne << 8) && s <= kOne && s >= -kOne && d < (kOne << 12) && d > -(kOne << 12);
@@ -1251,6 +1193,91 @@ __attribute__((naked)) std::int64_t mul_raw_thumb1(std::int64_t /*a*/, std::int6
       "add sp, #4\n\t"
       "pop {pc}");
 }
+
+// The 32×32→64 product of r1 and r2 into r4:r5 (high:low), r3 clobbered (as mul32x32).
+#define MWD_MT_MUL                                                                     \
+  "lsrs r3, r1, #16\n\t" "uxth r1, r1\n\t" "lsrs r4, r2, #16\n\t" "uxth r2, r2\n\t"    \
+  "movs r5, r1\n\t" "muls r5, r2\n\t" "muls r1, r4\n\t" "muls r4, r3\n\t"              \
+  "muls r3, r2\n\t" "adds r1, r1, r3\n\t" "bcc 1f\n\t" "movs r3, #1\n\t"               \
+  "lsls r3, r3, #16\n\t" "adds r4, r4, r3\n" "1:\n\t" "lsrs r3, r1, #16\n\t"           \
+  "lsls r1, r1, #16\n\t" "adds r5, r5, r1\n\t" "adcs r4, r3\n\t"
+// m[k] += q into the bank at the high register P, byte offset O.
+#define MWD_MT_M(P, O)                                                                 \
+  "mov r7, " P "\n\t" "ldr r4, [r7, #" O "]\n\t" "ldr r5, [r7, #" O "+4]\n\t"         \
+  "movs r6, #0\n\t" "adds r4, r4, r0\n\t" "adcs r5, r6\n\t" "str r4, [r7, #" O "]\n\t" \
+  "str r5, [r7, #" O "+4]\n\t"
+// b[k] += (|Dd|·q) >> 5.
+#define MWD_MT_B(P, O)                                                                 \
+  "mov r1, r9\n\t" "movs r2, r0\n\t" MWD_MT_MUL "lsrs r5, r5, #5\n\t"                  \
+  "lsls r3, r4, #27\n\t" "orrs r5, r3\n\t" "lsrs r4, r4, #5\n\t" "mov r7, " P "\n\t"   \
+  "ldr r1, [r7, #" O "]\n\t" "ldr r2, [r7, #" O "+4]\n\t" "adds r1, r1, r5\n\t"        \
+  "adcs r2, r4\n\t" "str r1, [r7, #" O "]\n\t" "str r2, [r7, #" O "+4]\n\t"
+// q = (q·S + 2³⁰) >> 31.
+#define MWD_MT_Q                                                                       \
+  "movs r1, r0\n\t" "mov r2, r8\n\t" MWD_MT_MUL "movs r3, #1\n\t" "lsls r3, r3, #30\n\t" \
+  "movs r1, #0\n\t" "adds r5, r5, r3\n\t" "adcs r4, r1\n\t" "lsrs r5, r5, #31\n\t"       \
+  "lsls r4, r4, #1\n\t" "orrs r4, r5\n\t" "movs r0, r4\n\t"
+template <int kOneCopy>
+__attribute__((naked)) void moment_terms32_thumb1(std::uint32_t /*w*/, std::uint32_t /*us*/, std::uint32_t /*ud*/,
+                                                  std::uintptr_t /*acc_and_signs*/) {
+  // Banks (MomentSums): m_pos at 0, m_neg at 88, b_pos at 176, b_neg at 224. High registers:
+  // r8 = S, r9 = |Dd|, r10 = m bank of even k (m_pos), r11 = of odd k, r12 = b bank of even k,
+  // lr = of odd k. q in r0 throughout.
+  __asm__(
+      ".syntax unified\n\t"
+      "push {r4, r5, r6, r7, lr}\n\t"
+      "mov r4, r8\n\t"
+      "mov r5, r9\n\t"
+      "mov r6, r10\n\t"
+      "mov r7, r11\n\t"
+      "push {r4, r5, r6, r7}\n\t"
+      "mov r8, r1\n\t"
+      "mov r9, r2\n\t"
+      "movs r4, #3\n\t"
+      "movs r5, r3\n\t"
+      "ands r5, r4\n\t"   // the sign bits
+      "bics r3, r4\n\t"   // &acc
+      "mov r10, r3\n\t"   // even k: m_pos
+      "movs r4, #1\n\t"
+      "ands r4, r5\n\t"   // sneg
+      "lsrs r6, r5, #1\n\t"  // dneg
+      "movs r7, #88\n\t"
+      "muls r7, r4\n\t"
+      "adds r7, r7, r3\n\t"
+      "mov r11, r7\n\t"   // odd k: m_neg if sneg
+      "movs r7, #48\n\t"
+      "muls r7, r6\n\t"
+      "adds r7, #176\n\t"
+      "adds r7, r7, r3\n\t"
+      "mov r12, r7\n\t"   // even k: b_neg if dneg
+      "eors r6, r4\n\t"
+      "movs r7, #48\n\t"
+      "muls r7, r6\n\t"
+      "adds r7, #176\n\t"
+      "adds r7, r7, r3\n\t"
+      "mov lr, r7\n\t"    // odd k: b_neg if dneg != sneg
+      MWD_MT_M("r10", "0") MWD_MT_B("r12", "0") MWD_MT_Q
+      MWD_MT_M("r11", "8") MWD_MT_B("lr", "8") MWD_MT_Q
+      MWD_MT_M("r10", "16") MWD_MT_B("r12", "16") MWD_MT_Q
+      MWD_MT_M("r11", "24") MWD_MT_B("lr", "24") MWD_MT_Q
+      MWD_MT_M("r10", "32") MWD_MT_B("r12", "32") MWD_MT_Q
+      MWD_MT_M("r11", "40") MWD_MT_B("lr", "40") MWD_MT_Q
+      MWD_MT_M("r10", "48") MWD_MT_Q
+      MWD_MT_M("r11", "56") MWD_MT_Q
+      MWD_MT_M("r10", "64") MWD_MT_Q
+      MWD_MT_M("r11", "72") MWD_MT_Q
+      MWD_MT_M("r10", "80")
+      "pop {r4, r5, r6, r7}\n\t"
+      "mov r8, r4\n\t"
+      "mov r9, r5\n\t"
+      "mov r10, r6\n\t"
+      "mov r11, r7\n\t"
+      "pop {r4, r5, r6, r7, pc}");
+}
+#undef MWD_MT_MUL
+#undef MWD_MT_M
+#undef MWD_MT_B
+#undef MWD_MT_Q
 }  // namespace detail
 #endif
 
@@ -1294,7 +1321,7 @@ inline Q32 recip(Q32 v) {
   const bool neg = v.raw() < 0;
   const std::uint64_t u = Q32::mag(v.raw());  // 1 ≤ u < 2⁶³
   const int n = detail::clz64_fast(u);         // 1..63
-  if (n == 63) return Q32::rail(neg);           // u = 1: 2⁶⁴ is beyond the range
+  if (n >= 63) return Q32::rail(neg);           // u = 1: 2⁶⁴ is beyond the range
   const std::uint32_t d1 = detail::hi32(u << n);  // ≥ 2³¹
   // 2⁶⁴/u = 2^(64+n)/(u·2ⁿ) with u·2ⁿ ∈ [d1·2³², (d1 + 1)·2³²), so 2⁶⁴/u ≈ r·2^(n−32).
   const std::uint64_t r = (1ull << 32) + detail::reciprocal32_any(d1);  // < 2³³
