@@ -614,7 +614,31 @@ class ConversionTracker {
         return out;
       }
       inv_span = recip_(seconds_of_ns<T>(span_ns));
-      for (int i = lo; i <= hi; ++i) {
+      bool done = false;
+      if constexpr (std::is_same_v<T, fixed::Q32>) {
+        if (span_ns < (std::int64_t{1} << 31)) {
+          // Q31.32: s = x/span from the integers, (|x|·R) >> k with R = ⌊2^(31+L)/span⌋ ∈ [2³¹, 2³²]
+          // (L the span's bit length, k = L − 1): one 32×32 product per conversion instead of a
+          // seconds_of_ns and a Q32 product; within 2 LSB of the exact quotient (|x| ≤ span).
+          const int len = 64 - fixed::detail::clz64_fast(static_cast<std::uint64_t>(span_ns));  // 1..31
+          const int sh = len - 1;
+          const std::uint64_t r = (1ull << (31 + len)) / static_cast<std::uint64_t>(span_ns);
+          const auto r32 = static_cast<std::uint32_t>(r > 0xFFFFFFFFu ? 0xFFFFFFFFu : r);
+          const std::uint64_t half = sh > 0 ? 1ull << (sh - 1) : 0;
+          for (int i = lo; i <= hi; ++i) {
+            const Slot& sl = slot(i);
+            const std::int64_t base = sl.f.t_ref_ns - t0;
+            for (int ch = 0; ch < 4; ++ch) {
+              const std::int64_t x = base + sl.off_ns[ch];
+              const auto ux = static_cast<std::uint32_t>(x < 0 ? -x : x);  // ≤ span < 2³¹
+              const auto m = static_cast<std::int64_t>((fixed::detail::mul32x32(ux, r32) + half) >> sh);
+              sw[4 * (i - lo) + ch] = T::from_raw(x < 0 ? -m : m);
+            }
+          }
+          done = true;
+        }
+      }
+      for (int i = lo; i <= hi && !done; ++i) {
         const Slot& sl = slot(i);
         const std::int64_t base = sl.f.t_ref_ns - t0;
         for (int ch = 0; ch < 4; ++ch) sw[4 * (i - lo) + ch] = seconds_of_ns<T>(base + sl.off_ns[ch]) * inv_span;
