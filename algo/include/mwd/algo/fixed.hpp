@@ -1417,17 +1417,24 @@ inline void sincos(Q32 v, Q32& s_out, Q32& c_out) {
     s_out = c_out = Q32::rail(false);
     return;
   }
-  bool ok = true;
-  // n = round(v·2/π): raw·(2/π·2⁶²) is v·2/π in units of 2⁻⁹⁴.
-  const std::int64_t n = mul_shift<62 + 32>(v.raw(), kTwoOverPiQ62, ok);
-  // r·2⁶² = raw·2³⁰ − n·(π/2·2⁶²), in 128-bit two's complement; the result fits 64 bits.
-  const std::uint64_t ur = Q32::mag(v.raw());
-  U128 xr{ur >> 34, ur << 30};
-  if (v.raw() < 0) xr = neg128(xr);
-  U128 np = mul_u64(Q32::mag(n), static_cast<std::uint64_t>(kPiO2Q62));
-  if (n >= 0) np = neg128(np);
-  const U128 diff = add128(xr, np);
-  const auto r = static_cast<std::int64_t>(diff.lo);
+  // n = round(v·2/π): raw·(2/π·2⁶²) is v·2/π in units of 2⁻⁹⁴. Below 0.78 (< π/4: |v·2/π| <
+  // 0.4966) n is 0 and r = v exactly, raw·2³⁰: that shortcut (small angles, e.g. a de-rotation's)
+  // skips the reduction's products and gives its bits.
+  constexpr std::int64_t kNoReduction = 3350074491;  // 0.78·2³²
+  std::int64_t n = 0, r = 0;
+  if (v.raw() < kNoReduction && v.raw() > -kNoReduction) {
+    r = static_cast<std::int64_t>(static_cast<std::uint64_t>(v.raw()) << 30);  // |r| < 2⁶²
+  } else {
+    bool ok = true;
+    n = mul_shift<62 + 32>(v.raw(), kTwoOverPiQ62, ok);
+    // r·2⁶² = raw·2³⁰ − n·(π/2·2⁶²), in 128-bit two's complement; the result fits 64 bits.
+    const std::uint64_t ur = Q32::mag(v.raw());
+    U128 xr{ur >> 34, ur << 30};
+    if (v.raw() < 0) xr = neg128(xr);
+    U128 np = mul_u64(Q32::mag(n), static_cast<std::uint64_t>(kPiO2Q62));
+    if (n >= 0) np = neg128(np);
+    r = static_cast<std::int64_t>(add128(xr, np).lo);
+  }
   const std::int64_t r2 = mul_q62_short(r, r);  // |r| ≤ π/4 (+ the rounding of n)
   // sin r = r·(1 − r²/3! + r⁴·S(r²)),  cos r = 1 − r²/2 + r⁴·C(r²), with the series' tails
   //     S = 1/5! − r²/7! + r⁴/9! − r⁶/11! + r⁸/13!,  C = 1/4! − r²/6! + … + r⁸/12! − r¹⁰/14!
