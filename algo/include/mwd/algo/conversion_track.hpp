@@ -393,9 +393,11 @@ class ConversionTracker {
     // W = w·2^ew below 2³² (the largest weight's top bit at bit 31), D = d·2^ed below 2³¹.
     const int ew = wmax == 0 ? 0 : fixed::detail::clz64_fast(wmax) - 32;  // −8..31
     const int ed = dmax == 0 ? 0 : fixed::detail::clz64_fast(dmax) - 33;  // −13..30
-    auto scaled = [](std::uint64_t v, int sh, std::uint64_t cap) {
-      const std::uint64_t r = sh >= 0 ? v << sh : (v + (1ull << (-sh - 1))) >> -sh;  // rounded
-      return r > cap ? cap : r;
+    auto scaled = [](std::uint64_t v, int sh, std::uint32_t cap) -> std::uint32_t {
+      // sh ≥ 0: v·2^sh < 2³² (v ≤ the maximum), a 32-bit shift; else rounded, capped.
+      if (sh >= 0) return static_cast<std::uint32_t>(v) << sh;
+      const std::uint64_t r = (v + (1ull << (-sh - 1))) >> -sh;
+      return r > cap ? cap : static_cast<std::uint32_t>(r);
     };
     fixed::detail::MomentSums& acc = moment_scratch_;
     acc = fixed::detail::MomentSums{};
@@ -405,8 +407,8 @@ class ConversionTracker {
         const std::int64_t w = sl.pm_w[ch].raw();
         if (w <= 0) continue;
         const std::int64_t s = sw[4 * (i - lo) + ch].raw(), d = (sl.pm_phi[ch] - ref).raw();
-        const auto wq = static_cast<std::uint32_t>(scaled(static_cast<std::uint64_t>(w), ew, 0xFFFFFFFFu));
-        const auto dm = static_cast<std::uint32_t>(scaled(T::mag(d), ed, 0x7FFFFFFFu));
+        const std::uint32_t wq = scaled(static_cast<std::uint64_t>(w), ew, 0xFFFFFFFFu);
+        const std::uint32_t dm = scaled(T::mag(d), ed, 0x7FFFFFFFu);
         const auto us = static_cast<std::uint32_t>((T::mag(s) + 1u) >> 1);  // |s| in Q1.31, ≤ 2³¹
         fixed::detail::moment_terms32(wq, us, s < 0, d < 0, dm, acc);
       }
