@@ -368,10 +368,11 @@ class ConversionTracker {
     for (int kk = 0; kk <= D; ++kk) bp[kk] = b[kk];
   }
 
-  /// Q31.32: accumulate_moments in block-scaled 32-bit words (fixed::detail::moment_terms32), when every measurement is in its
-  /// range (moment_terms_fit: the usual case, weights below 256 and phase offsets below 4096 rad);
-  /// false (nothing written) if not. One pass finds the window's largest weight and |offset|, which
-  /// fix the two block shifts; the second accumulates; the sums then go back to Q31.32.
+  /// Q31.32: accumulate_moments in block-scaled 32-bit words (fixed::detail::moment_terms32),
+  /// when every measurement is in its range (moment_terms_fit: the usual case, weights below 256
+  /// and phase offsets below 4096 rad); false (nothing written) if not. One pass finds the
+  /// window's largest weight and |offset|, which fix the two block shifts; the second
+  /// accumulates; the sums then go back to Q31.32.
   template <int D>
   bool accumulate_moments_words(int lo, int hi, const T (&sw)[kMaxConv], T ref, T (&mom)[2 * kDegree + 1],
                                 T (&bp)[kDegree + 1]) const {
@@ -482,7 +483,7 @@ class ConversionTracker {
     if constexpr (std::numeric_limits<T>::is_exact) {
       // Fixed point: LDLᵀ, L unit lower triangular (below the diagonal of h), E = L·D (above it:
       // the solve reads only the lower triangle of h). Each pivot's reciprocal once (recip_) and
-      // no square root (on a Cortex-M0 a recip_ costs ~200 instructions, a square root ~450, a
+      // no square root (on a Cortex-M0 a recip_ costs ~320 instructions, a square root ~450, a
       // product ~50): n reciprocals, 0 roots, and n products fewer than the Cholesky's.
       T dinv[kMaxParams];
       MWD_TRACK_UNROLL for (int j = 0; j < n; ++j) {

@@ -1312,9 +1312,10 @@ MWD_FIXED_INLINE std::uint32_t reciprocal32_any(std::uint32_t d) {
 
 /// 1/v to a relative error below 2⁻³⁰, for a reciprocal that is multiplied by next (recip_ in
 /// scalar.hpp). It is not the rounded quotient Q32(1)/v: it is the reciprocal of v's top 32
-/// significant bits, floor((2⁶⁴ − 1)/d1), shifted into place and rounded, about 200 instructions
-/// on a Cortex-M0 against a division's 1000. The same bits on every target. 1/0 gives the positive
-/// rail, 1/rail 0 (as Q32(1)/v does), and a quotient beyond the range (|v| = 2⁻³²) its rail.
+/// significant bits, floor((2⁶⁴ − 1)/d1), shifted into place and rounded: about 320 instructions
+/// on a Cortex-M0 against a division's ~1 000 (measured; 17 a frame in `auto`). The same bits on
+/// every target. 1/0 gives the positive rail, 1/rail 0 (as Q32(1)/v does), and a quotient beyond
+/// the range (|v| = 2⁻³²) its rail.
 inline Q32 recip(Q32 v) {
   if (v.saturated()) return Q32();
   if (v.raw() == 0) return Q32::rail(false);

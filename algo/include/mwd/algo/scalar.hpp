@@ -97,8 +97,8 @@ template <class T>
 T hypot_(T x, T y) { return detail::do_hypot(x, y); }
 
 /// 1/v, for a reciprocal that is multiplied by next: floating point divides (1/v exactly rounded),
-/// fixed point takes its own faster reciprocal, within 2⁻³⁰ relative (fixed.hpp recip: ~200
-/// instructions on a Cortex-M0 against a Q31.32 division's ~1000).
+/// fixed point takes its own faster reciprocal, within 2⁻³⁰ relative (fixed.hpp recip: ~320
+/// instructions on a Cortex-M0 against a Q31.32 division's ~1 000).
 template <class T>
 T recip_(T v) { return detail::do_recip(v); }
 /// a/b: floating point divides; fixed point multiplies by recip_(b) (within 2⁻³⁰ relative).
