@@ -152,8 +152,9 @@ std::uint32_t apply_calibration(const Calibration<T>& cal, Vec3<T>& g, Vec3<T>& 
                                 T vsup_v, bool vsup_valid) {
   std::uint32_t flags = 0;
 
+  constexpr T kMinSupply = k<T>(0.25);  // a compile-time constant (scalar.hpp kPi)
   if (cal.ratiometric && vsup_valid && isfinite_(vsup_v) && cal.vsup_nominal_v > T(0) &&
-      vsup_v > k<T>(0.25) * cal.vsup_nominal_v) {
+      vsup_v > kMinSupply * cal.vsup_nominal_v) {
     const T r = quot_(cal.vsup_nominal_v, vsup_v);  // fixed point: × a reciprocal
     g *= r;
     m *= r;

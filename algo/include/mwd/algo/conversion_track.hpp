@@ -107,6 +107,10 @@ class ConversionTracker {
   static constexpr int kMissIterations = 1;
   static constexpr int kAmpFrames = 16;  ///< memory of the amplitude prior, frames
   static constexpr int kColdPrior = 4;   ///< weight (frames) of the axial-channel prior on a at a start
+  // The same in T, computed at compile time (scalar.hpp kPi).
+  static constexpr T kStepTolT = k<T>(kStepTol);
+  static constexpr T kRidgeRel = k<T>(1e-9);   ///< the ridge: trace-relative part
+  static constexpr T kRidgeAbs = k<T>(1e-12);  ///< and absolute part
 
   ConversionTracker() = default;
   explicit ConversionTracker(const TrackConfig<T>& cfg) : cfg_(cfg) {}  // ws_g_, ws_m_ from cfg_ below
@@ -151,6 +155,34 @@ class ConversionTracker {
   };
   static constexpr std::int64_t kNarrowNs = std::int64_t{1} << 29;  ///< ≈ 0.54 s
 
+  /// Q31.32: s = x/span from the integers, (|x|·R) >> k with R = ⌊2^(31+L)/span⌋ ∈ [2³¹, 2³²]
+  /// (L the span's bit length, k = L − 1): one 32×32 product per conversion instead of a
+  /// seconds_of_ns and a Q32 product; within 2 LSB of the exact quotient for |x| ≤ span (and
+  /// 2 LSB·|x|/span beyond it). For spans below 2³¹ ns and |x| below kMaxX.
+  struct IntNorm {
+    static constexpr std::int64_t kMaxX = std::int64_t{1} << 31;
+    std::uint32_t r32 = 0;
+    int sh = -1;  ///< −1: unusable (a span of 2³¹ ns or more, or not computed)
+    std::uint64_t half = 0;
+    bool usable() const { return sh >= 0; }
+    static IntNorm of_span(std::int64_t span_ns) {
+      IntNorm n;
+      if (span_ns <= 0 || span_ns >= kMaxX) return n;
+      const int len = 64 - fixed::detail::clz64_fast(static_cast<std::uint64_t>(span_ns));  // 1..31
+      const std::uint64_t r = (1ull << (31 + len)) / static_cast<std::uint64_t>(span_ns);
+      n.r32 = static_cast<std::uint32_t>(r > 0xFFFFFFFFu ? 0xFFFFFFFFu : r);
+      n.sh = len - 1;
+      n.half = n.sh > 0 ? 1ull << (n.sh - 1) : 0;
+      return n;
+    }
+    /// x/span in Q31.32 raw units, for |x| < kMaxX (below 2⁶³: |x|·R < 2⁶³).
+    std::int64_t raw(std::int64_t x) const {
+      const auto ux = static_cast<std::uint32_t>(x < 0 ? -x : x);
+      const auto m = static_cast<std::int64_t>((fixed::detail::mul32x32(ux, r32) + half) >> sh);
+      return x < 0 ? -m : m;
+    }
+  };
+
   /// One conversion in the window: channel 0 px, 1 py, 2 sx, 3 sy.
   struct Conv {
     T s = T(0);    ///< normalised time
@@ -164,7 +196,8 @@ class ConversionTracker {
   /// choice, and restart the track, frame after frame.
   bool primary_is_m(const TimedFrame<T>& f) const {
     const T gxy2 = f.g.x() * f.g.x() + f.g.y() * f.g.y();
-    return use_m_ ? !(gxy2 > k<T>(0.0031)) : gxy2 < k<T>(0.0020);
+    constexpr T kUp = k<T>(0.0031), kDown = k<T>(0.0020);  // compile-time constants (scalar.hpp kPi)
+    return use_m_ ? !(gxy2 > kUp) : gxy2 < kDown;
   }
 
   T px(const TimedFrame<T>& f) const { return use_m_ ? f.m.x() : f.g.x(); }
@@ -221,7 +254,8 @@ class ConversionTracker {
         const T dt_prev = seconds<T>(p.f.t_ref_ns, pp.f.t_ref_ns);
         if (dt_prev > T(0)) pred = (p.rho - pp.rho) * (seconds<T>(f.t_ref_ns, p.f.t_ref_ns) / dt_prev);
       }
-      if (!isfinite_(pred) || abs_(pred) > k<T>(100.0)) pred = T(0);
+      constexpr T kMaxPred = k<T>(100.0);
+      if (!isfinite_(pred) || abs_(pred) > kMaxPred) pred = T(0);
       rho = p.rho + pred + wrap_pi(raw - p.raw - pred);
     }
     Slot& s = slot(count_++);  // written in place (pm_phi and pm_w are set before they are read)
@@ -245,7 +279,8 @@ class ConversionTracker {
   /// caller then runs the full Gauss–Newton fit.
   bool fit_incremental(int lo, int hi, int deg, std::int64_t t0, const T (&sw)[kMaxConv], T (&x)[kMaxParams]) {
     const T ws = use_m_ ? ws_m_ : ws_g_;  // the secondary's weight, (σp/σs)²
-    const T relin = k<T>(kRelinRad);
+    // Compile-time constants (a k<T>() inside an expression may run at run time: scalar.hpp kPi).
+    constexpr T relin = k<T>(kRelinRad), kWeak = k<T>(1e-4), kHalf = k<T>(0.5), kFar = k<T>(0.25);
     for (int i = lo; i <= hi; ++i) {
       Slot& sl = slot(i);
       if (sl.pm_valid) continue;
@@ -272,14 +307,14 @@ class ConversionTracker {
         }
         const T h2 = hphi * hphi;
         T d = T(0), wt = T(0);
-        if (h2 > k<T>(1e-4) * amp2) {
+        if (h2 > kWeak * amp2) {
           // A sinusoid's second derivative is minus itself: y(φ̂ + δ) ≈ model + hφ·δ − model·δ²/2,
           // so δ = d + (model / 2hφ)·d² with d the first-order step (error O(d³), not O(d²)).
           const T inv_h = recip_(hphi);
           d = (value(sl.f, ch) - model) * inv_h;
-          d += k<T>(0.5) * model * inv_h * d * d;
+          d += kHalf * model * inv_h * d * d;
           if (abs_(d) > relin) {
-            if (h2 > k<T>(0.25) * amp2) return false;  // the prediction is off: relinearise all
+            if (h2 > kFar * amp2) return false;  // the prediction is off: relinearise all
             d = T(0);                                   // ill-conditioned and far: no information
           } else {
             wt = w * h2;
@@ -324,7 +359,7 @@ class ConversionTracker {
     const int np = deg + 1;
     T tr = T(0);
     for (int r = 0; r < np; ++r) tr += mom[2 * r];
-    const T ridge = tr * k<T>(1e-9) + k<T>(1e-12);
+    const T ridge = tr * kRidgeRel + kRidgeAbs;
     for (int r = 0; r < np; ++r) {
       b[r] = bp[r];
       for (int q = 0; q < np; ++q) h[r][q] = mom[r + q];
@@ -371,14 +406,17 @@ class ConversionTracker {
   /// Q31.32: accumulate_moments in block-scaled 32-bit words (fixed::detail::moment_terms32),
   /// when every measurement is in its range (moment_terms_fit: the usual case, weights below 256
   /// and phase offsets below 4096 rad); false (nothing written) if not. One pass finds the
-  /// window's largest weight and |offset|, which fix the two block shifts; the second
-  /// accumulates; the sums then go back to Q31.32.
+  /// window's largest weight and |offset|, which fix the two block shifts, and keeps each signed
+  /// offset (φ − ref) in the scratch; the second feeds the kernel; the sums then go back to Q31.32.
   template <int D>
   bool accumulate_moments_words(int lo, int hi, const T (&sw)[kMaxConv], T ref, T (&mom)[2 * kDegree + 1],
                                 T (&bp)[kDegree + 1]) const {
     static_assert(kMaxConv <= 32, "moment_terms32: at most 32 terms");
     static_assert(D == fixed::detail::MomentSums::kD, "moment_terms32 is for degree 5");
+    WordScratch& sc = moment_scratch_;
+    constexpr std::uint64_t kSignBit = 1ull << 63;
     std::uint64_t wmax = 0, dmax = 0;
+    int n = 0;
     for (int i = lo; i <= hi; ++i) {
       const Slot& sl = slot(i);
       for (int ch = 0; ch < 4; ++ch) {
@@ -386,7 +424,8 @@ class ConversionTracker {
         if (w <= 0) continue;
         const std::int64_t s = sw[4 * (i - lo) + ch].raw(), d = (sl.pm_phi[ch] - ref).raw();
         if (!fixed::detail::moment_terms_fit(w, s, d)) return false;
-        const std::uint64_t ud = T::mag(d);
+        const std::uint64_t ud = T::mag(d);  // < 2⁴⁴: bit 63 holds the sign
+        sc.d[n++] = d < 0 ? ud | kSignBit : ud;
         if (static_cast<std::uint64_t>(w) > wmax) wmax = static_cast<std::uint64_t>(w);
         if (ud > dmax) dmax = ud;
       }
@@ -400,18 +439,19 @@ class ConversionTracker {
       const std::uint64_t r = (v + (1ull << (-sh - 1))) >> -sh;
       return r > cap ? cap : static_cast<std::uint32_t>(r);
     };
-    fixed::detail::MomentSums& acc = moment_scratch_;
+    fixed::detail::MomentSums& acc = sc.acc;
     acc = fixed::detail::MomentSums{};
-    for (int i = lo; i <= hi; ++i) {
+    n = 0;
+    for (int i = lo; i <= hi; ++i) {  // the same measurements in the same order
       const Slot& sl = slot(i);
       for (int ch = 0; ch < 4; ++ch) {
         const std::int64_t w = sl.pm_w[ch].raw();
         if (w <= 0) continue;
-        const std::int64_t s = sw[4 * (i - lo) + ch].raw(), d = (sl.pm_phi[ch] - ref).raw();
-        const std::uint32_t wq = scaled(static_cast<std::uint64_t>(w), ew, 0xFFFFFFFFu);
-        const std::uint32_t dm = scaled(T::mag(d), ed, 0x7FFFFFFFu);
+        const std::int64_t s = sw[4 * (i - lo) + ch].raw();
+        const std::uint64_t d = sc.d[n++];
         const auto us = static_cast<std::uint32_t>((T::mag(s) + 1u) >> 1);  // |s| in Q1.31, ≤ 2³¹
-        fixed::detail::moment_terms32(wq, us, s < 0, d < 0, dm, acc);
+        fixed::detail::moment_terms32(scaled(static_cast<std::uint64_t>(w), ew, 0xFFFFFFFFu), us, s < 0,
+                                      (d & kSignBit) != 0, scaled(d & ~kSignBit, ed, 0x7FFFFFFFu), acc);
       }
     }
     // Back to Q31.32: M·2^−ew, and B·2⁵·2^−(ew+ed+32) (B holds w·d·s^k·2^(ew+ed−5) in raw units).
@@ -432,9 +472,20 @@ class ConversionTracker {
     for (T& p : sl.pm_phi) p -= by;
   }
 
+  /// The previous window's normalised time of an instant, (t − t0)/T.
+  T prev_s(std::int64_t t_ns) const {
+    if constexpr (std::is_same_v<T, fixed::Q32>) {
+      if (prev_norm_.usable()) {
+        const std::int64_t x = t_ns - prev_t0_ns_;
+        if (x < IntNorm::kMaxX && x > -IntNorm::kMaxX) return T::from_raw(prev_norm_.raw(x));
+      }
+    }
+    return seconds<T>(t_ns, prev_t0_ns_) * prev_inv_scale_;
+  }
+
   /// The previous fit's φ at an instant.
   T eval_prev(std::int64_t t_ns) const {
-    const T s = seconds<T>(t_ns, prev_t0_ns_) * prev_inv_scale_;
+    const T s = prev_s(t_ns);
     if (s > prev_s_end_) {
       const T u = s - prev_s_end_;
       return prev_c_[0] + (prev_e_[0] + u * (prev_e_[1] + u * prev_e_[2]));
@@ -450,7 +501,7 @@ class ConversionTracker {
     return v;
   }
   T eval_prev_rate(std::int64_t t_ns) const {  // dφ/dt, rad/s
-    const T s = seconds<T>(t_ns, prev_t0_ns_) * prev_inv_scale_;
+    const T s = prev_s(t_ns);
     if (s > prev_s_end_) return (prev_e_[1] + T(2) * (s - prev_s_end_) * prev_e_[2]) * prev_inv_scale_;
     T v = T(0);
     for (int j = prev_deg_; j >= 1; --j) v = v * s + static_cast<T>(j) * prev_c_[j];
@@ -561,6 +612,7 @@ class ConversionTracker {
     // half span (the largest |t − t0|).
     T sw[kMaxConv];
     T inv_span = T(0);  // 1/s
+    IntNorm norm;       // Q31.32: s from the integers (unusable elsewhere)
     bool timed = false;
     if constexpr (!std::numeric_limits<T>::is_exact) {
       // Floating point, offsets within ±2²⁹ ns (the usual case): in int32 ns, one conversion and
@@ -596,7 +648,8 @@ class ConversionTracker {
         timed = narrow_base(sl, b32);
         for (int ch = 0; ch < 4 && timed; ++ch) sw[4 * (i - lo) + ch] = static_cast<T>(b32 + sl.off32[ch]) * per_ns;
       }
-      if (timed) inv_span = T(1) / (span * k<T>(1e-9));
+      constexpr T kSecPerNs = k<T>(1e-9);
+      if (timed) inv_span = T(1) / (span * kSecPerNs);
     }
     // cppcheck-suppress knownConditionTrueFalse ; always true only where the block above is discarded (fixed point)
     if (!timed) {
@@ -619,24 +672,12 @@ class ConversionTracker {
       inv_span = recip_(seconds_of_ns<T>(span_ns));
       bool done = false;
       if constexpr (std::is_same_v<T, fixed::Q32>) {
-        if (span_ns < (std::int64_t{1} << 31)) {
-          // Q31.32: s = x/span from the integers, (|x|·R) >> k with R = ⌊2^(31+L)/span⌋ ∈ [2³¹, 2³²]
-          // (L the span's bit length, k = L − 1): one 32×32 product per conversion instead of a
-          // seconds_of_ns and a Q32 product; within 2 LSB of the exact quotient (|x| ≤ span).
-          const int len = 64 - fixed::detail::clz64_fast(static_cast<std::uint64_t>(span_ns));  // 1..31
-          const int sh = len - 1;
-          const std::uint64_t r = (1ull << (31 + len)) / static_cast<std::uint64_t>(span_ns);
-          const auto r32 = static_cast<std::uint32_t>(r > 0xFFFFFFFFu ? 0xFFFFFFFFu : r);
-          const std::uint64_t half = sh > 0 ? 1ull << (sh - 1) : 0;
+        norm = IntNorm::of_span(span_ns);
+        if (norm.usable()) {
           for (int i = lo; i <= hi; ++i) {
             const Slot& sl = slot(i);
             const std::int64_t base = sl.f.t_ref_ns - t0;
-            for (int ch = 0; ch < 4; ++ch) {
-              const std::int64_t x = base + sl.off_ns[ch];
-              const auto ux = static_cast<std::uint32_t>(x < 0 ? -x : x);  // ≤ span < 2³¹
-              const auto m = static_cast<std::int64_t>((fixed::detail::mul32x32(ux, r32) + half) >> sh);
-              sw[4 * (i - lo) + ch] = T::from_raw(x < 0 ? -m : m);
-            }
+            for (int ch = 0; ch < 4; ++ch) sw[4 * (i - lo) + ch] = T::from_raw(norm.raw(base + sl.off_ns[ch]));
           }
           done = true;
         }
@@ -735,7 +776,7 @@ class ConversionTracker {
         // One more iteration than kIterations only if the last one still moved a phase by more
         // than kStepTol: Gauss–Newton converges quadratically, so after a step that small the
         // next would change nothing that matters.
-        if (it == iters && !(last_step > k<T>(kStepTol))) break;
+        if (it == iters && !(last_step > kStepTolT)) break;
         // Normal equations. A row of the Jacobian is (hφ·s^0..hφ·s^deg, ga, gr, gi) and each
         // conversion has either ga (primary) or gr, gi (secondary), so the polynomial block is a
         // Hankel matrix of the moments Σ w hφ² s^m (m = 0..2·deg), and its coupling to the
@@ -827,7 +868,7 @@ class ConversionTracker {
         // the least-squares solution itself.
         T tr = T(0);
         for (int r = 0; r < np; ++r) tr += h[r][r];
-        const T ridge = tr * k<T>(1e-9) + k<T>(1e-12);
+        const T ridge = tr * kRidgeRel + kRidgeAbs;
         x[deg + 1] = amp_a;
         x[deg + 2] = amp_r;
         x[deg + 3] = amp_i;
@@ -920,6 +961,7 @@ class ConversionTracker {
     }
     prev_t0_ns_ = t0;
     prev_inv_scale_ = inv_span;
+    prev_norm_ = norm;
     prev_last_ns_ = slot(hi).f.t_ref_ns;
     prev_valid_ = true;
 
@@ -935,7 +977,8 @@ class ConversionTracker {
         if (amp_n_ < kAmpFrames) ++amp_n_;
         // 1/kAmpFrames is exact in every scalar (a power of two): no division once it is reached.
         static_assert((kAmpFrames & (kAmpFrames - 1)) == 0, "kAmpFrames is a power of two");
-        const T al = amp_n_ == kAmpFrames ? k<T>(1.0 / kAmpFrames) : T(1) / static_cast<T>(amp_n_);
+        constexpr T kAmpRate = k<T>(1.0 / kAmpFrames);
+        const T al = amp_n_ == kAmpFrames ? kAmpRate : T(1) / static_cast<T>(amp_n_);
         amp_a_ += al * (fa - amp_a_);
         amp_r_ += al * (fr - amp_r_);
         amp_i_ += al * (fi - amp_i_);
@@ -972,15 +1015,21 @@ class ConversionTracker {
   int prev_deg_ = 0;
   std::int64_t prev_t0_ns_ = 0, prev_last_ns_ = 0;
   T prev_inv_scale_ = T(1);
+  IntNorm prev_norm_{};  ///< Q31.32: the previous window's s from the integers (prev_s)
   T prev_s_end_ = T(1);  ///< s of the previous window's last conversion
   T prev_e_[3] = {};     ///< its Taylor coefficients there (the constant one less prev_c_[0])
   // The amplitude prior.
   int amp_n_ = 0;
   T amp_a_ = T(0), amp_r_ = T(0), amp_i_ = T(0);
   FrameQueue<T, kQueue> out_{};
-  // Q31.32: accumulate_moments_words' sums (272 bytes: here, not on the M0's full stack).
+  // Q31.32: accumulate_moments_words' offsets and sums (464 bytes: here, not on the M0's full
+  // stack).
+  struct WordScratch {
+    std::uint64_t d[kMaxConv];  ///< |φ − ref| in raw Q31.32, its sign in bit 63
+    fixed::detail::MomentSums acc;
+  };
   struct NoScratch {};
-  using MomentScratch = std::conditional_t<std::is_same_v<T, fixed::Q32>, fixed::detail::MomentSums, NoScratch>;
+  using MomentScratch = std::conditional_t<std::is_same_v<T, fixed::Q32>, WordScratch, NoScratch>;
   mutable MomentScratch moment_scratch_{};
 };
 

@@ -133,7 +133,8 @@ bool derotate_pair(T x, T y, T dx, T dy, T& x_ref, T& y_ref) {
   sincos_(dx, sx, cx);
   sincos_(dy, sy, cy);
   const T det = cx * cy + sx * sy;  // cos(δx − δy)
-  if (abs_(det) < k<T>(0.5)) {
+  constexpr T kMinDet = k<T>(0.5);  // a compile-time constant (scalar.hpp kPi)
+  if (abs_(det) < kMinDet) {
     x_ref = x;
     y_ref = y;
     return false;

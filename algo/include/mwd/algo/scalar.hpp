@@ -132,10 +132,22 @@ bool all_finite(const Vec3<T>& v) {
   return isfinite_(v.x()) && isfinite_(v.y()) && isfinite_(v.z());
 }
 
+/// Constants as variable templates, so that they are computed at compile time for every scalar: a
+/// k<T>() call inside an expression may run at run time (in Q31.32 that decodes the IEEE fields,
+/// ~100 Cortex-M0 instructions). Hot code takes its constants the same way (a constexpr local).
 template <class T>
-constexpr T pi() { return k<T>(3.14159265358979323846); }
+inline constexpr T kPi = k<T>(3.14159265358979323846);
 template <class T>
-constexpr T two_pi() { return k<T>(6.28318530717958647693); }
+inline constexpr T kTwoPi = k<T>(6.28318530717958647693);
+template <class T>
+inline constexpr T kDegPerRad = k<T>(57.295779513082320876798);
+template <class T>
+inline constexpr T kRadPerDeg = k<T>(0.017453292519943295769);
+
+template <class T>
+constexpr T pi() { return kPi<T>; }
+template <class T>
+constexpr T two_pi() { return kTwoPi<T>; }
 
 /// Wraps an angle in radians to [0, 2π).
 template <class T>
@@ -156,8 +168,8 @@ T wrap_pi(T a) {
 }
 
 template <class T>
-T deg2rad(T deg) { return deg * k<T>(0.017453292519943295769); }
+T deg2rad(T deg) { return deg * kRadPerDeg<T>; }
 template <class T>
-T rad2deg(T rad) { return rad * k<T>(57.295779513082320876798); }
+T rad2deg(T rad) { return rad * kDegPerRad<T>; }
 
 }  // namespace mwd::algo

@@ -257,7 +257,7 @@ class Pipeline {
   /// relative (2e-5° at 360°, B-total 0.004 nT at 50 000 nT); in Q31.32 at most 2⁻³³ (1.2e-10°,
   /// nT) against the product in double.
   FrameResult to_result(const algo::Solution<T>& s) const {
-    const T r2d = algo::k<T>(57.295779513082320876798), full = algo::k<T>(360.0);
+    constexpr T r2d = algo::kDegPerRad<T>, full = algo::k<T>(360.0);  // compile-time constants
     FrameResult r;
     T azi = s.azi_rad * r2d, tf = s.tf_rad * r2d;
     // Rounding of a value just below 2π can give 360; keep the documented range.
