@@ -494,6 +494,59 @@ TEST(Fixed, Atan2Accuracy) {
               e.n);
 }
 
+TEST(Fixed, HypotExceedsIsTheExactComparison) {
+  // hypot_exceeds(a, b, t) is √(a² + b²) > t on the exact squares: against unsigned __int128
+  // squares of the raw values (the test's own arithmetic), on random operands of every magnitude,
+  // on ties (t the exact root of a Pythagorean triple, and one LSB either side) and on the rails;
+  // and hypot(a, b) > t agrees with it but where hypot's root rounds down onto t.
+  std::uint64_t x = 0x9e3779b97f4a7c15ull;
+  auto next = [&] {
+    x ^= x << 13;
+    x ^= x >> 7;
+    x ^= x << 17;
+    return x;
+  };
+  __extension__ typedef unsigned __int128 Wide;  // the test's own 128-bit arithmetic (GCC, Clang)
+  auto exact = [](Q32 a, Q32 b, Q32 t) {
+    const auto ma = static_cast<Wide>(Q32::mag(a.raw())), mb = static_cast<Wide>(Q32::mag(b.raw()));
+    if (t.raw() < 0) return true;
+    const auto ut = static_cast<Wide>(t.raw());
+    return ma * ma + mb * mb > ut * ut;
+  };
+  long n_true = 0, n_false = 0, n_differ = 0;
+  for (int i = 0; i < 200000; ++i) {
+    const int sa = static_cast<int>(next() % 40), sb = static_cast<int>(next() % 40);
+    const auto ra = static_cast<std::int64_t>(next() >> (24 + sa)) * ((next() & 1) ? 1 : -1);
+    const auto rb = static_cast<std::int64_t>(next() >> (24 + sb)) * ((next() & 1) ? 1 : -1);
+    const Q32 a = Q32::from_raw(ra), b = Q32::from_raw(rb);
+    const Q32 h = hypot(a, b);
+    const std::int64_t dt = static_cast<std::int64_t>(next() % 7) - 3;  // t near the root
+    const Q32 t = Q32::from_raw(h.raw() + dt);
+    const bool want = exact(a, b, t), got = hypot_exceeds(a, b, t);
+    ASSERT_EQ(got, want) << ra << " " << rb << " " << t.raw();
+    (want ? n_true : n_false)++;
+    if (got != (h > t)) {
+      ++n_differ;
+      EXPECT_EQ(h, t);  // only where the rounded root is t itself
+    }
+  }
+  EXPECT_GT(n_true, 50000);
+  EXPECT_GT(n_false, 50000);
+  // Exact ties: 3-4-5 at several scales; the boundary is strict.
+  for (int sh = 0; sh < 20; ++sh) {
+    const Q32 a = Q32::from_raw(std::int64_t{3} << sh), b = Q32::from_raw(std::int64_t{4} << sh);
+    const Q32 t = Q32::from_raw(std::int64_t{5} << sh);
+    EXPECT_FALSE(hypot_exceeds(a, b, t));
+    EXPECT_TRUE(hypot_exceeds(a, b, Q32::from_raw(t.raw() - 1)));
+  }
+  EXPECT_TRUE(hypot_exceeds(Q32(0), Q32(0), Q32(-1)));
+  EXPECT_FALSE(hypot_exceeds(Q32(0), Q32(0), Q32(0)));
+  EXPECT_TRUE(hypot_exceeds(Q32::rail(false), Q32(0), Q32(1e9)));
+  EXPECT_TRUE(hypot_exceeds(Q32::rail(true), Q32(0), Q32(1e9)));
+  std::printf("hypot_exceeds: %ld true, %ld false, %ld where hypot > t differs (root rounded onto t)\n", n_true,
+              n_false, n_differ);
+}
+
 TEST(Fixed, SinCosAccuracy) {
   ErrStat es, ec;
   for (int k = 0; k <= 273597; ++k) {  // -100 .. 100 rad by 0.000731 (integer counter: cert-flp30-c)
@@ -579,6 +632,33 @@ TEST(Fixed, StaticSolutionOverTheSphereMatchesDouble) {
   EXPECT_LE(max_inc, 0.005);
   EXPECT_LE(max_azi, 0.005);
   EXPECT_LE(max_tf, 0.005);
+}
+
+TEST(Fixed, OnlyTheReportedToolfaceGivesTheSameBits) {
+  // SolverConfig::both_toolfaces = false (the firmware's setting) in Q31.32: every reported output
+  // bit for bit as with both, the unreported toolface 0 (see test_static_solution.cpp for float
+  // and double).
+  SolverConfig<Q32> both, one;
+  one.both_toolfaces = false;
+  int n_mtf = 0, n_gtf = 0;
+  for (double inc : {0.0, 2.0, 4.9, 5.1, 45.0, 91.0}) {
+    for (int itf = 0; itf < 9; ++itf) {
+      const double tf = 5.0 + 41.0 * itf;
+      Vec3<Q32> g, m;
+      forward_model<Q32>(Q32(inc * kD2R), Q32(2.1), Q32(tf * kD2R), Q32(1.05), g, m);
+      const Solution<Q32> a = solve_static<Q32>(g, m, both), b = solve_static<Q32>(g, m, one);
+      EXPECT_EQ(a.inc_rad, b.inc_rad);
+      EXPECT_EQ(a.azi_rad, b.azi_rad);
+      EXPECT_EQ(a.tf_rad, b.tf_rad);
+      EXPECT_EQ(a.flags, b.flags);
+      EXPECT_EQ(a.dip_rad, b.dip_rad);
+      const bool mtf = b.tf_type == ToolfaceType::kMagnetic;
+      (mtf ? n_mtf : n_gtf)++;
+      EXPECT_EQ(mtf ? b.gtf_rad : b.mtf_rad, Q32(0));
+    }
+  }
+  EXPECT_GT(n_mtf, 10);
+  EXPECT_GT(n_gtf, 10);
 }
 
 TEST(Fixed, DegenerateInputsAreFlaggedAndFinite) {

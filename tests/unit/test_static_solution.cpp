@@ -239,6 +239,45 @@ TEST(StaticSolution, QualityFlagsAgainstTheReference) {
   EXPECT_EQ(solve_static<double>(g2, m2, cfg).flags, 0u);
 }
 
+TYPED_TEST(StaticSolutionTest, OnlyTheReportedToolfaceWhenBothAreNotWanted) {
+  // both_toolfaces = false (the firmware's setting) skips the toolface that is not reported: every
+  // other output is the same, bit for bit, and the skipped one is 0. Poses on both sides of the
+  // MTF threshold (5°) and at vertical.
+  using T = TypeParam;
+  SolverConfig<T> both, one;
+  one.both_toolfaces = false;
+  int n_mtf = 0, n_gtf = 0;
+  for (double inc : {0.0, 1.0, 4.9, 5.1, 30.0, 89.0, 120.0}) {
+    for (int itf = 0; itf < 8; ++itf) {
+      const double tf = 3.0 + 47.0 * itf;
+      Vec3<T> g, m;
+      forward_model<T>(static_cast<T>(inc * kD2R), static_cast<T>(1.2), static_cast<T>(tf * kD2R),
+                       static_cast<T>(60.0 * kD2R), g, m);
+      const Solution<T> a = solve_static<T>(g, m, both), b = solve_static<T>(g, m, one);
+      EXPECT_EQ(a.inc_rad, b.inc_rad);
+      EXPECT_EQ(a.azi_rad, b.azi_rad);
+      EXPECT_EQ(a.tf_rad, b.tf_rad);
+      EXPECT_EQ(a.tf_type, b.tf_type);
+      EXPECT_EQ(a.flags, b.flags);
+      EXPECT_EQ(a.gtotal_g, b.gtotal_g);
+      EXPECT_EQ(a.btotal_rel, b.btotal_rel);
+      EXPECT_EQ(a.dip_rad, b.dip_rad);
+      if (b.tf_type == ToolfaceType::kMagnetic) {
+        ++n_mtf;
+        EXPECT_EQ(b.mtf_rad, a.mtf_rad);
+        EXPECT_EQ(b.gtf_rad, T(0));
+      } else {
+        ++n_gtf;
+        EXPECT_EQ(b.gtf_rad, a.gtf_rad);
+        EXPECT_EQ(b.mtf_rad, T(0));
+        EXPECT_NE(a.mtf_rad, T(0));  // computed when both are wanted
+      }
+    }
+  }
+  EXPECT_GT(n_mtf, 10);
+  EXPECT_GT(n_gtf, 10);
+}
+
 TEST(StaticSolution, InputFlagsPassThrough) {
   Vec3<double> g, m;
   forward_model<double>(0.5, 1.0, 2.0, 60.0 * kD2R, g, m);

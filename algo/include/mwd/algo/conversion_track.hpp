@@ -169,14 +169,18 @@ class ConversionTracker {
       IntNorm n;
       if (span_ns <= 0 || span_ns >= kMaxX) return n;
       const int len = 64 - fixed::detail::clz64_fast(static_cast<std::uint64_t>(span_ns));  // 1..31
-      const std::uint64_t r = (1ull << (31 + len)) / static_cast<std::uint64_t>(span_ns);
+      // R = 2^(31+L)/span = 2⁶³/d, d = span·2^(32−L) ∈ [2³¹, 2³²): from the reciprocal of d,
+      // ⌊(2⁶⁴ − 1)/d⌋ = 2³² + v, halved (the quotient's floor; not a 64-bit division, which is a
+      // ~500-instruction library call on the M0). Only d = 2³¹ divides 2⁶⁴: there R = 2³², capped.
+      const auto d = static_cast<std::uint32_t>(span_ns) << (32 - len);
+      const std::uint64_t r = ((1ull << 32) + fixed::detail::reciprocal32_any(d)) >> 1;
       n.r32 = static_cast<std::uint32_t>(r > 0xFFFFFFFFu ? 0xFFFFFFFFu : r);
       n.sh = len - 1;
       n.half = n.sh > 0 ? 1ull << (n.sh - 1) : 0;
       return n;
     }
     /// x/span in Q31.32 raw units, for |x| < kMaxX (below 2⁶³: |x|·R < 2⁶³).
-    std::int64_t raw(std::int64_t x) const {
+    MWD_FIXED_INLINE std::int64_t raw(std::int64_t x) const {
       const auto ux = static_cast<std::uint32_t>(x < 0 ? -x : x);
       const auto m = static_cast<std::int64_t>((fixed::detail::mul32x32(ux, r32) + half) >> sh);
       return x < 0 ? -m : m;

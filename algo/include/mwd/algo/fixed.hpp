@@ -1347,6 +1347,17 @@ inline Q32 hypot(Q32 a, Q32 b) {
   return Q32::from_raw(static_cast<std::int64_t>(h));
 }
 
+/// √(a² + b²) > t, exactly (a² + b² > t² on the 128-bit squares; no root): hypot(a, b) > t but
+/// for the values whose root rounds down onto t. A saturated operand compares as hypot gives it.
+inline bool hypot_exceeds(Q32 a, Q32 b, Q32 t) {
+  if (a.saturated() || b.saturated() || t.saturated()) return hypot(a, b) > t;
+  if (t.raw() < 0) return true;
+  const detail::U128 s = detail::add128(detail::mul_u64(Q32::mag(a.raw()), Q32::mag(a.raw())),
+                                        detail::mul_u64(Q32::mag(b.raw()), Q32::mag(b.raw())));
+  const auto ut = static_cast<std::uint64_t>(t.raw());
+  return detail::less128(detail::mul_u64(ut, ut), s);
+}
+
 /// atan2(y, x) in (−π, π]; atan2(0, 0) = 0; a saturated argument gives the positive rail.
 inline Q32 atan2(Q32 y, Q32 x) {
   if (y.saturated() || x.saturated()) return Q32::rail(false);

@@ -68,6 +68,12 @@ inline float hypot(float x, float y) { return std::sqrt(x * x + y * y); }
 inline double hypot(double x, double y) { return std::sqrt(x * x + y * y); }
 template <class T>
 T do_hypot(T x, T y) { return hypot(x, y); }
+// √(x² + y²) > t: floating point compares hypot (the same bits as before); a custom scalar's own
+// hypot_exceeds is found by ADL.
+inline bool hypot_exceeds(float x, float y, float t) { return hypot(x, y) > t; }
+inline bool hypot_exceeds(double x, double y, double t) { return hypot(x, y) > t; }
+template <class T>
+bool do_hypot_exceeds(T x, T y, T t) { return hypot_exceeds(x, y, t); }
 template <class T>
 bool do_isfinite(T v) { return isfinite(v); }
 inline float recip(float v) { return 1.0f / v; }
@@ -95,6 +101,11 @@ bool isfinite_(T v) { return detail::do_isfinite(v); }
 /// fall below the resolution, so sqrt_(x*x + y*y) would lose the whole value.
 template <class T>
 T hypot_(T x, T y) { return detail::do_hypot(x, y); }
+/// hypot_(x, y) > t, where only the comparison is wanted: fixed point compares the exact 128-bit
+/// sum of squares with t² (no square root: ~700 Cortex-M0 instructions less); floating point
+/// compares hypot_ itself.
+template <class T>
+bool hypot_exceeds_(T x, T y, T t) { return detail::do_hypot_exceeds(x, y, t); }
 
 /// 1/v, for a reciprocal that is multiplied by next: floating point divides (1/v exactly rounded),
 /// fixed point takes its own faster reciprocal, within 2⁻³⁰ relative (fixed.hpp recip: ~320

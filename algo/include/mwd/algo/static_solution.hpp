@@ -45,6 +45,9 @@ struct SolverConfig {
   /// Horizontal component of a vector, relative to its length, below which a direction is undefined
   /// (1e-7: the axis within 6e-6° of vertical).
   T min_horizontal_rel = k<T>(1e-7);
+  /// Both toolfaces (gtf_rad and mtf_rad) in every solution. False: only the reported one (the
+  /// other is 0; one atan2 less a frame, ~1 000 Cortex-M0 instructions): the firmware's setting.
+  bool both_toolfaces = true;
 };
 
 template <class T>
@@ -111,7 +114,7 @@ Solution<T> solve_static(const Vec3<T>& g, const Vec3<T>& m, const SolverConfig<
     if (gxy > cfg.min_horizontal_rel * gn) {
       gtf_defined = true;
       divide_both(g.y(), -g.x(), gxy, sp, cp);
-      s.gtf_rad = wrap_2pi(atan2_(g.y(), -g.x()));
+      if (cfg.both_toolfaces || !(s.inc_rad < cfg.mtf_threshold_rad)) s.gtf_rad = wrap_2pi(atan2_(g.y(), -g.x()));
     } else {
       s.flags |= kFlagAziUndefined;
     }
@@ -121,10 +124,10 @@ Solution<T> solve_static(const Vec3<T>& g, const Vec3<T>& m, const SolverConfig<
   bool mtf_defined = false;
   if (m_ok) {
     s.btotal_rel = mn;
-    const T mxy = hypot_(m.x(), m.y());
-    if (mxy > cfg.min_horizontal_rel * mn) {
+    if (hypot_exceeds_(m.x(), m.y(), cfg.min_horizontal_rel * mn)) {
       mtf_defined = true;
-      s.mtf_rad = wrap_2pi(atan2_(-m.y(), m.x()));
+      // Not reported above the threshold (tf_type below): computed only if both are wanted.
+      if (cfg.both_toolfaces || !g_ok || s.inc_rad < cfg.mtf_threshold_rad) s.mtf_rad = wrap_2pi(atan2_(-m.y(), m.x()));
     }
     if (abs_(mn - T(1)) > cfg.btotal_tol_rel) s.flags |= kFlagBTotal;
   }
@@ -141,7 +144,7 @@ Solution<T> solve_static(const Vec3<T>& g, const Vec3<T>& m, const SolverConfig<
       const T num = -(m.x() * sp + m.y() * cp);
       const T den = (m.x() * cp - m.y() * sp) * ct + m.z() * st;
       // Horizontal field component seen by the tool: zero only for a vertical field (|dip| = 90°).
-      if (hypot_(num, den) > cfg.min_horizontal_rel * mn) {
+      if (hypot_exceeds_(num, den, cfg.min_horizontal_rel * mn)) {
         s.azi_rad = wrap_2pi(atan2_(num, den));
       } else {
         s.flags |= kFlagAziUndefined;

@@ -98,6 +98,7 @@ algo::SolverConfig<T> make_solver_config(const PipelineConfig& c) {
   s.gtotal_tol_g = static_cast<T>(c.gtotal_tol_g);
   s.btotal_tol_rel = static_cast<T>(c.btotal_tol_nT / c.ref.btotal_nT);
   s.dip_tol_rad = static_cast<T>(c.dip_tol_deg * 0.017453292519943295769);
+  s.both_toolfaces = false;  // a frame reports one toolface (FrameResult::tf_deg)
   return s;
 }
 
