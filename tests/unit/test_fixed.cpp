@@ -547,6 +547,44 @@ TEST(Fixed, HypotExceedsIsTheExactComparison) {
               n_false, n_differ);
 }
 
+TEST(Fixed, RatioQ32IsTheRoundedQuotient) {
+  // atan2's ratio: round(num·2³²/den) (half up) for 0 ≤ num ≤ den, against the test's own 128-bit
+  // division, at every magnitude of den and num ≤ den, and at the rounding ties (den = 2·k + 1
+  // style values with an exact half) and num = den. In every fixed build (the armv6-m one takes
+  // the one-digit 3-by-2 path).
+  __extension__ typedef unsigned __int128 Wide;
+  std::uint64_t x = 0x2545f4914f6cdd1dull;
+  auto next = [&] {
+    x ^= x << 13;
+    x ^= x >> 7;
+    x ^= x << 17;
+    return x;
+  };
+  auto want = [](std::uint64_t num, std::uint64_t den) {
+    const Wide n = static_cast<Wide>(num) << 32;
+    const auto q = static_cast<std::uint64_t>(n / den), r = static_cast<std::uint64_t>(n % den);
+    return r >= den - r ? q + 1 : q;
+  };
+  long n_up = 0;
+  for (int i = 0; i < 300000; ++i) {
+    const std::uint64_t den = (next() >> (next() % 63)) | 1u;
+    const std::uint64_t num = den > 1 ? next() % (den + 1) : next() % 2;
+    const std::uint64_t got = fixed::detail::ratio_q32(num, den);
+    ASSERT_EQ(got, want(num, den)) << num << " / " << den;
+    if (got != static_cast<std::uint64_t>((static_cast<Wide>(num) << 32) / den)) ++n_up;
+  }
+  EXPECT_GT(n_up, 100000);  // about half round up
+  // Ties: num·2³² = (q + ½)·den exactly, den = 2·d' (num = 2q + 1, den = 2³³ / … ): den = 2^k.
+  for (int k = 1; k < 63; ++k) {
+    const std::uint64_t den = 1ull << k, num = den - 1;
+    EXPECT_EQ(fixed::detail::ratio_q32(num, den), want(num, den)) << k;
+  }
+  EXPECT_EQ(fixed::detail::ratio_q32(0, 7), 0u);
+  EXPECT_EQ(fixed::detail::ratio_q32(7, 7), 1ull << 32);
+  EXPECT_EQ(fixed::detail::ratio_q32(~0ull, ~0ull), 1ull << 32);
+  EXPECT_EQ(fixed::detail::ratio_q32(1, 2), 1ull << 31);
+}
+
 TEST(Fixed, SinCosAccuracy) {
   ErrStat es, ec;
   for (int k = 0; k <= 273597; ++k) {  // -100 .. 100 rad by 0.000731 (integer counter: cert-flp30-c)
@@ -735,8 +773,9 @@ TEST(Fixed, OutputHash) {
   std::printf("fixed output hash: %016llx\n", static_cast<unsigned long long>(h));
   // Recorded on x86-64 with the __int128 fast paths; the portable-only build and any other target
   // must give the same bits. (Changed with sin/cos' 32-bit series tails: 18 of the 1 001 angles'
-  // sin or cos moved by one LSB.)
-  EXPECT_EQ(h, 0x9b9715ffca7b0136ull);
+  // sin or cos moved by one LSB; and with atan2's ratio rounded to 2⁻³² instead of 2⁻⁶²: its
+  // largest error in Fixed.Atan2Accuracy went from 1.6e-10 to 2.5e-10 rad.)
+  EXPECT_EQ(h, 0x971aba7d02b0e0adull);
 }
 
 TEST(Fixed, RecipIsWithinItsBoundAndTheSameOnEveryTarget) {

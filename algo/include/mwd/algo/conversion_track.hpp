@@ -285,6 +285,9 @@ class ConversionTracker {
     const T ws = use_m_ ? ws_m_ : ws_g_;  // the secondary's weight, (σp/σs)²
     // Compile-time constants (a k<T>() inside an expression may run at run time: scalar.hpp kPi).
     constexpr T relin = k<T>(kRelinRad), kWeak = k<T>(1e-4), kHalf = k<T>(0.5), kFar = k<T>(0.25);
+    // The amplitudes' squares and the weak-sensitivity thresholds, once (primary, secondary).
+    const T amp2_p = amp_a_ * amp_a_, amp2_s = amp_r_ * amp_r_ + amp_i_ * amp_i_;
+    const T weak_p = kWeak * amp2_p, weak_s = kWeak * amp2_s;
     for (int i = lo; i <= hi; ++i) {
       Slot& sl = slot(i);
       if (sl.pm_valid) continue;
@@ -292,34 +295,33 @@ class ConversionTracker {
         const T ph = eval_prev(tc(sl.f, ch));
         T cp, sn;
         sincos_(ph, sn, cp);
-        T model, hphi, w, amp2;
+        T model, hphi, w;
         switch (ch) {
-          case 0: model = -amp_a_ * cp; hphi = amp_a_ * sn; w = T(1); amp2 = amp_a_ * amp_a_; break;
-          case 1: model = amp_a_ * sn; hphi = amp_a_ * cp; w = T(1); amp2 = amp_a_ * amp_a_; break;
+          case 0: model = -amp_a_ * cp; hphi = amp_a_ * sn; w = T(1); break;
+          case 1: model = amp_a_ * sn; hphi = amp_a_ * cp; w = T(1); break;
           case 2:
             model = amp_i_ * sn - amp_r_ * cp;
             hphi = amp_r_ * sn + amp_i_ * cp;
             w = ws;
-            amp2 = amp_r_ * amp_r_ + amp_i_ * amp_i_;
             break;
           default:
             model = amp_r_ * sn + amp_i_ * cp;
             hphi = amp_r_ * cp - amp_i_ * sn;
             w = ws;
-            amp2 = amp_r_ * amp_r_ + amp_i_ * amp_i_;
             break;
         }
+        const bool prim = ch < 2;
         const T h2 = hphi * hphi;
         T d = T(0), wt = T(0);
-        if (h2 > kWeak * amp2) {
+        if (h2 > (prim ? weak_p : weak_s)) {
           // A sinusoid's second derivative is minus itself: y(φ̂ + δ) ≈ model + hφ·δ − model·δ²/2,
           // so δ = d + (model / 2hφ)·d² with d the first-order step (error O(d³), not O(d²)).
           const T inv_h = recip_(hphi);
           d = (value(sl.f, ch) - model) * inv_h;
           d += kHalf * model * inv_h * d * d;
           if (abs_(d) > relin) {
-            if (h2 > kFar * amp2) return false;  // the prediction is off: relinearise all
-            d = T(0);                                   // ill-conditioned and far: no information
+            if (h2 > kFar * (prim ? amp2_p : amp2_s)) return false;  // the prediction is off: relinearise all
+            d = T(0);  // ill-conditioned and far: no information
           } else {
             wt = w * h2;
           }

@@ -1358,6 +1358,26 @@ inline bool hypot_exceeds(Q32 a, Q32 b, Q32 t) {
   return detail::less128(detail::mul_u64(ut, ut), s);
 }
 
+namespace detail {
+/// round(num·2³²/den) for 0 ≤ num ≤ den, den > 0 (at most 2³²): atan2's ratio. On armv6-m one
+/// digit of the 3-by-2 division (div_u128 computes two); elsewhere div_u128. The same bits on every
+/// target (round half up on the exact remainder).
+inline std::uint64_t ratio_q32(std::uint64_t num, std::uint64_t den) {
+  if (num >= den) return 1ull << 32;  // num = den
+#if defined(MWD_FIXED_ARMV6M)
+  const int s = clz64_fast(den);
+  const std::uint64_t dn = den << s, nn = num << s;  // nn < dn, dn ≥ 2⁶³
+  std::uint64_t r = 0;
+  const std::uint32_t q = div3by2(hi32(nn), lo32(nn), 0, dn, reciprocal32(hi32(dn)), r);
+  return r >= dn - r ? std::uint64_t{q} + 1 : q;  // r and dn − r: the remainder's, times 2^s
+#else
+  std::uint64_t rem = 0;
+  const std::uint64_t q = div_u128(num >> 32, num << 32, den, rem);
+  return rem >= den - rem ? q + 1 : q;
+#endif
+}
+}  // namespace detail
+
 /// atan2(y, x) in (−π, π]; atan2(0, 0) = 0; a saturated argument gives the positive rail.
 inline Q32 atan2(Q32 y, Q32 x) {
   if (y.saturated() || x.saturated()) return Q32::rail(false);
@@ -1365,10 +1385,10 @@ inline Q32 atan2(Q32 y, Q32 x) {
   if (ax == 0 && ay == 0) return Q32();
   const bool swap = ay > ax;
   const std::uint64_t num = swap ? ax : ay, den = swap ? ay : ax;
-  // t = num/den ∈ [0, 1] in Q2.62: (num·2⁶²)/den, the quotient fits (num ≤ den).
-  std::uint64_t rem = 0;
-  std::uint64_t t = detail::div_u128(num >> 2, num << 62, den, rem);
-  if (rem >= den - rem) ++t;
+  // t = num/den ∈ [0, 1] in Q2.62, from the quotient rounded to 2⁻³² (ratio_q32): its error,
+  // ≤ 2⁻³³, moves the angle by at most 1.2e-10 rad (atan′ ≤ 1); one quotient digit instead of two
+  // saves ~150 Cortex-M0 instructions an atan2.
+  std::uint64_t t = detail::ratio_q32(num, den) << 30;
   constexpr int kShift = 62 - detail::kAtanSegBits;
   std::uint64_t seg = t >> kShift;
   if (seg >= static_cast<std::uint64_t>(detail::kAtanSegs)) seg = detail::kAtanSegs - 1;
@@ -1413,6 +1433,11 @@ constexpr SinCosTail make_sincos_tail(int first, const int (&shift)[6], int n) {
 }
 inline constexpr SinCosTail kSinTail = make_sincos_tail(5, {38, 44, 50, 57, 64, 0}, 5);  // 1/5! .. 1/13!
 inline constexpr SinCosTail kCosTail = make_sincos_tail(4, {36, 41, 47, 53, 60, 68}, 6);  // 1/4! .. 1/14!
+// Below |r| = 1/8 (small angles: a de-rotation's, the usual case) three terms of each: the first
+// one left out, r⁴·r⁶/11! (sin) or r⁴·r⁶/10! (cos), is below 3e-16, against the 2⁻³³ (1.2e-10) to
+// which the results are rounded. Two and three word products fewer.
+inline constexpr SinCosTail kSinTailSmall = make_sincos_tail(5, {38, 44, 50, 57, 64, 0}, 3);  // 1/5! .. 1/9!
+inline constexpr SinCosTail kCosTailSmall = make_sincos_tail(4, {36, 41, 47, 53, 60, 68}, 3);  // 1/4! .. 1/8!
 static_assert(kSinTail.c[0] > (1u << 31) && kSinTail.c[4] > (1u << 31) && kCosTail.c[0] > (1u << 31) &&
                   kCosTail.c[5] > (1u << 31),
               "each tail coefficient fills its word");
@@ -1459,8 +1484,11 @@ inline void sincos(Q32 v, Q32& s_out, Q32& c_out) {
   // ones instead of 15 Q2.62 ones. The leading terms stay in Q2.62.
   const auto w2 = static_cast<std::uint32_t>((static_cast<std::uint64_t>(r2) + (1u << 29)) >> 30);  // r²
   const std::uint32_t w4 = hi32(mul32x32(w2, w2) + 0x80000000u);  // r⁴ (both Q0.32)
-  const std::uint64_t ts = static_cast<std::uint64_t>(sincos_tail(w4, w2, kSinTail)) << 24;  // r⁴·S, Q2.62
-  const std::uint64_t tc = static_cast<std::uint64_t>(sincos_tail(w4, w2, kCosTail)) << 26;  // r⁴·C, Q2.62
+  const bool small = r < (std::int64_t{1} << 59) && r > -(std::int64_t{1} << 59);  // |r| < 1/8
+  const std::uint64_t ts = static_cast<std::uint64_t>(sincos_tail(w4, w2, small ? kSinTailSmall : kSinTail))
+                           << 24;  // r⁴·S, Q2.62
+  const std::uint64_t tc = static_cast<std::uint64_t>(sincos_tail(w4, w2, small ? kCosTailSmall : kCosTail))
+                           << 26;  // r⁴·C, Q2.62
   const std::int64_t ps = mul_q62_short(
       kInvFact.v[0] - mul_q62_short(r2, kInvFact.v[3]) + static_cast<std::int64_t>(ts), r);
   const std::int64_t pc = kInvFact.v[0] - ((r2 + 1) >> 1) + static_cast<std::int64_t>(tc);
