@@ -27,8 +27,8 @@
 //   (integer only), at compile time with double arithmetic; both give the same bits (tested).
 //   No signed overflow anywhere: magnitudes are handled in unsigned arithmetic.
 // Functions (found by ADL from algo/scalar.hpp): sqrt, hypot (exact integer square root of a
-// 128-bit value, rounded to nearest), atan2 (octant reduction, one 128/64 division to a Q2.62 ratio,
-// cubic Taylor segments on a 128-entry table; ≈ 2e-10 rad), sin/cos (range reduction by n·π/2 in
+// 128-bit value, rounded to nearest), atan2 (octant reduction, the ratio rounded to 2⁻³², cubic
+// Taylor segments on a 128-entry table; ≈ 2.5e-10 rad), sin/cos (range reduction by n·π/2 in
 // 128 bits, Taylor polynomials of degrees 13/14 on [−π/4, π/4] in Q2.62; correctly rounded to
 // Q31.32 over the tested range), abs, isfinite. The polynomials' products (sin/cos, atan2) leave
 // out the low words' product (< 4·2⁻⁶², mul_q62_short) on every target.
