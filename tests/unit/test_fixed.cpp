@@ -499,13 +499,8 @@ TEST(Fixed, HypotExceedsIsTheExactComparison) {
   // squares of the raw values (the test's own arithmetic), on random operands of every magnitude,
   // on ties (t the exact root of a Pythagorean triple, and one LSB either side) and on the rails;
   // and hypot(a, b) > t agrees with it but where hypot's root rounds down onto t.
-  std::uint64_t x = 0x9e3779b97f4a7c15ull;
-  auto next = [&] {
-    x ^= x << 13;
-    x ^= x >> 7;
-    x ^= x << 17;
-    return x;
-  };
+  std::mt19937_64 rng(4711);
+  auto next = [&] { return static_cast<std::uint64_t>(rng()); };
   __extension__ typedef unsigned __int128 Wide;  // the test's own 128-bit arithmetic (GCC, Clang)
   auto exact = [](Q32 a, Q32 b, Q32 t) {
     const auto ma = static_cast<Wide>(Q32::mag(a.raw())), mb = static_cast<Wide>(Q32::mag(b.raw()));
@@ -553,13 +548,8 @@ TEST(Fixed, RatioQ32IsTheRoundedQuotient) {
   // style values with an exact half) and num = den. In every fixed build (the armv6-m one takes
   // the one-digit 3-by-2 path).
   __extension__ typedef unsigned __int128 Wide;
-  std::uint64_t x = 0x2545f4914f6cdd1dull;
-  auto next = [&] {
-    x ^= x << 13;
-    x ^= x >> 7;
-    x ^= x << 17;
-    return x;
-  };
+  std::mt19937_64 rng(1337);
+  auto next = [&] { return static_cast<std::uint64_t>(rng()); };
   auto want = [](std::uint64_t num, std::uint64_t den) {
     const Wide n = static_cast<Wide>(num) << 32;
     const auto q = static_cast<std::uint64_t>(n / den), r = static_cast<std::uint64_t>(n % den);
@@ -670,33 +660,6 @@ TEST(Fixed, StaticSolutionOverTheSphereMatchesDouble) {
   EXPECT_LE(max_inc, 0.005);
   EXPECT_LE(max_azi, 0.005);
   EXPECT_LE(max_tf, 0.005);
-}
-
-TEST(Fixed, OnlyTheReportedToolfaceGivesTheSameBits) {
-  // SolverConfig::both_toolfaces = false (the firmware's setting) in Q31.32: every reported output
-  // bit for bit as with both, the unreported toolface 0 (see test_static_solution.cpp for float
-  // and double).
-  SolverConfig<Q32> both, one;
-  one.both_toolfaces = false;
-  int n_mtf = 0, n_gtf = 0;
-  for (double inc : {0.0, 2.0, 4.9, 5.1, 45.0, 91.0}) {
-    for (int itf = 0; itf < 9; ++itf) {
-      const double tf = 5.0 + 41.0 * itf;
-      Vec3<Q32> g, m;
-      forward_model<Q32>(Q32(inc * kD2R), Q32(2.1), Q32(tf * kD2R), Q32(1.05), g, m);
-      const Solution<Q32> a = solve_static<Q32>(g, m, both), b = solve_static<Q32>(g, m, one);
-      EXPECT_EQ(a.inc_rad, b.inc_rad);
-      EXPECT_EQ(a.azi_rad, b.azi_rad);
-      EXPECT_EQ(a.tf_rad, b.tf_rad);
-      EXPECT_EQ(a.flags, b.flags);
-      EXPECT_EQ(a.dip_rad, b.dip_rad);
-      const bool mtf = b.tf_type == ToolfaceType::kMagnetic;
-      (mtf ? n_mtf : n_gtf)++;
-      EXPECT_EQ(mtf ? b.gtf_rad : b.mtf_rad, Q32(0));
-    }
-  }
-  EXPECT_GT(n_mtf, 10);
-  EXPECT_GT(n_gtf, 10);
 }
 
 TEST(Fixed, DegenerateInputsAreFlaggedAndFinite) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "mwd/algo/fixed.hpp"
 #include "mwd/algo/static_solution.hpp"
 
 using namespace mwd::algo;
@@ -239,11 +240,11 @@ TEST(StaticSolution, QualityFlagsAgainstTheReference) {
   EXPECT_EQ(solve_static<double>(g2, m2, cfg).flags, 0u);
 }
 
-TYPED_TEST(StaticSolutionTest, OnlyTheReportedToolfaceWhenBothAreNotWanted) {
-  // both_toolfaces = false (the firmware's setting) skips the toolface that is not reported: every
-  // other output is the same, bit for bit, and the skipped one is 0. Poses on both sides of the
-  // MTF threshold (5°) and at vertical.
-  using T = TypeParam;
+// both_toolfaces = false (the firmware's setting) skips the toolface that is not reported: every
+// other output is the same, bit for bit, and the skipped one is 0. Poses on both sides of the MTF
+// threshold (5°) and at vertical.
+template <class T>
+void check_only_the_reported_toolface() {
   SolverConfig<T> both, one;
   one.both_toolfaces = false;
   int n_mtf = 0, n_gtf = 0;
@@ -277,6 +278,12 @@ TYPED_TEST(StaticSolutionTest, OnlyTheReportedToolfaceWhenBothAreNotWanted) {
   EXPECT_GT(n_mtf, 10);
   EXPECT_GT(n_gtf, 10);
 }
+
+TYPED_TEST(StaticSolutionTest, OnlyTheReportedToolfaceWhenBothAreNotWanted) {
+  check_only_the_reported_toolface<TypeParam>();
+}
+
+TEST(StaticSolution, OnlyTheReportedToolfaceInFixedPoint) { check_only_the_reported_toolface<fixed::Q32>(); }
 
 TEST(StaticSolution, InputFlagsPassThrough) {
   Vec3<double> g, m;
