@@ -544,7 +544,9 @@ class ConversionTracker {
   }
   /// Q31.32: H' = S·H·S, b' = S·b with S = diag(2^e_i) so that each H'_ii ∈ [1/4, 1): the LDLᵀ's
   /// absolute rounding (2⁻³²) then is relative to each unknown's own scale. False (nothing
-  /// changed) if a diagonal is not positive or b' would leave the range.
+  /// changed: the unscaled solve then runs, and refuses what it refused before) if a diagonal is not
+  /// positive, an entry is saturated (a rail must stay a rail) or a scaled entry would leave the
+  /// range (an SPD matrix's never does: |H'_ij| ≤ √(H'_ii·H'_jj) < 1).
   template <int N>
   static bool equilibrate(T (&h)[kMaxParams][kMaxParams], T (&b)[kMaxParams], int (&e)[kMaxParams]) {
     if constexpr (!std::is_same_v<T, fixed::Q32>) {
@@ -556,9 +558,13 @@ class ConversionTracker {
         const int len = 64 - fixed::detail::clz64_fast(static_cast<std::uint64_t>(d));
         e[i] = (32 - len) >= 0 ? (32 - len) / 2 : -((len - 31) / 2);  // 2e + len ∈ {31, 32}
       }
+      auto fits = [](T v, int s) {  // v·2^s in range, v not a rail
+        return !v.saturated() && (s <= 0 || (T::mag(v.raw()) >> (62 - s)) == 0);
+      };
       for (int i = 0; i < N; ++i) {
-        const std::uint64_t mb = T::mag(b[i].raw());
-        if (e[i] > 0 && (b[i].saturated() || (mb >> (62 - e[i])) != 0)) return false;
+        if (!fits(b[i], e[i])) return false;
+        for (int j = 0; j < i; ++j)
+          if (!fits(h[i][j], e[i] + e[j])) return false;
       }
       for (int i = 0; i < N; ++i) {
         for (int j = 0; j <= i; ++j) h[i][j] = T::from_raw(shift_raw(h[i][j].raw(), e[i] + e[j]));
@@ -578,7 +584,7 @@ class ConversionTracker {
       // The Gauss–Newton solve (N = kMaxParams: cold starts and misses) is equilibrated first: it
       // lowered the largest fixed-against-double difference (mwd_fixed_scalar_tests, always a
       // track's cold first frame) from 4.8e-3° to 4.1e-3°. The incremental 6×6 is not: its frames
-      // differ by ≤ 1.2e-4° already, and the scaling would cost ~700 M0 instructions a frame.
+      // differ by ≤ 1.4e-4° already, and the scaling (33 variable shifts) would cost every frame.
       int eq[kMaxParams] = {};
       const bool scaled = N == kMaxParams && equilibrate<N>(h, b, eq);
       T dinv[kMaxParams];
@@ -605,8 +611,13 @@ class ConversionTracker {
         MWD_TRACK_UNROLL for (int kk = i + 1; kk < n; ++kk) v -= h[kk][i] * x[kk];
         x[i] = v;
       }
-      if (scaled)
-        for (int i = 0; i < n; ++i) x[i] = T::from_raw(shift_raw(x[i].raw(), eq[i]));
+      if (scaled) {
+        for (int i = 0; i < n; ++i) {
+          // x = S·y; a rail or a value that would leave the range fails the solve (as a rail would).
+          if (x[i].saturated() || (eq[i] > 0 && (T::mag(x[i].raw()) >> (62 - eq[i])) != 0)) return false;
+          x[i] = T::from_raw(shift_raw(x[i].raw(), eq[i]));
+        }
+      }
     } else {
       // Floating point: Cholesky with divisions (one instruction each on an FPU).
       MWD_TRACK_UNROLL for (int j = 0; j < n; ++j) {

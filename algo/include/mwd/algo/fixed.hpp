@@ -1387,7 +1387,7 @@ inline Q32 atan2(Q32 y, Q32 x) {
   const std::uint64_t num = swap ? ax : ay, den = swap ? ay : ax;
   // t = num/den ∈ [0, 1] in Q2.62, from the quotient rounded to 2⁻³² (ratio_q32): its error,
   // ≤ 2⁻³³, moves the angle by at most 1.2e-10 rad (atan′ ≤ 1); one quotient digit instead of two
-  // saves ~150 Cortex-M0 instructions an atan2.
+  // saves ~120 Cortex-M0 instructions an atan2 (measured: −614 a frame, 5 atan2).
   std::uint64_t t = detail::ratio_q32(num, den) << 30;
   constexpr int kShift = 62 - detail::kAtanSegBits;
   std::uint64_t seg = t >> kShift;

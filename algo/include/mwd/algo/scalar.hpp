@@ -102,8 +102,8 @@ bool isfinite_(T v) { return detail::do_isfinite(v); }
 template <class T>
 T hypot_(T x, T y) { return detail::do_hypot(x, y); }
 /// hypot_(x, y) > t, where only the comparison is wanted: fixed point compares the exact 128-bit
-/// sum of squares with t² (no square root: ~700 Cortex-M0 instructions less); floating point
-/// compares hypot_ itself.
+/// sum of squares with t² (no square root: on the Cortex-M0 ~320 instructions against hypot's
+/// ~560, scripts/mcu_profile.sh); floating point compares hypot_ itself.
 template <class T>
 bool hypot_exceeds_(T x, T y, T t) { return detail::do_hypot_exceeds(x, y, t); }
 
