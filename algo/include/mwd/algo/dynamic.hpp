@@ -129,7 +129,7 @@ T seconds(std::int64_t t1_ns, std::int64_t t0_ns) {
 /// the pair is degenerate (|cos(δx − δy)| small: the body turned by nearly 90° between them).
 template <class T>
 bool derotate_pair(T x, T y, T dx, T dy, T& x_ref, T& y_ref) {
-  T cx, sx, cy, sy;
+  T cx{}, sx{}, cy{}, sy{};
   sincos_(dx, sx, cx);
   sincos_(dy, sy, cy);
   const T det = cx * cy + sx * sy;  // cos(δx − δy)
@@ -140,7 +140,7 @@ bool derotate_pair(T x, T y, T dx, T dy, T& x_ref, T& y_ref) {
     return false;
   }
   // [cx −sx; sy cy]·[u; v] = [−x; y]
-  T u, v;
+  T u{}, v{};
   divide_both(-x * cy + sx * y, cx * y + sy * x, det, u, v);
   x_ref = -u;
   y_ref = v;

@@ -879,7 +879,10 @@ class Q32 {
   static constexpr std::int64_t kMaxRaw = std::numeric_limits<std::int64_t>::max();
   static constexpr int kFracBits = 32;
 
-  constexpr Q32() = default;
+  /// Trivial, like double's: a default-initialised Q32 is indeterminate (`Q32 v{}`, `T a[N] = {}`
+  /// and `T(0)` are zero). Arrays and Eigen temporaries that are written before they are read then
+  /// cost no zeroing (on the Cortex-M0: a memset of each, ~1 instruction a byte).
+  Q32() = default;
 
   /// From double, rounded to nearest; NaN and |v| ≥ 2³¹ saturate (NaN to the positive rail).
   constexpr explicit Q32(double v) : raw_(from_double(v)) {}
@@ -892,11 +895,7 @@ class Q32 {
   constexpr explicit Q32(unsigned long long v)
       : raw_(v >= (1ull << 31) ? kMaxRaw : from_int(static_cast<long long>(v))) {}
 
-  static constexpr Q32 from_raw(std::int64_t r) {
-    Q32 q;
-    q.raw_ = r < -kMaxRaw ? -kMaxRaw : r;
-    return q;
-  }
+  static constexpr Q32 from_raw(std::int64_t r) { return Q32(RawTag{}, r < -kMaxRaw ? -kMaxRaw : r); }
   constexpr std::int64_t raw() const { return raw_; }
   static constexpr Q32 max_value() { return from_raw(kMaxRaw - 1); }  ///< largest finite value
   static constexpr Q32 rail(bool negative) { return from_raw(negative ? -kMaxRaw : kMaxRaw); }
@@ -972,11 +971,9 @@ class Q32 {
   /// The high word of a rail (0x7FFFFFFF or 0x80000000).
   static MWD_FIXED_INLINE constexpr bool rail_word(std::uint32_t hi) { return hi == 0x7FFFFFFFu || hi == 0x80000000u; }
   /// A kernel's result, which is never INT64_MIN.
-  static MWD_FIXED_INLINE constexpr Q32 raw_result(std::int64_t r) {
-    Q32 q;
-    q.raw_ = r;
-    return q;
-  }
+  static MWD_FIXED_INLINE constexpr Q32 raw_result(std::int64_t r) { return Q32(RawTag{}, r); }
+  struct RawTag {};
+  constexpr Q32(RawTag /*tag*/, std::int64_t r) : raw_(r) {}
   static constexpr bool saturated_raw(std::int64_t r) { return from_raw(r).saturated(); }
   static constexpr std::int64_t rail_raw(bool negative) { return negative ? -kMaxRaw : kMaxRaw; }
 
@@ -1050,7 +1047,7 @@ class Q32 {
     return static_cast<std::int64_t>(static_cast<std::uint64_t>(v) << 32);
   }
 
-  std::int64_t raw_ = 0;
+  std::int64_t raw_;
 };
 
 #if defined(MWD_FIXED_THUMB1_ASM)
@@ -1509,12 +1506,12 @@ inline void sincos(Q32 v, Q32& s_out, Q32& c_out) {
 }  // namespace detail
 
 inline Q32 sin(Q32 v) {
-  Q32 s, c;
+  Q32 s{}, c{};
   detail::sincos(v, s, c);
   return s;
 }
 inline Q32 cos(Q32 v) {
-  Q32 s, c;
+  Q32 s{}, c{};
   detail::sincos(v, s, c);
   return c;
 }
