@@ -12,6 +12,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 
 #include "mwd/algo/flags.hpp"
 #include "mwd/algo/scalar.hpp"
@@ -23,8 +24,14 @@ template <class T>
 struct TempPoly {
   std::array<T, 4> c{};
 
-  /// Evaluates the polynomial at dt (Horner).
-  T eval(T dt) const { return ((c[3] * dt + c[2]) * dt + c[1]) * dt + c[0]; }
+  /// Evaluates the polynomial at dt (Horner), from its highest non-zero coefficient: a linear
+  /// calibration costs one product, not three. The same bits as the full Horner in every scalar
+  /// (dt is finite: 0·dt + c is c).
+  T eval(T dt) const {
+    if (c[3] != T(0)) return ((c[3] * dt + c[2]) * dt + c[1]) * dt + c[0];
+    if (c[2] != T(0)) return (c[2] * dt + c[1]) * dt + c[0];
+    return c[1] * dt + c[0];
+  }
 
   /// The constant polynomial c0.
   static TempPoly constant(T c0) { return TempPoly{{c0, T(0), T(0), T(0)}}; }
@@ -132,7 +139,16 @@ void apply_triad(const TriadCal<T>& c, T dt, Vec3<T>& v) {
     const auto a = static_cast<std::size_t>(i);
     u(i) = (v(i) - c.bias[a].eval(dt)) * c.scale[a].eval(dt);
   }
-  v = c.misalignment * u;
+  if constexpr (std::numeric_limits<T>::is_exact) {
+    // Fixed point: the product written out, in Eigen's order (each row left to right, so the
+    // same bits even where a sum saturates); Eigen's expression code for it costs ~2× on the M0.
+    const Mat3<T>& a = c.misalignment;
+    v = Vec3<T>(a(0, 0) * u(0) + a(0, 1) * u(1) + a(0, 2) * u(2),  //
+                a(1, 0) * u(0) + a(1, 1) * u(1) + a(1, 2) * u(2),  //
+                a(2, 0) * u(0) + a(2, 1) * u(1) + a(2, 2) * u(2));
+  } else {
+    v = c.misalignment * u;
+  }
   if (!all_finite(v)) v = Vec3<T>::Zero();
 }
 }  // namespace detail
