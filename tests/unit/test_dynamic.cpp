@@ -273,3 +273,43 @@ TEST(SecondsOfNs, FixedIsTheRoundedExactValue) {
   // Saturation far out (2³¹ s): the rail, not a wrapped value.
   EXPECT_FALSE(isfinite(mwd::algo::seconds_of_ns<Q32>(std::int64_t{1} << 62)));
 }
+
+// The methods' output ring: frames come out in the order they went in, across many wraps of a
+// ring whose size is not a power of two, and an overfull ring drops its oldest frame.
+TEST(FrameQueue, KeepsOrderAcrossWrapsAndDropsTheOldestWhenFull) {
+  algo::FrameQueue<double, 3> q;
+  algo::CorrectedFrame<double> c, out;
+  std::uint32_t next_in = 0, next_out = 0;
+  std::mt19937_64 rng(7);
+  for (int step = 0; step < 1000; ++step) {
+    const int pushes = static_cast<int>(rng() % 4);  // 0..3: never more than the ring holds
+    for (int k = 0; k < pushes && next_in - next_out < 3; ++k) {
+      c.seq = next_in++;
+      q.push(c);
+    }
+    const int pops = static_cast<int>(rng() % 4);
+    for (int k = 0; k < pops; ++k) {
+      if (next_out == next_in) {
+        EXPECT_FALSE(q.pop(out));
+        break;
+      }
+      ASSERT_TRUE(q.pop(out));
+      EXPECT_EQ(out.seq, next_out);
+      ++next_out;
+    }
+  }
+  while (q.pop(out)) EXPECT_EQ(out.seq, next_out++);
+  EXPECT_EQ(next_out, next_in);
+  EXPECT_GT(next_in, 1000u);  // the ring wrapped many times
+
+  // Four frames into a ring of three: 1, 2, 3 come out (0 was dropped), then nothing.
+  for (std::uint32_t s = 0; s < 4; ++s) {
+    c.seq = s;
+    q.push(c);
+  }
+  for (std::uint32_t s = 1; s < 4; ++s) {
+    ASSERT_TRUE(q.pop(out));
+    EXPECT_EQ(out.seq, s);
+  }
+  EXPECT_FALSE(q.pop(out));
+}

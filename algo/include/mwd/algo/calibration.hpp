@@ -24,13 +24,15 @@ template <class T>
 struct TempPoly {
   std::array<T, 4> c{};
 
-  /// Evaluates the polynomial at dt (Horner), from its highest non-zero coefficient: a linear
-  /// calibration costs one product, not three. The same bits as the full Horner in every scalar
-  /// (dt is finite: 0·dt + c is c).
+  /// Evaluates the polynomial at dt (Horner). Fixed point starts from the highest non-zero
+  /// coefficient: a linear calibration then costs one product, not three (~100 Cortex-M0
+  /// instructions saved each), with the same bits (0·dt + c is c). With an FPU the full Horner is
+  /// cheaper than the tests.
   T eval(T dt) const {
-    if (c[3] != T(0)) return ((c[3] * dt + c[2]) * dt + c[1]) * dt + c[0];
-    if (c[2] != T(0)) return (c[2] * dt + c[1]) * dt + c[0];
-    return c[1] * dt + c[0];
+    if constexpr (std::numeric_limits<T>::is_exact) {
+      if (c[3] == T(0)) return c[2] == T(0) ? c[1] * dt + c[0] : (c[2] * dt + c[1]) * dt + c[0];
+    }
+    return ((c[3] * dt + c[2]) * dt + c[1]) * dt + c[0];
   }
 
   /// The constant polynomial c0.

@@ -293,9 +293,9 @@ class ConversionTracker {
       if (sl.pm_valid) continue;
       for (int ch = 0; ch < 4; ++ch) {
         const T ph = eval_prev(tc(sl.f, ch));
-        T cp{}, sn{};
+        T cp, sn;  // NOLINT(cppcoreguidelines-pro-type-member-init): sincos_ writes them
         sincos_(ph, sn, cp);
-        T model{}, hphi{}, w{};
+        T model, hphi, w;  // NOLINT(cppcoreguidelines-pro-type-member-init): every case writes them
         switch (ch) {
           case 0: model = -amp_a_ * cp; hphi = amp_a_ * sn; w = T(1); break;
           case 1: model = amp_a_ * sn; hphi = amp_a_ * cp; w = T(1); break;
@@ -844,7 +844,7 @@ class ConversionTracker {
         T aa = T(0), rr = T(0), ii = T(0), ri = T(0), ba = T(0), br = T(0), bi = T(0);
         for (int n = 0; n < nc; ++n) {
           const Conv& c = cv[n];
-          T cp{}, sn{};
+          T cp, sn;  // NOLINT(cppcoreguidelines-pro-type-member-init): sincos_ writes them
           sincos_(c.phi, sn, cp);
           // Linearised: y ≈ hφ·(P(s) − φ) + g·amp  ⇒  z = y + hφ·φ = hφ·Σ c_k s^k + g·amp.
           if (c.ch < 2) {
@@ -866,7 +866,7 @@ class ConversionTracker {
             aa += ga * ga;
             ba += ga * z;
           } else {
-            T hphi{}, gr{}, gi{};
+            T hphi, gr, gi;  // NOLINT(cppcoreguidelines-pro-type-member-init): both branches write them
             if (c.ch == 2) {
               hphi = amp_r * sn + amp_i * cp;
               gr = -cp;
@@ -1029,7 +1029,7 @@ class ConversionTracker {
       const T mag = sqrt_(zx * zx + zy * zy);
       if (mag > T(0) && isfinite_(mag)) {
         const T wx = -sx_of(out), wy = sy_of(out);
-        T fr{}, fi{};
+        T fr, fi;  // NOLINT(cppcoreguidelines-pro-type-member-init): divide_both writes them
         divide_both(wx * zx + wy * zy, wy * zx - wx * zy, mag, fr, fi);
         const T fa = mag;
         if (amp_n_ < kAmpFrames) ++amp_n_;

@@ -64,24 +64,34 @@ CorrectedFrame<T> uncorrected(const TimedFrame<T>& f) {
 }
 
 /// The in-order output of a correction method: a fixed ring of N ready frames. A method never
-/// holds more than N ready frames between two pops (the pipeline drains after every push).
+/// holds more than N ready frames between two pops (the pipeline drains after every push); were
+/// it to, the oldest would be dropped. Indices wrap by comparison, not by a free-running counter
+/// modulo N: N need not be a power of two (the remainder was a library division on the M0), and
+/// nothing goes out of order when a counter would pass 2³².
 template <class T, unsigned N>
 class FrameQueue {
  public:
   void push(const CorrectedFrame<T>& c) {
-    buf_[tail_ % N] = c;
-    ++tail_;
+    buf_[tail_] = c;
+    tail_ = next(tail_);
+    if (size_ < N) {
+      ++size_;
+    } else {
+      head_ = tail_;  // full: the oldest was overwritten
+    }
   }
   bool pop(CorrectedFrame<T>& out) {
-    if (head_ == tail_) return false;
-    out = buf_[head_ % N];
-    ++head_;
+    if (size_ == 0) return false;
+    out = buf_[head_];
+    head_ = next(head_);
+    --size_;
     return true;
   }
 
  private:
+  static unsigned next(unsigned i) { return i + 1 == N ? 0 : i + 1; }
   CorrectedFrame<T> buf_[N]{};
-  unsigned head_ = 0, tail_ = 0;
+  unsigned head_ = 0, tail_ = 0, size_ = 0;
 };
 
 /// A time difference in ns as seconds, as T (differences are small, so fixed point copes).
@@ -129,7 +139,7 @@ T seconds(std::int64_t t1_ns, std::int64_t t0_ns) {
 /// the pair is degenerate (|cos(δx − δy)| small: the body turned by nearly 90° between them).
 template <class T>
 bool derotate_pair(T x, T y, T dx, T dy, T& x_ref, T& y_ref) {
-  T cx{}, sx{}, cy{}, sy{};
+  T cx, sx, cy, sy;  // NOLINT(cppcoreguidelines-pro-type-member-init): sincos_ writes them
   sincos_(dx, sx, cx);
   sincos_(dy, sy, cy);
   const T det = cx * cy + sx * sy;  // cos(δx − δy)
@@ -140,7 +150,7 @@ bool derotate_pair(T x, T y, T dx, T dy, T& x_ref, T& y_ref) {
     return false;
   }
   // [cx −sx; sy cy]·[u; v] = [−x; y]
-  T u{}, v{};
+  T u, v;  // NOLINT(cppcoreguidelines-pro-type-member-init): divide_both writes them
   divide_both(-x * cy + sx * y, cx * y + sy * x, det, u, v);
   x_ref = -u;
   y_ref = v;

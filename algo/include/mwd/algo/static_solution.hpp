@@ -95,7 +95,7 @@ Solution<T> solve_static(const Vec3<T>& g, const Vec3<T>& m, const SolverConfig<
                          std::uint32_t input_flags = 0) {
   Solution<T> s;
   s.flags = input_flags;
-  T gn{}, mn{};
+  T gn, mn;  // NOLINT(cppcoreguidelines-pro-type-member-init): vector_ok writes them
   const bool g_ok = detail::vector_ok(g, cfg.g_full_scale_g, cfg.min_norm, gn);
   const bool m_ok = detail::vector_ok(m, cfg.m_full_scale_rel, cfg.min_norm, mn);
   if (!g_ok) s.flags |= kFlagGInvalid | kFlagAziUndefined;
