@@ -9,6 +9,7 @@
 #include <cstring>
 #include <limits>
 #include <random>
+#include <type_traits>
 
 #include "mwd/algo/calibration.hpp"
 #include "mwd/algo/conversion_track.hpp"
@@ -53,6 +54,11 @@ static_assert(k<Q32>(1e-12).raw() == 0, "below half an LSB rounds to 0");
 static_assert(k<Q32>(1.5 * kLsb).raw() == 2, "1.5 LSB rounds away from zero");
 static_assert(k<Q32>(-1.5 * kLsb).raw() == -2, "symmetric rounding");
 static_assert(Q32(1e300).saturated() && Q32(-1e300).saturated(), "out of range saturates");
+// Like double: trivially default-constructible (no zeroing of arrays written before they are
+// read), while value-initialisation is zero, also at compile time.
+static_assert(std::is_trivially_default_constructible_v<Q32> && std::is_trivially_copyable_v<Q32>,
+              "Q32 is as trivial as double");
+static_assert(Q32{}.raw() == 0 && Q32().raw() == 0, "value-initialised is zero");
 
 }  // namespace
 

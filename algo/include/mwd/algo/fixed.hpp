@@ -874,6 +874,7 @@ inline std::int64_t from_double_bits(double v) {
 }  // namespace detail
 
 /// Q31.32 fixed point (see the file comment).
+// cppcheck-suppress noConstructor ; the default constructor is trivial on purpose (like double's)
 class Q32 {
  public:
   static constexpr std::int64_t kMaxRaw = std::numeric_limits<std::int64_t>::max();
