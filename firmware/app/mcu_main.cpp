@@ -333,7 +333,11 @@ __attribute__((noinline)) FixedSelfTest fixed_self_test(std::uint32_t pairs) {
       {0x7FFFFFFE00000000u, 0x0000000100000000u}, {0x4000000000000000u, 0x4000000000000000u},
       {0x0000800000000000u, 0x0000800000000000u}, {0x00007FFFFFFFFFFFu, 0x0000800000000000u},
       {0x0000FFFFFFFFFFFFu, 0x00003FFFFFFFFFFFu}, {0x0001000000000000u, 0x0000000100000000u},
-      {0xFFFF000000000000u, 0xFFFFC00000000001u}, {0xFFFF800000000000u, 0x0000800000000000u}};
+      {0xFFFF000000000000u, 0xFFFFC00000000001u}, {0xFFFF800000000000u, 0x0000800000000000u},
+      // both below 1 in magnitude (the product's a0·b0-only path): the largest, a negative one,
+      // and the rounding's half-way point
+      {0x00000000FFFFFFFFu, 0x00000000FFFFFFFFu}, {0xFFFFFFFF00000001u, 0x00000000FFFFFFFFu},
+      {0x0000000080000000u, 0x0000000000000001u}, {0xFFFFFFFF80000000u, 0xFFFFFFFF80000000u}};
   FixedSelfTest t;
   for (const auto& e : kEdges) {
     const auto a = static_cast<std::int64_t>(e[0]), b = static_cast<std::int64_t>(e[1]);
@@ -349,6 +353,13 @@ __attribute__((noinline)) FixedSelfTest fixed_self_test(std::uint32_t pairs) {
     // The whole assembly product, its way out to mul_raw_c included; mul_fast counts the pairs
     // it takes itself.
     if (fd::mul_thumb1_fits(a, b)) ++t.mul_fast;
+    if (fd::mul_raw_thumb1(a, b) != Q32::mul_raw_c(a, b)) ++t.mismatches;
+  }
+  // Operands below 1 in magnitude (the usual case in the tracker): the product's a0·b0-only path.
+  for (std::uint32_t i = 0; i < pairs / 4; ++i) {
+    const std::uint32_t r = next();
+    const auto a = static_cast<std::int64_t>((r & 1u) ? 0xFFFFFFFF00000000u | next() : next());
+    const auto b = static_cast<std::int64_t>((r & 2u) ? 0xFFFFFFFF00000000u | next() : next());
     if (fd::mul_raw_thumb1(a, b) != Q32::mul_raw_c(a, b)) ++t.mismatches;
   }
   return t;

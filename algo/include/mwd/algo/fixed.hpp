@@ -1118,6 +1118,7 @@ __attribute__((naked)) std::int64_t mul_raw_thumb1(std::int64_t /*a*/, std::int6
       "2:\n\t"
       "movs r4, r1\n\t"  // mul_thumb1_fits: a1, b1 < 2^16, a1*b1 < 2^30
       "orrs r4, r3\n\t"
+      "beq 7f\n\t"  // both below 1: a0*b0 alone
       "lsrs r4, r4, #16\n\t"
       "bne 9f\n\t"
       "movs r6, r1\n\t"
@@ -1184,6 +1185,10 @@ __attribute__((naked)) std::int64_t mul_raw_thumb1(std::int64_t /*a*/, std::int6
       "6:\n\t"
       "add sp, #16\n\t"
       "pop {r4, r5, r6, r7, pc}\n"
+      "7:\n\t"
+      "movs r5, #0\n\t"  // no high-word partial products
+      "movs r6, #0\n\t"
+      "b 4b\n"
       "9:\n\t"
       "pop {r0, r1, r2, r3, r4, r5, r6, r7}\n\t"
       "sub sp, #4\n\t"  // 8-byte alignment for the call
