@@ -22,6 +22,7 @@ using namespace mwd::algo;
 namespace {
 
 constexpr double kD2R = 0.017453292519943295769;
+constexpr double kPiD = 3.14159265358979323846;
 constexpr double kR2D = 57.295779513082320876798;
 constexpr double kLsb = 1.0 / 4294967296.0;
 
@@ -598,6 +599,118 @@ TEST(Fixed, SinCosAccuracy) {
   EXPECT_NEAR(d(sin(big)), std::sin(d(big)), 1e-8);
   std::printf("fixed sin: max %.3e rms %.3e; cos: max %.3e rms %.3e over %ld angles in [-100, 100] rad\n", es.max,
               es.rms(), ec.max, ec.rms(), es.n);
+}
+
+TEST(Fixed, SinCosFastAccuracy) {
+  // The 32-bit-word sin/cos (the tracker's linearisation and the de-rotation): within 1e-9 of
+  // the true values on [-16, 16] rad (measured: 5.1e-10), exact at 0, odd, and sincos itself beyond 16 rad.
+  ErrStat es, ec;
+  auto check = [&](Q32 q) {
+    Q32 s, c;  // NOLINT(cppcoreguidelines-pro-type-member-init): sincos_fast writes them
+    fixed::sincos_fast(q, s, c);
+    const double x = d(q);
+    es.add(d(s) - std::sin(x));
+    ec.add(d(c) - std::cos(x));
+    Q32 sn, cn;  // NOLINT(cppcoreguidelines-pro-type-member-init): sincos_fast writes them
+    fixed::sincos_fast(-q, sn, cn);
+    EXPECT_EQ(sn, -s) << x;
+    EXPECT_EQ(cn, c) << x;
+  };
+  for (int k = 0; k <= 437636; ++k) check(Q32(-16.0 + 0.0000731 * k));  // by 0.0000731 rad
+  for (int k = -40; k <= 40; ++k) {  // the reduction's edges: near multiples of pi/4 and pi/2
+    for (int j = -3; j <= 3; ++j) {
+      const std::int64_t centre = static_cast<std::int64_t>(std::llround(k * (M_PI / 4) * 4294967296.0));
+      if (centre + j > -(std::int64_t{1} << 36) && centre + j < (std::int64_t{1} << 36))
+        check(Q32::from_raw(centre + j));
+    }
+  }
+  for (const std::int64_t r : {std::int64_t{1}, std::int64_t{3350074490}, std::int64_t{3350074491},
+                               std::int64_t{1} << 29, (std::int64_t{1} << 29) - 1, (std::int64_t{1} << 36) - 1})
+    check(Q32::from_raw(r));
+  EXPECT_LT(es.max, 1e-9);
+  EXPECT_LT(ec.max, 1e-9);
+  Q32 s, c;  // NOLINT(cppcoreguidelines-pro-type-member-init): sincos_fast writes them
+  fixed::sincos_fast(Q32(), s, c);
+  EXPECT_EQ(s, Q32());
+  EXPECT_EQ(c, Q32(1));
+  // Beyond 16 rad, and the rails: sincos's bits.
+  for (const Q32 q : {Q32(16.0), Q32(-16.0), Q32(1e6), Q32::rail(false), Q32::rail(true)}) {
+    Q32 s2, c2;  // NOLINT(cppcoreguidelines-pro-type-member-init): sincos writes them
+    fixed::sincos(q, s, c);
+    fixed::sincos_fast(q, s2, c2);
+    EXPECT_EQ(s2, s);
+    EXPECT_EQ(c2, c);
+  }
+  std::printf("fixed sincos_fast: sin max %.3e rms %.3e; cos max %.3e rms %.3e over %ld angles in [-16, 16] rad\n",
+              es.max, es.rms(), ec.max, ec.rms(), es.n);
+}
+
+TEST(Fixed, Atan2FastAccuracy) {
+  // The 32-bit-word atan2 (the reported angles, the tracker's raw phase): within 1e-9 rad of the
+  // true angle of the Q32 arguments over the circle at radii 1e-6 .. 1e5, the axes exact.
+  ErrStat e;
+  for (const double r : {1e-6, 1e-4, 3e-3, 0.05, 0.7, 1.0, 13.0, 1e4, 1e5}) {
+    for (int k = 0; k < 100003; ++k) {
+      const double ang = -kPiD + 2 * kPiD * (k + 0.5) / 100003.0;
+      const Q32 y(r * std::sin(ang)), x(r * std::cos(ang));
+      const double want = std::atan2(d(y), d(x));
+      double err = d(fixed::atan2_fast(y, x)) - want;
+      if (err > kPiD) err -= 2 * kPiD;  // ±π: both ends are the same angle
+      if (err < -kPiD) err += 2 * kPiD;
+      e.add(err);
+    }
+  }
+  // Ratios next to the segment edges and at 1 (|y| = |x|).
+  for (int i = 0; i <= 128; ++i) {
+    for (const std::int64_t j : {-2, -1, 0, 1, 2}) {
+      const std::int64_t xr = std::int64_t{1} << 40, yr = (xr >> 7) * i + j;
+      if (yr < 0 || yr > xr) continue;
+      for (const int sy : {1, -1})
+        for (const int sx : {1, -1}) {
+          const Q32 y = Q32::from_raw(sy * yr), x = Q32::from_raw(sx * xr);
+          e.add(d(fixed::atan2_fast(y, x)) - std::atan2(d(y), d(x)));
+          e.add(d(fixed::atan2_fast(x, y)) - std::atan2(d(x), d(y)));
+        }
+    }
+  }
+  EXPECT_LT(e.max, 1e-9);
+  EXPECT_EQ(fixed::atan2_fast(Q32(), Q32(1)), Q32());
+  EXPECT_EQ(fixed::atan2_fast(Q32(), Q32()), Q32());
+  EXPECT_EQ(fixed::atan2_fast(Q32(1), Q32()), fixed::atan2(Q32(1), Q32()));
+  EXPECT_EQ(fixed::atan2_fast(Q32(-1), Q32()), fixed::atan2(Q32(-1), Q32()));
+  EXPECT_EQ(fixed::atan2_fast(Q32(), Q32(-1)), fixed::atan2(Q32(), Q32(-1)));
+  EXPECT_EQ(fixed::atan2_fast(Q32::rail(false), Q32(1)), Q32::rail(false));
+  EXPECT_EQ(fixed::atan2_fast(Q32(1), Q32::rail(true)), Q32::rail(false));
+  std::printf("fixed atan2_fast: max %.3e rms %.3e over %ld angles\n", e.max, e.rms(), e.n);
+}
+
+TEST(Fixed, SqrtFastAccuracy) {
+  // The 32-bit-word root (the static solution's norms, the tracker's amplitude): within 2^-31
+  // relative of the true root of the Q32 argument, or half an LSB where the root is below 1
+  // (Q32's own resolution); exact squares exact; the edge values as sqrt.
+  double worst = 0;  // error in units of the bound
+  long n = 0;
+  auto check = [&](Q32 q) {
+    const double x = d(q), want = std::sqrt(x), got = d(fixed::sqrt_fast(q));
+    const double bound = std::max(want * std::ldexp(1.0, -31), 0.5 * kLsb) + 1e-3 * kLsb;
+    worst = std::max(worst, std::fabs(got - want) / bound);
+    ++n;
+  };
+  for (int k = 0; k <= 200000; ++k) check(Q32(std::pow(10.0, -9.0 + 18.3 * k / 200000.0)));  // 1e-9 .. 2e9
+  for (std::int64_t r = 1; r < 5000; ++r) check(Q32::from_raw(r));                        // the smallest
+  for (const std::int64_t r : {Q32::kMaxRaw - 1, std::int64_t{1} << 62, (std::int64_t{1} << 62) - 1,
+                               std::int64_t{3} << 61, (std::int64_t{1} << 32) - 1, (std::int64_t{1} << 32) + 1})
+    check(Q32::from_raw(r));
+  EXPECT_LT(worst, 1.0);
+  for (const double sq : {1.0, 4.0, 0.25, 9.0, 1.0 / 65536.0, 1048576.0, 0.5625}) {
+    EXPECT_EQ(fixed::sqrt_fast(Q32(sq)), Q32(std::sqrt(sq))) << sq;
+  }
+  EXPECT_EQ(fixed::sqrt_fast(Q32::from_raw(1)), Q32::from_raw(1 << 16));  // √2⁻³² = 2⁻¹⁶
+  EXPECT_EQ(fixed::sqrt_fast(Q32()), Q32());
+  EXPECT_EQ(fixed::sqrt_fast(Q32(-3.0)), Q32());
+  EXPECT_EQ(fixed::sqrt_fast(Q32::rail(false)), Q32::rail(false));
+  EXPECT_EQ(fixed::sqrt_fast(Q32::rail(true)), Q32::rail(false));
+  std::printf("fixed sqrt_fast: worst %.3f of the bound over %ld values\n", worst, n);
 }
 
 TEST(Fixed, EigenOperations) {

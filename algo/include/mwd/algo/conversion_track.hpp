@@ -293,8 +293,8 @@ class ConversionTracker {
       if (sl.pm_valid) continue;
       for (int ch = 0; ch < 4; ++ch) {
         const T ph = eval_prev(tc(sl.f, ch));
-        T cp, sn;  // NOLINT(cppcoreguidelines-pro-type-member-init): sincos_ writes them
-        sincos_(ph, sn, cp);
+        T cp, sn;  // NOLINT(cppcoreguidelines-pro-type-member-init): sincos_fast_ writes them
+        sincos_fast_(ph, sn, cp);  // to ~1e-9 (fixed point), far below a conversion's noise
         T model, hphi, w;  // NOLINT(cppcoreguidelines-pro-type-member-init): every case writes them
         switch (ch) {
           case 0: model = -amp_a_ * cp; hphi = amp_a_ * sn; w = T(1); break;
@@ -1026,7 +1026,7 @@ class ConversionTracker {
     // The amplitude prior from the corrected frame: a = |Zp*|, S = Zs*·conj(Zp*)/|Zp*|.
     {
       const T zx = -px_of(out), zy = py_of(out);
-      const T mag = sqrt_(zx * zx + zy * zy);
+      const T mag = sqrt_fast_(zx * zx + zy * zy);
       if (mag > T(0) && isfinite_(mag)) {
         const T wx = -sx_of(out), wy = sy_of(out);
         T fr, fi;  // NOLINT(cppcoreguidelines-pro-type-member-init): divide_both writes them

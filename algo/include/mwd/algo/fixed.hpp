@@ -1301,6 +1301,64 @@ inline Q32 sqrt(Q32 v) {
 }
 
 namespace detail {
+/// 1/√m' at the centres of 48 segments of m' ∈ [1/4, 1) (m' = m·2⁻³², segment m >> 26), in Q2.30:
+/// sqrt_fast's first estimate (relative error below 2⁻⁷; 192 bytes of flash).
+struct RsqrtTable {
+  std::uint32_t v[48] = {};
+  constexpr RsqrtTable() {
+    for (int i = 0; i < 48; ++i) {
+      const double mid = (16.0 + i + 0.5) / 64.0;
+      // 1/√mid by Newton in double (constexpr: no std::sqrt), from 1.5 (1/√mid ∈ (1, 2]).
+      double y = 1.5;
+      for (int k = 0; k < 8; ++k) y = y * (3.0 - mid * y * y) / 2.0;
+      v[i] = static_cast<std::uint32_t>(y * 1073741824.0 + 0.5);
+    }
+  }
+};
+inline constexpr RsqrtTable kRsqrt{};
+}  // namespace detail
+
+/// √v on 32-bit words, for the norms of the static solution and the tracker (their noise is
+/// ~1e-4): the root of v's top 32 significant bits, exact for those bits (floor, then rounded
+/// where the result has fewer bits than that), so within 2⁻³¹ relative (test_fixed.cpp); exact
+/// squares whose root has at most 32 significant bits (1, 4, 0.25, …) give their root exactly.
+/// From 1/√ by a table and three Newton steps (nine word products), then a correction of the root
+/// against its square: ~300 Cortex-M0 instructions against sqrt's ~1 000. v ≤ 0 gives 0 and a
+/// rail the positive rail, as sqrt.
+inline Q32 sqrt_fast(Q32 v) {
+  if (v.saturated()) return Q32::rail(false);
+  if (!(v > Q32())) return Q32();
+  using detail::hi32;
+  using detail::mul32x32;
+  const auto x = static_cast<std::uint64_t>(v.raw());  // 1 ≤ x < 2⁶³
+  const int s = detail::clz64_fast(x) & ~1;              // even: 2..62
+  const std::uint64_t xn = x << s;                        // ∈ [2⁶², 2⁶⁴)
+  const std::uint32_t m = hi32(xn);                       // ∈ [2³⁰, 2³²)
+  // y ≈ 1/√(m·2⁻³²) in Q2.30: y ← y·(3 − m'y²)/2, three times (the table's 2⁻⁷ → below 2⁻³⁰).
+  std::uint32_t y = detail::kRsqrt.v[(m >> 26) - 16u];
+  for (int k = 0; k < 3; ++k) {
+    const auto y2 = static_cast<std::uint32_t>((mul32x32(y, y) + (1u << 30)) >> 31);  // y²·2²⁹ ≤ 2³¹
+    const std::uint32_t my2 = hi32(mul32x32(m, y2) + 0x80000000u);                   // m'y²·2²⁹
+    const std::uint32_t t = (3u << 29) - my2;                                        // (3 − m'y²)·2²⁹
+    y = static_cast<std::uint32_t>((mul32x32(y, t) + (1u << 29)) >> 30);             // Q2.30
+  }
+  // r = ⌊√xn⌋ (< 2³²): from m'·y, then stepped to the floor against r² (xn's low word included).
+  std::uint64_t r = (mul32x32(m, y) + (1u << 29)) >> 30;  // √m'·2³², ≈ √xn
+  if (r > 0xFFFFFFFFu) r = 0xFFFFFFFFu;
+  while (r > 0 && mul32x32(static_cast<std::uint32_t>(r), static_cast<std::uint32_t>(r)) > xn) --r;
+  while (r < 0xFFFFFFFFu && mul32x32(static_cast<std::uint32_t>(r + 1), static_cast<std::uint32_t>(r + 1)) <= xn) ++r;
+  // √(x·2³²) = √xn·2¹⁶/2^(s/2).
+  const int sh = 16 - s / 2;  // 15 .. −15
+  std::uint64_t q = r;
+  if (sh > 0) {
+    q = r << sh;
+  } else if (sh < 0) {
+    q = (r + (1ull << (-sh - 1))) >> -sh;
+  }
+  return Q32::from_raw(static_cast<std::int64_t>(q));
+}
+
+namespace detail {
 /// floor((2⁶⁴ − 1)/d) − 2³² for a normalised d (d ≥ 2³¹), the value of reciprocal32, on every
 /// target: on armv6-m reciprocal32 itself (no 64-bit division there), elsewhere the quotient's low
 /// word (the quotient lies in [2³², 2³³)).
@@ -1413,6 +1471,60 @@ inline Q32 atan2(Q32 y, Q32 x) {
   return Q32::from_raw(q);
 }
 
+/// atan2 within 1e-9 rad (test_fixed.cpp) on 32-bit words, for the reported angles and the
+/// tracker's raw phase (their noise is ~1e-4 rad): the ratio t = num/den ≤ 1 from the reciprocal of
+/// den's top word (within 2⁻³¹), then atan's per-segment cubic (atan2's table) with word products.
+/// One reciprocal and five word products against atan2's 3-by-2 division and Q2.62 products.
+/// Rails and (0, 0) as atan2.
+inline Q32 atan2_fast(Q32 y, Q32 x) {
+  if (y.saturated() || x.saturated()) return Q32::rail(false);
+  using detail::hi32;
+  using detail::lo32;
+  using detail::mul32x32;
+  const std::uint64_t ax = Q32::mag(x.raw()), ay = Q32::mag(y.raw());
+  if (ax == 0 && ay == 0) return Q32();
+  const bool swap = ay > ax;
+  const std::uint64_t num = swap ? ax : ay, den = swap ? ay : ax;
+  // t·2³² ≈ nn/d1 with nn, dn = num, den normalised (dn's top bit set) and d1 = dn's top word:
+  // (nn·(2³² + v)) >> 64, v = reciprocal32(d1). Leaving dn's low word out overestimates t by at
+  // most 2⁻³¹·t; the floors take at most 2⁻³² more.
+  std::uint64_t t = 1ull << 32;
+  if (num != den) {
+    const int sh = detail::clz64_fast(den);
+    const std::uint64_t nn = num << sh;
+    const std::uint32_t d1 = hi32(den << sh), v = detail::reciprocal32_any(d1);
+    const std::uint32_t nh = hi32(nn), nl = lo32(nn);
+    const std::uint64_t inner = mul32x32(nh, v) + nl + hi32(mul32x32(nl, v));  // ≤ 2⁶⁴ − 1
+    t = static_cast<std::uint64_t>(nh) + hi32(inner);
+    if (t > (1ull << 32)) t = 1ull << 32;
+  }
+  // Segment i of 128 (centre (i + ½)/128), d = t − centre with |d| ≤ 2⁻⁸ as D = d·2³⁸.
+  std::uint64_t seg = t >> 25;
+  if (seg >= static_cast<std::uint64_t>(detail::kAtanSegs)) seg = detail::kAtanSegs - 1;
+  const auto d32 = static_cast<std::int32_t>(static_cast<std::int64_t>(t) - static_cast<std::int64_t>((seg << 25) + (1u << 24)));
+  const bool dneg = d32 < 0;
+  const std::uint32_t ud = static_cast<std::uint32_t>(dneg ? -d32 : d32) << 6;  // |d|·2³⁸ ≤ 2³⁰
+  const std::int64_t* c = detail::kAtan.c[seg];
+  // Signed word × |d|: (|a|·ud) >> 38 with the sign of a·d, a in Q1.31.
+  auto times_d = [&](std::int64_t a31) -> std::int64_t {  // a·d·2³¹
+    const bool an = a31 < 0;
+    const std::uint64_t m = (mul32x32(static_cast<std::uint32_t>(an ? -a31 : a31), ud) + (1ull << 37)) >> 38;
+    return an != dneg ? -static_cast<std::int64_t>(m) : static_cast<std::int64_t>(m);
+  };
+  auto q31 = [](std::int64_t q62) { return (q62 + (std::int64_t{1} << 30)) >> 31; };  // Q2.62 → Q1.31
+  const std::int64_t u1 = q31(c[2]) + times_d(q31(c[3]));  // (a2 + a3·d)·2³¹
+  const std::int64_t u2 = q31(c[1]) + times_d(u1);         // (a1 + (a2 + a3·d)·d)·2³¹, in [2³⁰, 2³¹]
+  // a0 + u2·d in Q2.61: u2·|d|·2⁶⁹ >> 8.
+  const std::uint64_t pm = (mul32x32(static_cast<std::uint32_t>(u2), ud) + 128u) >> 8;
+  std::int64_t a = (c[0] >> 1) + (dneg ? -static_cast<std::int64_t>(pm) : static_cast<std::int64_t>(pm));
+  if (a < 0) a = 0;
+  if (swap) a = detail::kPiO2Q61 - a;
+  if (x.raw() < 0) a = detail::kPiQ61 - a;
+  std::int64_t q = (a + (std::int64_t{1} << 28)) >> 29;  // Q2.61 → Q31.32, rounded (a ≥ 0)
+  if (y.raw() < 0) q = -q;
+  return Q32::from_raw(q);
+}
+
 namespace detail {
 /// A sin/cos series tail in 32-bit words: coefficient k of c_0 − x·(c_1 − x·(c_2 − …)) is
 /// 1/(first + 2k)! scaled by 2^shift_k (each fills its word); the step from k+1 to k multiplies
@@ -1510,6 +1622,68 @@ inline void sincos(Q32 v, Q32& s_out, Q32& c_out) {
   }
 }
 }  // namespace detail
+
+/// sin and cos within 1e-9 (measured 5.1e-10 on [−16, 16]: test_fixed.cpp), on 32-bit words only, for
+/// the places that need no more: the tracker's linearisation and the de-rotation, whose errors
+/// are then ~1e-7° against a 1e-3° tolerance and a noise of 1e-2°. |v| < 16 (phases; beyond, and
+/// rails, it is sincos). The reduction takes 2/π to 64 bits (its error stays below 2⁻⁶⁰·|v|), r =
+/// f·π/2 from the quadrant fraction f in Q0.32, and the polynomials are sincos's, with the leading
+/// terms in Q0.32 words too: 10 word products for a small angle (|v| < 1/8, a de-rotation's), 19
+/// with the reduction, against sincos's 64-bit reduction and Q2.62 products (Cortex-M0: README S6).
+/// sin 0 = 0 and cos 0 = 1 exactly; sin(−v) = −sin v.
+inline void sincos_fast(Q32 v, Q32& s_out, Q32& c_out) {
+  constexpr std::int64_t kMaxArg = std::int64_t{1} << 36;  // 16 rad
+  const std::int64_t raw = v.raw();
+  if (v.saturated() || raw >= kMaxArg || raw <= -kMaxArg) {
+    detail::sincos(v, s_out, c_out);
+    return;
+  }
+  using detail::hi32;
+  using detail::lo32;
+  using detail::mul32x32;
+  const std::uint64_t a = Q32::mag(raw);  // |v|·2³², < 2³⁶
+  constexpr std::uint64_t kNoReduction = 3350074491u;  // 0.78·2³² (< π/4: n = 0, r = |v|)
+  std::uint32_t u = 0, n = 0;  // |r| in Q0.32, the quadrant of |v|
+  bool rneg = false;
+  if (a < kNoReduction) {
+    u = static_cast<std::uint32_t>(a);
+  } else {
+    // x·2³² = a·(2/π·2⁶⁴)/2⁶⁴ with 2/π·2⁶⁴ = C1·2³² + C0 and a = ah·2³² + al (ah < 16).
+    constexpr std::uint64_t kC = static_cast<std::uint64_t>(detail::kTwoOverPiQ62) << 2;
+    constexpr std::uint32_t kC1 = static_cast<std::uint32_t>(kC >> 32), kC0 = static_cast<std::uint32_t>(kC);
+    const std::uint32_t ah = hi32(a), al = lo32(a);
+    const std::uint64_t t = mul32x32(al, kC1) + mul32x32(ah, kC0) + hi32(mul32x32(al, kC0));  // < 2⁶⁴
+    // x·2³², rounded on t's low word (the bits below are within 2⁻³² of the quadrant).
+    const std::uint64_t x = static_cast<std::uint64_t>(ah) * kC1 + hi32(t) + (lo32(t) >> 31);
+    n = hi32(x + 0x80000000u);  // round(x)
+    const auto f = static_cast<std::int64_t>(x - (static_cast<std::uint64_t>(n) << 32));  // [−2³¹, 2³¹]
+    rneg = f < 0;
+    const auto uf = static_cast<std::uint32_t>(rneg ? -f : f);  // |f|·2³² ≤ 2³¹
+    constexpr auto kPiO2 = static_cast<std::uint32_t>((detail::kPiO2Q62 + (std::int64_t{1} << 30)) >> 31);  // Q1.31
+    u = static_cast<std::uint32_t>((mul32x32(uf, kPiO2) + (1u << 30)) >> 31);  // |r|·2³² ≤ (π/4)·2³²
+  }
+  // sin r = r − r·(r²/3! − r⁴·S),  cos r = 1 − (r²/2 − r⁴·C): S and C as in sincos.
+  const std::uint32_t w = hi32(mul32x32(u, u) + 0x80000000u);   // r², Q0.32
+  const std::uint32_t w4 = hi32(mul32x32(w, w) + 0x80000000u);  // r⁴
+  const bool small = u < (1u << 29);                            // |r| < 1/8
+  const std::uint32_t ts = detail::sincos_tail(w4, w, small ? detail::kSinTailSmall : detail::kSinTail);  // ·2³⁸
+  const std::uint32_t tc = detail::sincos_tail(w4, w, small ? detail::kCosTailSmall : detail::kCosTail);  // ·2³⁶
+  constexpr std::uint32_t kSixth = 0x2AAAAAABu;  // 2³²/6, rounded
+  const std::uint32_t xs = hi32(mul32x32(w, kSixth) + 0x80000000u) - ((ts + 32u) >> 6);
+  const std::uint32_t sr = u - hi32(mul32x32(u, xs) + 0x80000000u);  // sin |r|, Q0.32
+  const std::uint32_t yc = ((w + 1u) >> 1) - ((tc + 8u) >> 4);
+  const Q32 sn = Q32::from_raw(rneg ? -static_cast<std::int64_t>(sr) : static_cast<std::int64_t>(sr));
+  const Q32 cs = Q32::from_raw((std::int64_t{1} << 32) - yc);
+  Q32 s, c;  // NOLINT(cppcoreguidelines-pro-type-member-init): the switch writes both
+  switch (n & 3u) {
+    case 0: s = sn; c = cs; break;
+    case 1: s = cs; c = -sn; break;
+    case 2: s = -sn; c = -cs; break;
+    default: s = -cs; c = sn; break;
+  }
+  s_out = raw < 0 ? -s : s;
+  c_out = c;
+}
 
 inline Q32 sin(Q32 v) {
   Q32 s{}, c{};

@@ -60,6 +60,22 @@ void sincos(T v, T& s, T& c) {
 inline void sincos(float v, float& s, float& c) { fmath::sincos(v, s, c); }
 template <class T>
 void do_sincos(T v, T& s, T& c) { sincos(v, s, c); }
+// sin and cos where ~1e-9 is enough: floating point's own (the same bits as sincos_); a custom
+// scalar's own sincos_fast(T, T&, T&) by ADL (fixed point: 32-bit words, fixed.hpp).
+inline void sincos_fast(float v, float& s, float& c) { fmath::sincos(v, s, c); }
+inline void sincos_fast(double v, double& s, double& c) { sincos(v, s, c); }
+template <class T>
+void do_sincos_fast(T v, T& s, T& c) { sincos_fast(v, s, c); }
+// atan2 where ~1e-9 is enough: floating point's own (atan2_'s bits); fixed point's atan2_fast by ADL.
+inline float atan2_fast(float y, float x) { return do_atan2<float>(y, x); }
+inline double atan2_fast(double y, double x) { return do_atan2<double>(y, x); }
+template <class T>
+T do_atan2_fast(T y, T x) { return atan2_fast(y, x); }
+// √ where ~1e-9 relative is enough: floating point's own (sqrt_'s bits); fixed point's sqrt_fast by ADL.
+inline float sqrt_fast(float v) { return std::sqrt(v); }
+inline double sqrt_fast(double v) { return std::sqrt(v); }
+template <class T>
+T do_sqrt_fast(T v) { return sqrt_fast(v); }
 template <class T>
 T do_abs(T v) { return abs(v); }
 // Built-in floating point: √(x² + y²) as written (the magnitudes here cannot overflow or underflow,
@@ -93,6 +109,15 @@ T cos_(T v) { return detail::do_cos(v); }
 /// s = sin_(v), c = cos_(v), bit for bit; faster where the type computes both at once.
 template <class T>
 void sincos_(T v, T& s, T& c) { detail::do_sincos(v, s, c); }
+/// sin and cos to ~1e-9 (fixed point: fixed::sincos_fast); floating point: sincos_, bit for bit.
+template <class T>
+void sincos_fast_(T v, T& s, T& c) { detail::do_sincos_fast(v, s, c); }
+/// atan2 to ~1e-9 rad (fixed point: fixed::atan2_fast); floating point: atan2_, bit for bit.
+template <class T>
+T atan2_fast_(T y, T x) { return detail::do_atan2_fast(y, x); }
+/// √ to ~2⁻³¹ relative (fixed point: fixed::sqrt_fast); floating point: sqrt_, bit for bit.
+template <class T>
+T sqrt_fast_(T v) { return detail::do_sqrt_fast(v); }
 template <class T>
 T abs_(T v) { return detail::do_abs(v); }
 template <class T>

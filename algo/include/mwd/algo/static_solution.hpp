@@ -83,7 +83,7 @@ bool vector_ok(const Vec3<T>& v, T full_scale, T min_norm, T& norm) {
   norm = T(0);
   if (!all_finite(v)) return false;
   if (abs_(v.x()) > full_scale || abs_(v.y()) > full_scale || abs_(v.z()) > full_scale) return false;
-  norm = sqrt_(v.x() * v.x() + v.y() * v.y() + v.z() * v.z());
+  norm = sqrt_fast_(v.x() * v.x() + v.y() * v.y() + v.z() * v.z());
   return norm >= min_norm;
 }
 }  // namespace detail
@@ -106,7 +106,7 @@ Solution<T> solve_static(const Vec3<T>& g, const Vec3<T>& m, const SolverConfig<
   if (g_ok) {
     const T gxy = hypot_(g.x(), g.y());
     s.gtotal_g = gn;
-    s.inc_rad = atan2_(gxy, g.z());
+    s.inc_rad = atan2_fast_(gxy, g.z());
     // Fixed point: each norm's reciprocal once (divide_both: two divisions instead of four).
     // (Scaling the azimuth's terms by gxy·gn instead, with no division at all, loses 0.05° near
     // vertical in fixed point: the products of small values keep only their absolute resolution.)
@@ -114,7 +114,7 @@ Solution<T> solve_static(const Vec3<T>& g, const Vec3<T>& m, const SolverConfig<
     if (gxy > cfg.min_horizontal_rel * gn) {
       gtf_defined = true;
       divide_both(g.y(), -g.x(), gxy, sp, cp);
-      if (cfg.both_toolfaces || !(s.inc_rad < cfg.mtf_threshold_rad)) s.gtf_rad = wrap_2pi(atan2_(g.y(), -g.x()));
+      if (cfg.both_toolfaces || !(s.inc_rad < cfg.mtf_threshold_rad)) s.gtf_rad = wrap_2pi(atan2_fast_(g.y(), -g.x()));
     } else {
       s.flags |= kFlagAziUndefined;
     }
@@ -127,7 +127,7 @@ Solution<T> solve_static(const Vec3<T>& g, const Vec3<T>& m, const SolverConfig<
     if (hypot_exceeds_(m.x(), m.y(), cfg.min_horizontal_rel * mn)) {
       mtf_defined = true;
       // Not reported above the threshold (tf_type below): computed only if both are wanted.
-      if (cfg.both_toolfaces || !g_ok || s.inc_rad < cfg.mtf_threshold_rad) s.mtf_rad = wrap_2pi(atan2_(-m.y(), m.x()));
+      if (cfg.both_toolfaces || !g_ok || s.inc_rad < cfg.mtf_threshold_rad) s.mtf_rad = wrap_2pi(atan2_fast_(-m.y(), m.x()));
     }
     if (abs_(mn - T(1)) > cfg.btotal_tol_rel) s.flags |= kFlagBTotal;
   }
@@ -138,14 +138,14 @@ Solution<T> solve_static(const Vec3<T>& g, const Vec3<T>& m, const SolverConfig<
     const T cx = g.y() * m.z() - g.z() * m.y();
     const T cy = g.z() * m.x() - g.x() * m.z();
     const T cz = g.x() * m.y() - g.y() * m.x();
-    s.dip_rad = atan2_(dot, sqrt_(cx * cx + cy * cy + cz * cz));
+    s.dip_rad = atan2_fast_(dot, sqrt_fast_(cx * cx + cy * cy + cz * cz));
     if (abs_(s.dip_rad - cfg.dip_ref_rad) > cfg.dip_tol_rad) s.flags |= kFlagDip;
     if (gtf_defined) {
       const T num = -(m.x() * sp + m.y() * cp);
       const T den = (m.x() * cp - m.y() * sp) * ct + m.z() * st;
       // Horizontal field component seen by the tool: zero only for a vertical field (|dip| = 90°).
       if (hypot_exceeds_(num, den, cfg.min_horizontal_rel * mn)) {
-        s.azi_rad = wrap_2pi(atan2_(num, den));
+        s.azi_rad = wrap_2pi(atan2_fast_(num, den));
       } else {
         s.flags |= kFlagAziUndefined;
       }
