@@ -1311,7 +1311,7 @@ struct RsqrtTable {
       // 1/√mid by Newton in double (constexpr: no std::sqrt), from 1.5 (1/√mid ∈ (1, 2]).
       double y = 1.5;
       for (int k = 0; k < 8; ++k) y = y * (3.0 - mid * y * y) / 2.0;
-      v[i] = static_cast<std::uint32_t>(y * 1073741824.0 + 0.5);
+      v[i] = static_cast<std::uint32_t>(to_q(y, 30));
     }
   }
 };
