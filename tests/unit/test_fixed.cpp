@@ -619,7 +619,7 @@ TEST(Fixed, SinCosFastAccuracy) {
   for (int k = 0; k <= 437636; ++k) check(Q32(-16.0 + 0.0000731 * k));  // by 0.0000731 rad
   for (int k = -40; k <= 40; ++k) {  // the reduction's edges: near multiples of pi/4 and pi/2
     for (int j = -3; j <= 3; ++j) {
-      const std::int64_t centre = static_cast<std::int64_t>(std::llround(k * (M_PI / 4) * 4294967296.0));
+      const std::int64_t centre = static_cast<std::int64_t>(std::llround(k * (kPiD / 4) * 4294967296.0));
       if (centre + j > -(std::int64_t{1} << 36) && centre + j < (std::int64_t{1} << 36))
         check(Q32::from_raw(centre + j));
     }

@@ -1323,15 +1323,16 @@ inline constexpr RsqrtTable kRsqrt{};
 /// where the result has fewer bits than that), so within 2⁻³¹ relative (test_fixed.cpp); exact
 /// squares whose root has at most 32 significant bits (1, 4, 0.25, …) give their root exactly.
 /// From 1/√ by a table and three Newton steps (nine word products), then a correction of the root
-/// against its square: ~300 Cortex-M0 instructions against sqrt's ~1 000. v ≤ 0 gives 0 and a
-/// rail the positive rail, as sqrt.
+/// against its square (a step or two: the Newton root is within a few units): measured ~490
+/// Cortex-M0 instructions a call against sqrt's ~1 000 (README S6). v ≤ 0 gives 0 and a rail the
+/// positive rail, as sqrt.
 inline Q32 sqrt_fast(Q32 v) {
   if (v.saturated()) return Q32::rail(false);
   if (!(v > Q32())) return Q32();
   using detail::hi32;
   using detail::mul32x32;
   const auto x = static_cast<std::uint64_t>(v.raw());  // 1 ≤ x < 2⁶³
-  const int s = detail::clz64_fast(x) & ~1;              // even: 2..62
+  const int s = detail::clz64_fast(x) & ~1;              // even: 0..62
   const std::uint64_t xn = x << s;                        // ∈ [2⁶², 2⁶⁴)
   const std::uint32_t m = hi32(xn);                       // ∈ [2³⁰, 2³²)
   // y ≈ 1/√(m·2⁻³²) in Q2.30: y ← y·(3 − m'y²)/2, three times (the table's 2⁻⁷ → below 2⁻³⁰).
@@ -1348,7 +1349,7 @@ inline Q32 sqrt_fast(Q32 v) {
   while (r > 0 && mul32x32(static_cast<std::uint32_t>(r), static_cast<std::uint32_t>(r)) > xn) --r;
   while (r < 0xFFFFFFFFu && mul32x32(static_cast<std::uint32_t>(r + 1), static_cast<std::uint32_t>(r + 1)) <= xn) ++r;
   // √(x·2³²) = √xn·2¹⁶/2^(s/2).
-  const int sh = 16 - s / 2;  // 15 .. −15
+  const int sh = 16 - s / 2;  // 16 .. −15
   std::uint64_t q = r;
   if (sh > 0) {
     q = r << sh;
@@ -1471,11 +1472,13 @@ inline Q32 atan2(Q32 y, Q32 x) {
   return Q32::from_raw(q);
 }
 
-/// atan2 within 1e-9 rad (test_fixed.cpp) on 32-bit words, for the reported angles and the
-/// tracker's raw phase (their noise is ~1e-4 rad): the ratio t = num/den ≤ 1 from the reciprocal of
-/// den's top word (within 2⁻³¹), then atan's per-segment cubic (atan2's table) with word products.
-/// One reciprocal and five word products against atan2's 3-by-2 division and Q2.62 products.
-/// Rails and (0, 0) as atan2.
+/// atan2 within 1e-9 rad (test_fixed.cpp) on 32-bit words, for the static solution's reported
+/// angles (their noise is ~1e-4 rad): the ratio t = num/den ≤ 1 from the reciprocal of den's top
+/// word (within 2⁻³¹), then atan's per-segment cubic (atan2's table) with word products. One
+/// reciprocal and five word products against atan2's 3-by-2 division and Q2.62 products: measured
+/// ~620 Cortex-M0 instructions a call against atan2's ~860 (README S6). Not for the tracker's raw
+/// phase: that one starts the cold Gauss–Newton, whose static variant-4 frame then left the
+/// fixed-against-double tolerance. Rails and (0, 0) as atan2.
 inline Q32 atan2_fast(Q32 y, Q32 x) {
   if (y.saturated() || x.saturated()) return Q32::rail(false);
   using detail::hi32;
@@ -1629,7 +1632,8 @@ inline void sincos(Q32 v, Q32& s_out, Q32& c_out) {
 /// rails, it is sincos). The reduction takes 2/π to 64 bits (its error stays below 2⁻⁶⁰·|v|), r =
 /// f·π/2 from the quadrant fraction f in Q0.32, and the polynomials are sincos's, with the leading
 /// terms in Q0.32 words too: 10 word products for a small angle (|v| < 1/8, a de-rotation's), 19
-/// with the reduction, against sincos's 64-bit reduction and Q2.62 products (Cortex-M0: README S6).
+/// with the reduction, against sincos's 64-bit reduction and Q2.62 products (Cortex-M0: measured
+/// ~490 instructions a call on the image's mix, against sincos's ~800; README S6).
 /// sin 0 = 0 and cos 0 = 1 exactly; sin(−v) = −sin v.
 inline void sincos_fast(Q32 v, Q32& s_out, Q32& c_out) {
   constexpr std::int64_t kMaxArg = std::int64_t{1} << 36;  // 16 rad
