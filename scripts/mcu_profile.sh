@@ -5,6 +5,7 @@
 #   scripts/mcu_profile.sh [--core cortex-m4f|cortex-m0] [METHOD] [OUT]
 #   METHOD: none|seed|resample|track|auto (default auto); core default cortex-m4f
 # The trace is about 1 GB (M4F) to several GB (M0) in /tmp, deleted afterwards; minutes.
+# MWD_PROFILE_ARGS: more options for tests/mcu/profile_trace.py (e.g. "--top 200").
 set -euo pipefail
 core=cortex-m4f
 if [ "${1:-}" = --core ]; then core=${2:-}; shift 2 || shift $#; fi
@@ -14,7 +15,7 @@ case "$core" in
   *) echo "mcu_profile.sh: unknown core '$core' (cortex-m4f or cortex-m0)" >&2; exit 2 ;;
 esac
 case "${1:-auto}" in
-  -h | --help) sed -n '2,7p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+  -h | --help) sed -n '2,8p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
   none | seed | resample | track | auto) ;;
   *) echo "mcu_profile.sh: unknown method '$1' (none, seed, resample, track or auto; --help)" >&2; exit 2 ;;
 esac
@@ -47,4 +48,5 @@ done < <(grep "bl.*<_ZNK3mwd3hal8cortex_m12SysTickClock6countsEv>" "$tmp/dis.txt
 arm-none-eabi-nm -C "$elf" > "$tmp/nm.txt"
 end=$(awk '/fw::Probe<.*>::emit/ {print $1; exit}' "$tmp/nm.txt")
 [ -n "$start" ] && [ -n "$end" ] || { echo "mcu_profile.sh: window addresses not found (mcu_main.cpp changed?)" >&2; exit 1; }
-/usr/bin/python3 "$root/tests/mcu/profile_trace.py" "$tmp/trace.log" "$elf" "$start" "$end" > "$out"
+# shellcheck disable=SC2086 # MWD_PROFILE_ARGS is a list of options
+/usr/bin/python3 "$root/tests/mcu/profile_trace.py" "$tmp/trace.log" "$elf" "$start" "$end" ${MWD_PROFILE_ARGS:-} > "$out"

@@ -712,9 +712,11 @@ class ConversionTracker {
     // cppcheck-suppress knownConditionTrueFalse ; always true only where the block above is discarded (fixed point)
     if (!timed) {
       // Fixed point (1 ns is ~4 LSB of Q31.32: seconds first, then the scale) or wide offsets:
-      // the span in int64 ns, then each offset again (not kept: the M0's stack has no room).
+      // the span in int64 ns, then each offset again (not kept: the M0's stack has no room). The
+      // span from the window's first and last frames, as above: a track's frames are in time order
+      // (the pipeline breaks the track where the reference instant does not advance).
       std::int64_t span_ns = 0;
-      for (int i = lo; i <= hi; ++i) {
+      for (const int i : {lo, hi}) {
         const Slot& sl = slot(i);
         const std::int64_t base = sl.f.t_ref_ns - t0;
         for (int ch = 0; ch < 4; ++ch) {
