@@ -25,8 +25,10 @@
 // (Sampler::note_deadline_miss: counted as an overrun, the next frame carries OVERRUN); per method
 //     deadline <core> <method> budget_us <B> worst_us <W> misses <M>
 // The loop kicks the board's watchdog (hal/cortex_m/watchdog.hpp) once per completed frame; an
-// expiry prints `WATCHDOG <core> frame=<n> pc=0x<stacked pc>` and ends the run with exit status 3
-// (a real probe resets). At the end: `watchdog <core> timeout_us <T> max_kick_gap_us <G>`.
+// expiry records the cause in .noinit, prints `WATCHDOG <core> frame=<n> pc=0x<stacked pc>` and
+// resets the core; every boot first prints `reset_cause <core> power_on` or `reset_cause <core>
+// watchdog frame=<n> pc=0x<pc> resets <k>` (k also goes out as MWD_Health's ResetCount).
+// At the end: `watchdog <core> timeout_us <T> max_kick_gap_us <G>`.
 // Fault injection, words of the command line: slow=N (frame N's work busy-waits kSlowUs more:
 // a missed deadline) and hang=N (frame N's work never returns: the watchdog).
 #include <cstdint>
@@ -139,16 +141,34 @@ constexpr std::uint32_t kWatchdogTimeoutUs = 64000;
 /// slow=N: extra busy-wait in frame N's work, 1.5 frame periods: past the one-frame deadline
 /// whatever the processing took, well inside the watchdog timeout.
 constexpr std::uint32_t kSlowUs = 12000;
-constexpr std::uint32_t kWatchdogExitStatus = 3;
 constexpr std::uint32_t kResetWatchdog = 0x57444F47u;  // "WDOG"
 std::uint32_t g_slow_frame = kNoFrame, g_hang_frame = kNoFrame;
 volatile std::uint32_t g_wdt_frame = 0;  // the frame the loop is working on
 std::uint32_t g_max_kick_gap_us = 0;
-/// The cause of the last reset, kept across a reset (.noinit): a real probe reads it at boot.
+/// The cause of the last reset, kept across a reset (.noinit: not zeroed by the startup code).
+/// Written by Watchdog_Handler, read and consumed at boot (mwd_firmware_main: the `reset_cause`
+/// line, the CAN Health message's ResetCount). Valid only with magic and check both right, so that
+/// the RAM's contents at power-on are not taken for a record.
 struct ResetRecord {
-  std::uint32_t magic, frame, pc;
+  std::uint32_t magic, check, frame, pc, count;
 };
 __attribute__((section(".noinit"))) volatile ResetRecord g_reset_record;
+std::uint32_t g_resets = 0;  ///< watchdog resets since power-on (the Health message's ResetCount)
+
+/// Reads and consumes the reset record: true after a watchdog reset (frame and pc of the hang).
+bool read_reset_record(std::uint32_t& frame, std::uint32_t& pc) {
+  const bool wd = g_reset_record.magic == kResetWatchdog && g_reset_record.check == ~kResetWatchdog;
+  if (wd) {
+    frame = g_reset_record.frame;
+    pc = g_reset_record.pc;
+    g_resets = g_reset_record.count;
+  } else {
+    g_reset_record.count = 0;  // power-on: the RAM held anything
+  }
+  g_reset_record.magic = 0;  // consumed: the next reset must write its own
+  g_reset_record.check = 0;
+  return wd;
+}
 alignas(8) unsigned char g_probe_storage[sizeof(fw::Probe<Scalar>)];
 fw::RingBuffer<fw::RawFrame, 2> g_ring;  // the loop drains it after every frame
 
@@ -188,7 +208,8 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
   clk.start();
   fw::Sampler<2> sampler(adc, clk, bd::kBoard, seq, table::kSlotNs, g_ring);
 
-  const fw::ProbeSetup setup = table::probe_setup(m);
+  fw::ProbeSetup setup = table::probe_setup(m);
+  setup.resets = g_resets;
   auto* probe = new (g_probe_storage) fw::Probe<Scalar>(bd::kBoard, cal, calibrated, setup);
 
   const char* name = fw::to_string(m).data();
@@ -369,6 +390,18 @@ __attribute__((noinline)) FixedSelfTest fixed_self_test(std::uint32_t pairs) {
 extern "C" int mwd_firmware_main() {
   paint_stack();
   g_console.open(":tt");
+  std::uint32_t wd_frame = 0, wd_pc = 0;
+  const bool after_watchdog = read_reset_record(wd_frame, wd_pc);
+  {
+    fw::Line<96> r;
+    r.str("reset_cause ").str(bd::kCoreName);
+    if (after_watchdog) {
+      r.str(" watchdog frame=").u64(wd_frame).str(" pc=0x").hex(wd_pc, 8).str(" resets ").u64(g_resets).ch('\n');
+    } else {
+      r.str(" power_on\n");
+    }
+    say(r.c_str());
+  }
   mwd::hal::cortex_m::SysTickClock clk(bd::kTickCounts, bd::kNsNum, bd::kNsDen);
   clk.start();
   std::uint64_t cal_counts = 0;
@@ -465,6 +498,12 @@ extern "C" int mwd_firmware_main() {
       return 1;
     }
   }
+  if (after_watchdog && (g_slow_frame != kNoFrame || g_hang_frame != kNoFrame)) {
+    // A fault word is a one-shot test: after the reset it caused, the run goes through (QEMU
+    // passes the same command line again).
+    g_slow_frame = g_hang_frame = kNoFrame;
+    say("fault words ignored after a watchdog reset\n");
+  }
   if (g_slow_frame != kNoFrame || g_hang_frame != kNoFrame) {
     l.clear();
     if (g_slow_frame != kNoFrame) l.str("fault slow frame=").u64(g_slow_frame).str(" busy_us ").u64(kSlowUs).ch('\n');
@@ -489,15 +528,23 @@ extern "C" int mwd_firmware_main() {
 }
 
 /// The watchdog expired (startup.cpp: Watchdog_Entry, with the stacked exception frame): the loop
-/// has not completed a frame for kWatchdogTimeoutUs. Records the cause, says so, ends the run.
+/// has not completed a frame for kWatchdogTimeoutUs. Records the cause, says so, and resets the
+/// core (SYSRESETREQ), as the watchdog of a real probe would; the next boot reads the record.
 extern "C" void Watchdog_Handler(const std::uint32_t* frame) {
   const std::uint32_t n = g_wdt_frame, pc = frame[6];
-  g_reset_record.magic = kResetWatchdog;
+  const std::uint32_t count = g_reset_record.count;  // 0 at power-on (read_reset_record)
   g_reset_record.frame = n;
   g_reset_record.pc = pc;
+  g_reset_record.count = count < 0xFFFFFFFFu ? count + 1 : count;
+  g_reset_record.check = ~kResetWatchdog;
+  g_reset_record.magic = kResetWatchdog;
   fw::Line<64> l;
   l.str("WATCHDOG ").str(bd::kCoreName).str(" frame=").u64(n).str(" pc=0x").hex(pc, 8).ch('\n');
   const std::int32_t tt = sh::open_write(":tt");
   if (tt >= 0) (void)sh::write(tt, l.c_str(), l.size());
-  sh::exit_code(kWatchdogExitStatus);  // a real probe: the watchdog resets it
+  // SCB->AIRCR: VECTKEY | SYSRESETREQ (ARMv6-M and ARMv7-M alike), after the record is in RAM.
+  __asm__ volatile("dsb" ::: "memory");
+  *reinterpret_cast<volatile std::uint32_t*>(0xE000ED0Cu) = 0x05FA0004u;
+  __asm__ volatile("dsb" ::: "memory");
+  for (;;) __asm__ volatile("");
 }

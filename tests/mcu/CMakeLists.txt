@@ -16,8 +16,9 @@ set_tests_properties(mcu_${MWD_MCU_CORE}_qemu PROPERTIES LABELS mcu TIMEOUT 900)
 
 # Deadline and watchdog (docs/mcu-watchdog.md). overrun: frame 100's work is slowed past its
 # deadline (slow=100); the run must still complete and match the host replay, with OVERRUN on frame
-# 101 only. watchdog: frame 37's work hangs (hang=37); the watchdog must end the run (exit status 3,
-# WATCHDOG line with frame=37 and the stacked pc in the hang). fault_words: malformed words refused.
+# 101 only. watchdog: frame 37's work hangs (hang=37); the watchdog must fire (WATCHDOG line with
+# frame=37 and the stacked pc in the hang) and reset the core, whose next boot reads the reset record
+# (reset_cause line, ResetCount 1 on CAN) and runs through. fault_words: malformed words refused.
 add_test(NAME mcu_${MWD_MCU_CORE}_overrun
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_image.sh --machine ${MWD_MCU_QEMU_MACHINE}
           --elf ${_bin}/mwd-probe.elf --core ${MWD_MCU_CORE} --host-tool ${MWD_HOST_TOOLS_DIR}/mwd-probe-host

@@ -7,9 +7,13 @@
         worst_us ≥ the injected busy time) and one overrun (`frames … overruns 1`); in the raw
         frames and in the frames CSV, frame N+1 carries OVERRUN and no other frame does.
     check_faults.py watchdog --machine M --elf ELF --core C --frame N --workdir DIR [--timeout S]
-        Runs the image with `none hang=N` (fails on a QEMU that does not end within the timeout):
-        exit status 3, one `WATCHDOG <core> frame=N pc=0x…` line whose pc lies in mwd_inject_hang,
-        and no `mwd-probe: done`.
+        Runs the image with `none hang=N` (fails on a QEMU that does not end within the timeout).
+        First boot: `reset_cause <core> power_on`, then one `WATCHDOG <core> frame=N pc=0x…` line
+        whose pc lies in mwd_inject_hang, before any `mwd-probe: done`. The watchdog resets the core
+        (SYSRESETREQ); the second boot reads the record kept in .noinit: `reset_cause <core>
+        watchdog frame=N pc=0x<the same> resets 1`, ignores the fault words, runs the table
+        through (`mwd-probe: done`, exit status 0), and every MWD_Health frame of its CAN log
+        carries ResetCount 1.
     check_faults.py words --machine M --elf ELF --workdir DIR [--timeout S]
         Malformed or unknown words are refused (FATAL, exit status 1) before any frame runs.
 Exit 1 with a message on the first failed check.
@@ -23,7 +27,7 @@ import subprocess
 import sys
 
 OVERRUN = 1 << 26
-WATCHDOG_STATUS = 3
+HEALTH_ID = 0x18D00080  # MWD_Health, node 0 (firmware/can/mwd_probe.dbc); ResetCount is byte 5
 
 
 def fail(msg):
@@ -105,11 +109,25 @@ def check_watchdog(a):
     lo, hi = hang_range(a.elf)
     if not lo <= pc < hi:
         fail(f"stacked pc 0x{pc:08X} not in mwd_inject_hang [0x{lo:08X}, 0x{hi:08X})")
-    if rc != WATCHDOG_STATUS:
-        fail(f"exit status {rc}, expected {WATCHDOG_STATUS} (the watchdog's)")
-    if "mwd-probe: done" in console:
-        fail("the run completed although frame's work hung")
-    print(f"check_faults: PASS (watchdog, {a.core}: frame={frame}, pc in mwd_inject_hang, exit status {rc})")
+    first, _, second = console.partition(f"WATCHDOG {core} frame=")
+    if f"reset_cause {a.core} power_on" not in first or "mwd-probe: done" in first:
+        fail("the first boot did not say 'reset_cause ... power_on', or completed although its work hung")
+    want = f"reset_cause {a.core} watchdog frame={a.frame} pc=0x{pc:08X} resets 1"
+    if not re.search(rf"^{re.escape(want)}$", second, re.M):
+        fail(f"after the watchdog: no '{want}' line (the reset record was not read at boot)")
+    if "fault words ignored after a watchdog reset" not in second or "mwd-probe: done" not in second or rc != 0:
+        fail(f"the second boot did not run through (exit status {rc}, expected 0 and 'mwd-probe: done')")
+    health = []
+    for ln in open(os.path.join(a.workdir, "can_none.log")):
+        f = ln.split()
+        if len(f) == 3 and "#" in f[2]:
+            cid, data = f[2].split("#")
+            if int(cid, 16) == HEALTH_ID:
+                health.append(int(data[10:12], 16))
+    if not health or any(v != 1 for v in health):
+        fail(f"MWD_Health ResetCount after one watchdog reset: {health}, expected all 1")
+    print(f"check_faults: PASS (watchdog, {a.core}: frame={frame}, pc in mwd_inject_hang, reset record read at "
+          f"boot, {len(health)} Health frames with ResetCount 1, exit status {rc})")
 
 
 def check_words(a):

@@ -28,6 +28,7 @@ struct ProbeSetup {
   FrontEndConfig front{};
   std::uint8_t node = 0;
   std::int64_t frame_ns = 8'000'000;  ///< frame period, for the CAN timing
+  std::uint32_t resets = 0;  ///< watchdog resets since power-on (MWD_Health ResetCount)
 };
 
 /// FNV-1a over the bits of every FrameResult field: equal hashes ⇔ bit-identical results.
@@ -108,6 +109,7 @@ class Probe {
     can::Health h;
     h.state = can::ProbeState::kSampling;
     h.calibrated = calibrated_;
+    h.resets = setup_.resets;
     h.supply_v = supply_v_;
     h.temp_c = temp_c_;
     h.overruns = counters_.overruns;
