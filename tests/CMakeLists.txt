@@ -21,6 +21,14 @@ target_compile_definitions(mwd_run_tests PRIVATE
 add_dependencies(mwd_run_tests mwd-sim)
 gtest_discover_tests(mwd_run_tests PROPERTIES LABELS system DISCOVERY_TIMEOUT 60)
 
+# mwd-sim calib: the lab calibration JSON into the flash blob and back, checks, refusals, usage errors.
+add_executable(mwd_calib_tests system/test_calib.cpp)
+target_link_libraries(mwd_calib_tests PRIVATE mwd_hostsim GTest::gtest_main mwd_warnings)
+target_compile_definitions(mwd_calib_tests PRIVATE
+  MWD_SIM_EXE="$<TARGET_FILE:mwd-sim>" MWD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(mwd_calib_tests mwd-sim)
+gtest_discover_tests(mwd_calib_tests PROPERTIES LABELS system DISCOVERY_TIMEOUT 60)
+
 # Fixed point (S4): the Q31.32 tests again with only the uint64 paths (as on 32-bit ARM, which has
 # no __int128): the same results, bit for bit (OutputHash), as the fast paths.
 add_executable(mwd_fixed_portable_tests unit/test_fixed.cpp)

@@ -1,5 +1,6 @@
 // mwd-sim: the probe firmware on the host. Subcommands: replay (sample log → frames CSV), run (the
-// firmware on the simulated probe), sweep (a grid of runs → error tables and plots).
+// firmware on the simulated probe), sweep (a grid of runs → error tables and plots), calib (the lab's
+// calibration JSON ↔ the probe's flash blob, and checks of either).
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -8,6 +9,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "mwd/sim/calib_cli.hpp"
 #include "mwd/sim/cli.hpp"
 #include "mwd/sim/replay.hpp"
 
@@ -39,6 +41,8 @@ static int tool_main(int argc, char** argv) {
   CLI::App* run = mwd::sim::add_run_subcommand(app, run_cli);
   mwd::sim::SweepCli sweep_cli;
   CLI::App* sweep = mwd::sim::add_sweep_subcommand(app, sweep_cli);
+  mwd::sim::CalibCli calib_cli;
+  CLI::App* calib = mwd::sim::add_calib_subcommand(app, calib_cli);
 
   try {
     app.parse(argc, argv);
@@ -74,6 +78,7 @@ static int tool_main(int argc, char** argv) {
   }
   if (run->parsed()) return mwd::sim::run_main(run_cli);
   if (sweep->parsed()) return mwd::sim::sweep_main(sweep_cli);
+  if (calib->parsed()) return mwd::sim::calib_main(calib_cli);
   return 2;
 }
 
