@@ -438,12 +438,19 @@ extern "C" int mwd_firmware_main() {
   }
 #endif
   mwd::algo::Calibration<Scalar> cal = mwd::algo::Calibration<Scalar>::identity();
-  const fw::BlobStatus st =
-      fw::deserialize_calibration<Scalar>(mwd::app::table::kCalibBlob, sizeof(mwd::app::table::kCalibBlob), cal);
+  mwd::algo::CalibrationIssue issue;
+  const fw::BlobStatus st = fw::deserialize_calibration<Scalar>(mwd::app::table::kCalibBlob,
+                                                                sizeof(mwd::app::table::kCalibBlob), cal, &issue);
   const bool calibrated = st == fw::BlobStatus::kOk;
   if (!calibrated) cal = mwd::algo::Calibration<Scalar>::identity();
   l.clear();
-  l.str("calibration blob: ").str(fw::to_string(st)).ch('\n');
+  l.str("calibration blob: ").str(fw::to_string(st));
+  if (st == fw::BlobStatus::kBadValue) {
+    char what[96];
+    fw::format_issue(issue, what, sizeof what);
+    l.str(" (").str(what).ch(')');
+  }
+  l.ch('\n');
   say(l.c_str());
 
   // Methods to run: the words of the semihosting command line after the program name (QEMU:

@@ -496,8 +496,13 @@ struct App {
       if (!f) return fail("cannot open --calib-blob " + o.calib_blob);
       const std::size_t len = std::fread(blob, 1, sizeof blob, f);
       std::fclose(f);
-      const fw::BlobStatus st = fw::deserialize_calibration<Scalar>(blob, len, cal);
-      if (st != fw::BlobStatus::kOk) return fail(std::string("calibration blob refused: ") + fw::to_string(st));
+      mwd::algo::CalibrationIssue issue;
+      const fw::BlobStatus st = fw::deserialize_calibration<Scalar>(blob, len, cal, &issue);
+      if (st != fw::BlobStatus::kOk) {
+        char what[128] = "";
+        if (st == fw::BlobStatus::kBadValue) fw::format_issue(issue, what, sizeof what);
+        return fail(std::string("calibration blob refused: ") + fw::to_string(st) + (what[0] ? std::string(" (") + what + ")" : ""));
+      }
       calibrated = true;
     } else if (o.adc == "sim") {
       calibrated = fw::deserialize_calibration<Scalar>(tbl::kCalibBlob, sizeof tbl::kCalibBlob, cal) == fw::BlobStatus::kOk;

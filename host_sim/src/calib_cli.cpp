@@ -179,9 +179,15 @@ int from_blob(const CalibCli& cc) {
   if (const int rc = read_input(cc.blob_in, bytes)) return rc;
   const std::vector<std::uint8_t> in(bytes.begin(), bytes.end());
   algo::Calibration<double> cal;
-  const fw::BlobStatus st = fw::deserialize_calibration(in.data(), in.size(), cal);
+  algo::CalibrationIssue issue;
+  const fw::BlobStatus st = fw::deserialize_calibration(in.data(), in.size(), cal, &issue);
   if (st != fw::BlobStatus::kOk) {
     std::string what = quoted(cc.blob_in) + ": calibration blob refused: " + fw::to_string(st);
+    if (st == fw::BlobStatus::kBadValue) {
+      char why[128];
+      fw::format_issue(issue, why, sizeof why);
+      what += std::string(" (") + why + ")";
+    }
     if (st == fw::BlobStatus::kTooShort)
       what +=
           " (" + std::to_string(in.size()) + " bytes; a blob is " + std::to_string(fw::kCalibBlobSize) + ")";

@@ -83,11 +83,15 @@ int run(const fw::BoardConfig& board, const char* core, fw::Method method, std::
         const std::vector<std::uint8_t>& blob, std::FILE* so = stdout, std::FILE* se = stderr) {
   using namespace mwd::app;
   mwd::algo::Calibration<T> cal = mwd::algo::Calibration<T>::identity();
-  const fw::BlobStatus st = fw::deserialize_calibration<T>(blob.data(), blob.size(), cal);
+  mwd::algo::CalibrationIssue issue;
+  const fw::BlobStatus st = fw::deserialize_calibration<T>(blob.data(), blob.size(), cal, &issue);
   const bool calibrated = st == fw::BlobStatus::kOk;
   if (!calibrated) {
     cal = mwd::algo::Calibration<T>::identity();
-    std::fprintf(se, "mwd-probe-host: calibration blob refused (%s): running uncalibrated\n", fw::to_string(st));
+    char what[128] = "";
+    if (st == fw::BlobStatus::kBadValue) fw::format_issue(issue, what, sizeof what);
+    std::fprintf(se, "mwd-probe-host: calibration blob refused (%s%s%s): running uncalibrated\n", fw::to_string(st),
+                 what[0] != '\0' ? ": " : "", what);
   }
   const fw::ProbeSetup setup = table::probe_setup(method);
   fw::Probe<T> probe(board, cal, calibrated, setup);

@@ -45,11 +45,17 @@ const char* run_typed(const RunConfig& cfg, RunResult& out, const FrameObserver&
       blob.resize(fw::kCalibBlobSize);
       blob.resize(fw::serialize_calibration(sensors.lab, blob.data(), blob.size()));
     }
-    const fw::BlobStatus st = fw::deserialize_calibration<T>(blob.data(), blob.size(), cal);
+    algo::CalibrationIssue issue;
+    const fw::BlobStatus st = fw::deserialize_calibration<T>(blob.data(), blob.size(), cal, &issue);
     if (st != fw::BlobStatus::kOk) {
       cal = algo::Calibration<T>::identity();
       calibrated = false;
       out.calib_status = std::string("calibration blob refused: ") + fw::to_string(st);
+      if (st == fw::BlobStatus::kBadValue) {
+        char what[128];
+        fw::format_issue(issue, what, sizeof what);
+        out.calib_status += std::string(" (") + what + ")";
+      }
     } else {
       out.calib_status = cfg.use_calib_blob ? "blob ok" : "lab";
     }

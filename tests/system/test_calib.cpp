@@ -174,6 +174,14 @@ TEST(Calib, RefusedInputExits3WithTheReasonAndLeavesTheOutputUntouched) {
   flipped[100] = static_cast<char>(flipped[100] ^ 0x01);
   std::string bad_magic = blob;
   bad_magic[0] = 'X';
+  std::string bad_value = blob;  // temp_max_c (bytes 20..23) a NaN, the CRC made right again
+  for (int i = 0; i < 4; ++i) bad_value[static_cast<std::size_t>(20 + i)] = "\x00\x00\xC0\x7F"[i];
+  {
+    const auto* p = reinterpret_cast<const std::uint8_t*>(bad_value.data());
+    const std::uint32_t crc = mwd::fw::crc32_ieee(p, mwd::fw::kCalibBlobSize - 4);
+    for (int i = 0; i < 4; ++i)
+      bad_value[mwd::fw::kCalibBlobSize - 4 + static_cast<std::size_t>(i)] = static_cast<char>((crc >> (8 * i)) & 0xFFu);
+  }
   std::string no_format = json;
   no_format.erase(no_format.find("\"format\""), std::string("\"format\": \"mwd-calibration\",").size());
   std::string nan = json;
@@ -191,6 +199,7 @@ TEST(Calib, RefusedInputExits3WithTheReasonAndLeavesTheOutputUntouched) {
       {"one byte flipped", true, flipped, {"calibration blob refused: bad CRC"}},
       {"truncated", true, blob.substr(0, 150), {"calibration blob refused: too short", "150 bytes"}},
       {"bad magic", true, bad_magic, {"calibration blob refused: bad magic"}},
+      {"NaN in the blob", true, bad_value, {"calibration blob refused: bad value (temp_max_c: not a finite number)"}},
       {"NaN", false, nan, {"mag.bias_nT[0][0]: JSON parse error"}},
       {"missing key", false, no_format, {"format: missing"}},
       {"syntax error", false, json.substr(0, json.size() / 2), {"JSON parse error"}},

@@ -13,6 +13,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "mwd/algo/calibration.hpp"
@@ -542,6 +543,69 @@ TEST(CalibBlob, HeaderErrorsWithCorrectCrc) {
   b[150] ^= 0x01;
   EXPECT_EQ(deserialize_calibration(b.data(), b.size(), out), BlobStatus::kBadCrc);
   EXPECT_TRUE(same(out, before));
+}
+
+// A refused value is named (deserialize_calibration's issue, format_issue's text): what the boot
+// line, mwd-sim calib and the Linux probe print, so that a field engineer knows what to fix.
+TEST(CalibBlob, BadValueRefusalNamesTheValue) {
+  std::mt19937_64 rng(9);
+  const Calibration<double> good = random_calibration(rng);
+  struct Case {
+    void (*mutate)(Calibration<double>&);
+    const char* text;
+  };
+  const Case cases[] = {
+      {[](Calibration<double>& c) { c.accel.scale[1].c[0] = std::nan(""); }, "accel.scale[1][0]: not a finite number"},
+      {[](Calibration<double>& c) { c.mag.bias[2].c[3] = HUGE_VAL; }, "mag.bias_nT[2][3]: not a finite number"},
+      {[](Calibration<double>& c) { c.accel.misalignment(2, 1) = -HUGE_VAL; },
+       "accel.misalignment[2][1]: not a finite number"},
+      {[](Calibration<double>& c) { c.temp_max_c = std::nan(""); }, "temp_max_c: not a finite number"},
+      {[](Calibration<double>& c) { c.accel.bias[0].c[0] = 1e39; }, "accel.bias_g[0][0]: not a finite number"},
+      {[](Calibration<double>& c) { c.mag.bias[0].c[1] = 2e6; },
+       "mag.bias_nT[0][1]: magnitude beyond 1e6 (no calibration is that large)"},
+      {[](Calibration<double>& c) { c.mag.scale[1].c[0] = 2.5; }, "mag.scale[1][0]: scale must be within [0.5, 2]"},
+      {[](Calibration<double>& c) { c.mag.misalignment = Mat3<double>::Zero(); },
+       "mag.misalignment: |determinant| must be within [0.8, 1.25]"},
+      {[](Calibration<double>& c) { c.vsup_nominal_v = -24; }, "vsup_nominal_v: must be > 0"},
+  };
+  for (const Case& k : cases) {
+    Calibration<double> c = good;
+    k.mutate(c);
+    const std::vector<std::uint8_t> b = blob_of(c);
+    Calibration<double> out;
+    mwd::algo::CalibrationIssue issue;
+    ASSERT_EQ(deserialize_calibration(b.data(), b.size(), out, &issue), BlobStatus::kBadValue) << k.text;
+    char text[128];
+    mwd::fw::format_issue(issue, text, sizeof text);
+    EXPECT_STREQ(text, k.text);
+  }
+  // The flag byte and its padding (CRC fixed after the change).
+  for (const auto& [at, text] : {std::pair<std::size_t, const char*>{24, "ratiometric: must be 0 or 1"},
+                                 {26, "padding: the 3 bytes after ratiometric must be 0"}}) {
+    std::vector<std::uint8_t> b = blob_of(good);
+    b[at] = 2;
+    fix_crc(b);
+    Calibration<double> out;
+    mwd::algo::CalibrationIssue issue;
+    ASSERT_EQ(deserialize_calibration(b.data(), b.size(), out, &issue), BlobStatus::kBadValue) << text;
+    char buf[128];
+    mwd::fw::format_issue(issue, buf, sizeof buf);
+    EXPECT_STREQ(buf, text);
+  }
+  // A good blob leaves the issue as it was; a short buffer is cut and terminated.
+  {
+    const std::vector<std::uint8_t> b = blob_of(good);
+    Calibration<double> out;
+    mwd::algo::CalibrationIssue issue;
+    ASSERT_EQ(deserialize_calibration(b.data(), b.size(), out, &issue), BlobStatus::kOk);
+    EXPECT_TRUE(issue.ok());
+    char buf[8];
+    mwd::fw::format_issue(mwd::algo::CalibrationIssue{"accel.scale", 1, 0, "x"}, buf, sizeof buf);
+    EXPECT_STREQ(buf, "accel.s");
+    char one[1] = {'z'};
+    mwd::fw::format_issue(mwd::algo::CalibrationIssue{"accel.scale", 1, 0, "x"}, one, sizeof one);
+    EXPECT_EQ(one[0], '\0');
+  }
 }
 
 TYPED_TEST(CalibrationTest, BadValuesWithCorrectCrcRefused) {

@@ -166,9 +166,11 @@ std::size_t serialize_calibration(const algo::Calibration<T>& cal, std::uint8_t*
 /// version (kBadVersion), payload length (kBadLength), the whole blob present (kTooShort), CRC
 /// (kBadCrc), then the values (kBadValue: ratiometric not 0/1, pad not 0, or algo::check_calibration
 /// failing). Bytes after the blob (len > kCalibBlobSize, e.g. the rest of a flash sector) are ignored.
-/// On anything but kOk, `out` is left untouched.
+/// On anything but kOk, `out` is left untouched. On kBadValue, `issue` (if given) names the value:
+/// check_calibration's key path, or "ratiometric" / "padding" for the flag byte and the 3 after it.
 template <class T>
-BlobStatus deserialize_calibration(const std::uint8_t* buf, std::size_t len, algo::Calibration<T>& out) {
+BlobStatus deserialize_calibration(const std::uint8_t* buf, std::size_t len, algo::Calibration<T>& out,
+                                   algo::CalibrationIssue* issue = nullptr) {
   if (buf == nullptr || len < kCalibBlobHeaderSize) return BlobStatus::kTooShort;
   if (std::memcmp(buf, kCalibBlobMagic, sizeof kCalibBlobMagic) != 0) return BlobStatus::kBadMagic;
   if (detail::load_u16(buf + 4) != kCalibBlobVersion) return BlobStatus::kBadVersion;
@@ -186,14 +188,47 @@ BlobStatus deserialize_calibration(const std::uint8_t* buf, std::size_t len, alg
   c.temp_max_c = r.f32();
   const std::uint8_t ratiometric = r.u8();
   const std::uint8_t pad0 = r.u8(), pad1 = r.u8(), pad2 = r.u8();
-  if (ratiometric > 1 || (pad0 | pad1 | pad2) != 0) return BlobStatus::kBadValue;
+  if (ratiometric > 1 || (pad0 | pad1 | pad2) != 0) {
+    if (issue != nullptr)
+      *issue = ratiometric > 1 ? algo::CalibrationIssue{"ratiometric", -1, -1, "must be 0 or 1"}
+                               : algo::CalibrationIssue{"padding", -1, -1, "the 3 bytes after ratiometric must be 0"};
+    return BlobStatus::kBadValue;
+  }
   c.ratiometric = ratiometric != 0;
   c.vsup_nominal_v = r.f32();
   detail::read_triad(r, c.accel);
   detail::read_triad(r, c.mag);
-  if (!algo::check_calibration(c).ok()) return BlobStatus::kBadValue;
+  const algo::CalibrationIssue bad = algo::check_calibration(c);
+  if (!bad.ok()) {
+    if (issue != nullptr) *issue = bad;
+    return BlobStatus::kBadValue;
+  }
   out = c.cast<T>();
   return BlobStatus::kOk;
+}
+
+/// "key[row][col]: what" of an issue (the indices when ≥ 0), into buf (n ≥ 1; always terminated,
+/// cut to fit). No library formatting: the MCU images use it too.
+inline void format_issue(const algo::CalibrationIssue& i, char* buf, std::size_t n) {
+  std::size_t at = 0;
+  auto put = [&](const char* s) {
+    for (; s != nullptr && *s != '\0' && at + 1 < n; ++s) buf[at++] = *s;
+  };
+  auto index = [&](int v) {
+    if (v < 0) return;
+    char d[3] = {static_cast<char>('0' + (v / 10) % 10), static_cast<char>('0' + v % 10), '\0'};
+    put("[");
+    put(v >= 10 ? d : d + 1);  // the indices are 0..3
+    put("]");
+  };
+  put(i.ok() ? "(no issue)" : i.key);
+  index(i.row);
+  index(i.col);
+  if (!i.ok()) {
+    put(": ");
+    put(i.what);
+  }
+  buf[at < n ? at : n - 1] = '\0';
 }
 
 }  // namespace mwd::fw
