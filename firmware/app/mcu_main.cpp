@@ -142,6 +142,7 @@ constexpr std::uint32_t kWatchdogTimeoutUs = 64000;
 /// whatever the processing took, well inside the watchdog timeout.
 constexpr std::uint32_t kSlowUs = 12000;
 constexpr std::uint32_t kResetWatchdog = 0x57444F47u;  // "WDOG"
+constexpr std::uint32_t kWatchdogAgainExitStatus = 3;
 std::uint32_t g_slow_frame = kNoFrame, g_hang_frame = kNoFrame;
 volatile std::uint32_t g_wdt_frame = 0;  // the frame the loop is working on
 std::uint32_t g_max_kick_gap_us = 0;
@@ -537,9 +538,11 @@ extern "C" int mwd_firmware_main() {
 /// The watchdog expired (startup.cpp: Watchdog_Entry, with the stacked exception frame): the loop
 /// has not completed a frame for kWatchdogTimeoutUs. Records the cause, says so, and resets the
 /// core (SYSRESETREQ), as the watchdog of a real probe would; the next boot reads the record.
+/// A second expiry after a watchdog reset ends the run instead (exit status 3): a hang that is not
+/// the one-shot `hang=N` would otherwise reset QEMU forever.
 extern "C" void Watchdog_Handler(const std::uint32_t* frame) {
   const std::uint32_t n = g_wdt_frame, pc = frame[6];
-  const std::uint32_t count = g_reset_record.count;  // 0 at power-on (read_reset_record)
+  const std::uint32_t count = g_resets;  // since power-on (read_reset_record)
   g_reset_record.frame = n;
   g_reset_record.pc = pc;
   g_reset_record.count = count < 0xFFFFFFFFu ? count + 1 : count;
@@ -549,6 +552,11 @@ extern "C" void Watchdog_Handler(const std::uint32_t* frame) {
   l.str("WATCHDOG ").str(bd::kCoreName).str(" frame=").u64(n).str(" pc=0x").hex(pc, 8).ch('\n');
   const std::int32_t tt = sh::open_write(":tt");
   if (tt >= 0) (void)sh::write(tt, l.c_str(), l.size());
+  if (count > 0) {
+    static constexpr char kAgain[] = "watchdog again after a watchdog reset: the run ends (exit status 3)\n";
+    if (tt >= 0) (void)sh::write(tt, kAgain, sizeof kAgain - 1);
+    sh::exit_code(kWatchdogAgainExitStatus);
+  }
   // SCB->AIRCR: VECTKEY | SYSRESETREQ (ARMv6-M and ARMv7-M alike), after the record is in RAM.
   __asm__ volatile("dsb" ::: "memory");
   *reinterpret_cast<volatile std::uint32_t*>(0xE000ED0Cu) = 0x05FA0004u;

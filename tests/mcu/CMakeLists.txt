@@ -30,6 +30,13 @@ add_test(NAME mcu_${MWD_MCU_CORE}_watchdog
           --elf ${_bin}/mwd-probe.elf --core ${MWD_MCU_CORE} --frame 37 --timeout 120
           --workdir ${CMAKE_CURRENT_BINARY_DIR}/qemu_watchdog)
 set_tests_properties(mcu_${MWD_MCU_CORE}_watchdog PROPERTIES LABELS mcu TIMEOUT 300)
+# reset_record: the boot's reading of the .noinit record, with that RAM set before power-on (garbage
+# with a wrong check word is power-on; a valid record is read and its count reported on CAN).
+add_test(NAME mcu_${MWD_MCU_CORE}_reset_record
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_faults.py record --machine ${MWD_MCU_QEMU_MACHINE}
+          --elf ${_bin}/mwd-probe.elf --core ${MWD_MCU_CORE} --timeout 120
+          --workdir ${CMAKE_CURRENT_BINARY_DIR}/qemu_reset_record)
+set_tests_properties(mcu_${MWD_MCU_CORE}_reset_record PROPERTIES LABELS mcu TIMEOUT 300)
 add_test(NAME mcu_${MWD_MCU_CORE}_fault_words
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_faults.py words --machine ${MWD_MCU_QEMU_MACHINE}
           --elf ${_bin}/mwd-probe.elf --timeout 120 --workdir ${CMAKE_CURRENT_BINARY_DIR}/qemu_words)

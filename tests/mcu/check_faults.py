@@ -14,6 +14,12 @@
         watchdog frame=N pc=0x<the same> resets 1`, ignores the fault words, runs the table
         through (`mwd-probe: done`, exit status 0), and every MWD_Health frame of its CAN log
         carries ResetCount 1.
+    check_faults.py record --machine M --elf ELF --core C --workdir DIR [--timeout S]
+        The boot's reading of the reset record, with the record's RAM set before the first boot
+        (QEMU `-device loader` at g_reset_record's address from arm-none-eabi-nm): a record whose
+        check word is wrong (and whose count is 0xFFFFFFFF) is power-on RAM: `reset_cause <core>
+        power_on` and ResetCount 0 on CAN; a valid record (frame 5, pc 0x1234, count 7) is read:
+        `reset_cause <core> watchdog frame=5 pc=0x00001234 resets 7` and ResetCount 7.
     check_faults.py words --machine M --elf ELF --workdir DIR [--timeout S]
         Malformed or unknown words are refused (FATAL, exit status 1) before any frame runs.
 Exit 1 with a message on the first failed check.
@@ -35,12 +41,12 @@ def fail(msg):
     sys.exit(1)
 
 
-def qemu(machine, elf, append, workdir, timeout):
+def qemu(machine, elf, append, workdir, timeout, extra=()):
     shutil.rmtree(workdir, ignore_errors=True)
     os.makedirs(workdir)
     cmd = ["qemu-system-arm", "-M", machine, "-nographic", "-monitor", "none", "-serial", "none",
            "-semihosting-config", "enable=on,target=native", "-icount", "shift=0,sleep=off",
-           "-kernel", os.path.abspath(elf), "-append", append]
+           "-kernel", os.path.abspath(elf), "-append", append, *extra]
     try:
         p = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=timeout)
     except subprocess.TimeoutExpired:
@@ -117,17 +123,50 @@ def check_watchdog(a):
         fail(f"after the watchdog: no '{want}' line (the reset record was not read at boot)")
     if "fault words ignored after a watchdog reset" not in second or "mwd-probe: done" not in second or rc != 0:
         fail(f"the second boot did not run through (exit status {rc}, expected 0 and 'mwd-probe: done')")
-    health = []
-    for ln in open(os.path.join(a.workdir, "can_none.log")):
-        f = ln.split()
-        if len(f) == 3 and "#" in f[2]:
-            cid, data = f[2].split("#")
-            if int(cid, 16) == HEALTH_ID:
-                health.append(int(data[10:12], 16))
+    health = health_reset_counts(a.workdir)
     if not health or any(v != 1 for v in health):
         fail(f"MWD_Health ResetCount after one watchdog reset: {health}, expected all 1")
     print(f"check_faults: PASS (watchdog, {a.core}: frame={frame}, pc in mwd_inject_hang, reset record read at "
           f"boot, {len(health)} Health frames with ResetCount 1, exit status {rc})")
+
+
+def health_reset_counts(workdir):
+    """ResetCount of every MWD_Health frame in the run's CAN log of method none."""
+    counts = []
+    for ln in open(os.path.join(workdir, "can_none.log")):
+        f = ln.split()
+        if len(f) == 3 and "#" in f[2]:
+            cid, data = f[2].split("#")
+            if int(cid, 16) == HEALTH_ID:
+                counts.append(int(data[10:12], 16))
+    return counts
+
+
+def check_record(a):
+    nm = subprocess.run(["arm-none-eabi-nm", a.elf], capture_output=True, text=True, check=True).stdout
+    addr = [int(ln.split()[0], 16) for ln in nm.splitlines() if ln.endswith("g_reset_recordE")]
+    if len(addr) != 1:
+        fail("g_reset_record not found in the image's symbols")
+    magic = 0x57444F47
+    cases = [  # (magic, check, frame, pc, count) → the reset_cause line, ResetCount
+        ((magic, 0, 5, 0x1234, 0xFFFFFFFF), f"reset_cause {a.core} power_on", 0),
+        ((magic, magic ^ 0xFFFFFFFF, 5, 0x1234, 7), f"reset_cause {a.core} watchdog frame=5 pc=0x00001234 resets 7", 7),
+    ]
+    for words, want, count in cases:
+        extra = []
+        for k, w in enumerate(words):
+            extra += ["-device", f"loader,addr=0x{addr[0] + 4 * k:x},data=0x{w:x},data-len=4"]
+        rc, console = qemu(a.machine, a.elf, "none", a.workdir, a.timeout, extra)
+        first = console.splitlines()[0] if console else ""
+        if first != want:
+            fail(f"record {[hex(w) for w in words]}: first line '{first}', expected '{want}'")
+        if rc != 0 or "mwd-probe: done" not in console:
+            fail(f"record {[hex(w) for w in words]}: the run did not complete (exit status {rc})")
+        got = health_reset_counts(a.workdir)
+        if not got or any(v != count for v in got):
+            fail(f"record {[hex(w) for w in words]}: MWD_Health ResetCount {got}, expected all {count}")
+    print(f"check_faults: PASS (record, {a.core}: garbage RAM is power-on with ResetCount 0; a valid record "
+          f"is read, ResetCount 7)")
 
 
 def check_words(a):
@@ -140,7 +179,7 @@ def check_words(a):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("mode", choices=["overrun", "watchdog", "words"])
+    ap.add_argument("mode", choices=["overrun", "watchdog", "record", "words"])
     ap.add_argument("--dir")
     ap.add_argument("--core")
     ap.add_argument("--frame", type=int)
@@ -149,7 +188,7 @@ def main():
     ap.add_argument("--workdir")
     ap.add_argument("--timeout", type=float, default=120)
     a = ap.parse_args()
-    {"overrun": check_overrun, "watchdog": check_watchdog, "words": check_words}[a.mode](a)
+    {"overrun": check_overrun, "watchdog": check_watchdog, "record": check_record, "words": check_words}[a.mode](a)
 
 
 if __name__ == "__main__":

@@ -175,12 +175,12 @@ TEST(Calib, RefusedInputExits3WithTheReasonAndLeavesTheOutputUntouched) {
   std::string bad_magic = blob;
   bad_magic[0] = 'X';
   std::string bad_value = blob;  // temp_max_c (bytes 20..23) a NaN, the CRC made right again
-  for (int i = 0; i < 4; ++i) bad_value[static_cast<std::size_t>(20 + i)] = "\x00\x00\xC0\x7F"[i];
+  for (std::size_t i = 0; i < 4; ++i) bad_value[20 + i] = "\x00\x00\xC0\x7F"[i];
   {
     const auto* p = reinterpret_cast<const std::uint8_t*>(bad_value.data());
     const std::uint32_t crc = mwd::fw::crc32_ieee(p, mwd::fw::kCalibBlobSize - 4);
-    for (int i = 0; i < 4; ++i)
-      bad_value[mwd::fw::kCalibBlobSize - 4 + static_cast<std::size_t>(i)] = static_cast<char>((crc >> (8 * i)) & 0xFFu);
+    for (std::size_t i = 0; i < 4; ++i)
+      bad_value[mwd::fw::kCalibBlobSize - 4 + i] = static_cast<char>((crc >> (8 * i)) & 0xFFu);
   }
   std::string no_format = json;
   no_format.erase(no_format.find("\"format\""), std::string("\"format\": \"mwd-calibration\",").size());

@@ -592,19 +592,27 @@ TEST(CalibBlob, BadValueRefusalNamesTheValue) {
     mwd::fw::format_issue(issue, buf, sizeof buf);
     EXPECT_STREQ(buf, text);
   }
-  // A good blob leaves the issue as it was; a short buffer is cut and terminated.
+  // A good blob leaves the issue as it was; a short buffer is cut and terminated; none is untouched.
   {
     const std::vector<std::uint8_t> b = blob_of(good);
     Calibration<double> out;
-    mwd::algo::CalibrationIssue issue;
+    mwd::algo::CalibrationIssue issue{"sentinel", 7, 8, "kept"};
     ASSERT_EQ(deserialize_calibration(b.data(), b.size(), out, &issue), BlobStatus::kOk);
-    EXPECT_TRUE(issue.ok());
+    EXPECT_STREQ(issue.key, "sentinel");
+    EXPECT_EQ(issue.row, 7);
+    EXPECT_STREQ(issue.what, "kept");
     char buf[8];
     mwd::fw::format_issue(mwd::algo::CalibrationIssue{"accel.scale", 1, 0, "x"}, buf, sizeof buf);
     EXPECT_STREQ(buf, "accel.s");
     char one[1] = {'z'};
     mwd::fw::format_issue(mwd::algo::CalibrationIssue{"accel.scale", 1, 0, "x"}, one, sizeof one);
     EXPECT_EQ(one[0], '\0');
+    char none[1] = {'z'};
+    mwd::fw::format_issue(mwd::algo::CalibrationIssue{"accel.scale", 1, 0, "x"}, none, 0);
+    EXPECT_EQ(none[0], 'z');
+    char wide[64];
+    mwd::fw::format_issue(mwd::algo::CalibrationIssue{"k", 12, 345, "w"}, wide, sizeof wide);
+    EXPECT_STREQ(wide, "k[12][99]: w");
   }
 }
 

@@ -674,9 +674,11 @@ class ConversionTracker {
     bool timed = false;
     if constexpr (!std::numeric_limits<T>::is_exact) {
       // Floating point, offsets within ±2²⁹ ns (the usual case): in int32 ns, one conversion and
-      // one product each. The half span from the window's first and last frames (the frames are
-      // in time order, so the extremes are there; were they not, |s| could exceed 1 a little,
-      // which only conditions the fit less well).
+      // one product each. The half span from the window's first and last frames, where the
+      // earliest and the latest conversion are when the conversion instants are in time order. Out
+      // of order (a raw log's timestamps are taken as they come) an |s| can exceed 1: with every
+      // offset below 2²⁹ ns that only conditions the fit less well, and a fit that is not finite
+      // leaves its frame uncorrected and flagged (not checked here: the M4F's budget has no room).
       auto narrow_base = [&](const Slot& sl, std::int32_t& b32) {
         const std::int64_t base = sl.f.t_ref_ns - t0;
         b32 = static_cast<std::int32_t>(base);
@@ -713,8 +715,9 @@ class ConversionTracker {
     if (!timed) {
       // Fixed point (1 ns is ~4 LSB of Q31.32: seconds first, then the scale) or wide offsets:
       // the span in int64 ns, then each offset again (not kept: the M0's stack has no room). The
-      // span from the window's first and last frames, as above: a track's frames are in time order
-      // (the pipeline breaks the track where the reference instant does not advance).
+      // span from the window's first and last frames, as above; the fill checks every offset
+      // against it, and if one lies beyond (instants out of order), the span is the largest
+      // |offset| and the fill runs again.
       std::int64_t span_ns = 0;
       for (const int i : {lo, hi}) {
         const Slot& sl = slot(i);
@@ -725,27 +728,46 @@ class ConversionTracker {
           if (ad > span_ns) span_ns = ad;
         }
       }
-      if (span_ns == 0) {  // every conversion at one instant: nothing to correct
-        prev_valid_ = false;
-        return out;
-      }
-      inv_span = recip_(seconds_of_ns<T>(span_ns));
-      bool done = false;
-      if constexpr (std::is_same_v<T, fixed::Q32>) {
-        norm = IntNorm::of_span(span_ns);
-        if (norm.usable()) {
-          for (int i = lo; i <= hi; ++i) {
-            const Slot& sl = slot(i);
-            const std::int64_t base = sl.f.t_ref_ns - t0;
-            for (int ch = 0; ch < 4; ++ch) sw[4 * (i - lo) + ch] = T::from_raw(norm.raw(base + sl.off_ns[ch]));
-          }
-          done = true;
+      for (int pass = 0; pass < 2; ++pass) {
+        if (span_ns == 0) {  // every conversion at one instant: nothing to correct
+          prev_valid_ = false;
+          return out;
         }
-      }
-      for (int i = lo; i <= hi && !done; ++i) {
-        const Slot& sl = slot(i);
-        const std::int64_t base = sl.f.t_ref_ns - t0;
-        for (int ch = 0; ch < 4; ++ch) sw[4 * (i - lo) + ch] = seconds_of_ns<T>(base + sl.off_ns[ch]) * inv_span;
+        inv_span = recip_(seconds_of_ns<T>(span_ns));
+        std::int64_t beyond = 0;  // the largest |offset| beyond span_ns (0: none)
+        bool done = false;
+        if constexpr (std::is_same_v<T, fixed::Q32>) {
+          norm = IntNorm::of_span(span_ns);
+          if (norm.usable()) {
+            for (int i = lo; i <= hi; ++i) {
+              const Slot& sl = slot(i);
+              const std::int64_t base = sl.f.t_ref_ns - t0;
+              for (int ch = 0; ch < 4; ++ch) {
+                const std::int64_t d = base + sl.off_ns[ch];
+                const std::int64_t ad = d < 0 ? -d : d;
+                if (ad > span_ns) {  // raw() wants |d| ≤ span here; the pass runs again
+                  if (ad > beyond) beyond = ad;
+                  sw[4 * (i - lo) + ch] = T(0);
+                } else {
+                  sw[4 * (i - lo) + ch] = T::from_raw(norm.raw(d));
+                }
+              }
+            }
+            done = true;
+          }
+        }
+        for (int i = lo; i <= hi && !done; ++i) {
+          const Slot& sl = slot(i);
+          const std::int64_t base = sl.f.t_ref_ns - t0;
+          for (int ch = 0; ch < 4; ++ch) {
+            const std::int64_t d = base + sl.off_ns[ch];
+            const std::int64_t ad = d < 0 ? -d : d;
+            if (ad > span_ns && ad > beyond) beyond = ad;
+            sw[4 * (i - lo) + ch] = seconds_of_ns<T>(d) * inv_span;
+          }
+        }
+        if (beyond == 0) break;
+        span_ns = beyond;  // the second pass cannot find one beyond: this is the largest
       }
     }
 

@@ -207,18 +207,20 @@ BlobStatus deserialize_calibration(const std::uint8_t* buf, std::size_t len, alg
   return BlobStatus::kOk;
 }
 
-/// "key[row][col]: what" of an issue (the indices when ≥ 0), into buf (n ≥ 1; always terminated,
-/// cut to fit). No library formatting: the MCU images use it too.
+/// "key[row][col]: what" of an issue (the indices when ≥ 0; 0..99), into buf (terminated and cut
+/// to fit when n ≥ 1; nothing written when n is 0). No library formatting: the MCU images use it too.
 inline void format_issue(const algo::CalibrationIssue& i, char* buf, std::size_t n) {
+  if (buf == nullptr || n == 0) return;
   std::size_t at = 0;
   auto put = [&](const char* s) {
     for (; s != nullptr && *s != '\0' && at + 1 < n; ++s) buf[at++] = *s;
   };
   auto index = [&](int v) {
     if (v < 0) return;
+    if (v > 99) v = 99;  // check_calibration's indices are 0..3
     char d[3] = {static_cast<char>('0' + (v / 10) % 10), static_cast<char>('0' + v % 10), '\0'};
     put("[");
-    put(v >= 10 ? d : d + 1);  // the indices are 0..3
+    put(v >= 10 ? d : d + 1);
     put("]");
   };
   put(i.ok() ? "(no issue)" : i.key);
@@ -228,7 +230,7 @@ inline void format_issue(const algo::CalibrationIssue& i, char* buf, std::size_t
     put(": ");
     put(i.what);
   }
-  buf[at < n ? at : n - 1] = '\0';
+  buf[at] = '\0';  // at < n: put stops at n − 1
 }
 
 }  // namespace mwd::fw
