@@ -27,8 +27,8 @@
 // The loop kicks the board's watchdog (hal/cortex_m/watchdog.hpp) once per completed frame; an
 // expiry records the cause in .noinit, prints `WATCHDOG <core> frame=<n> pc=0x<stacked pc>` and
 // resets the core; every boot first prints `reset_cause <core> power_on` or `reset_cause <core>
-// watchdog frame=<n> pc=0x<pc> resets <k>` (k also goes out as MWD_Health's ResetCount).
-// At the end: `watchdog <core> timeout_us <T> max_kick_gap_us <G>`.
+// watchdog frame=<n> pc=0x<pc> resets <k>` (k also goes out as MWD_Health's ResetCount); a second
+// expiry after a watchdog reset ends the run with exit status 3. At the end: `watchdog <core> timeout_us <T> max_kick_gap_us <G>`.
 // Fault injection, words of the command line: slow=N (frame N's work busy-waits kSlowUs more:
 // a missed deadline) and hang=N (frame N's work never returns: the watchdog).
 #include <cstdint>
