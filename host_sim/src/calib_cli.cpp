@@ -56,7 +56,8 @@ int read_input(const std::string& name, std::string& out) {
 
 /// Writes `data` to `name` ("-" = stdout) so that a failure leaves an existing file as it was: a
 /// regular file (or a new one) is written to a temporary file next to it, then renamed over it.
-/// A device or FIFO is written in place. 0, or the exit status (reported).
+/// A device or FIFO is written in place (a FIFO waits for its reader). A dangling symbolic link is
+/// refused (replacing it by a file would lose the link). 0, or the exit status (reported).
 int write_output(const std::string& name, const std::string& data) {
   const char* todo = "check the directory exists, is writable and has space";
   if (name == "-") {
@@ -67,6 +68,9 @@ int write_output(const std::string& name, const std::string& data) {
   char resolved[PATH_MAX];  // through a symlink: replace its target, not the link
   const std::string target = ::realpath(name.c_str(), resolved) != nullptr ? std::string(resolved) : name;
   struct stat st {};
+  if (target == name && ::lstat(name.c_str(), &st) == 0 && S_ISLNK(st.st_mode))  // realpath failed on it
+    return fail(kUsage, quoted(name) + " is a symbolic link to nothing (a dangling link)",
+                "give the file the link should name, or remove the link");
   const bool exists = ::stat(target.c_str(), &st) == 0;
   if (exists && S_ISDIR(st.st_mode))
     return fail(kUsage, quoted(name) + " is a directory", "give a file name");

@@ -244,6 +244,16 @@ TEST(Calib, UsageErrorsExit2AndWriteNothing) {
        "cannot create '/nonexistent/dir/cal.bin'"},
       {"--json-in", "--json-in"},  // CLI11: the option needs a file name
   };
+  // A dangling symbolic link as the output: refused, the link left as it was.
+  const std::string link = path("dangling_link");
+  std::filesystem::remove(link);
+  std::filesystem::create_symlink(path("no_such_target"), link);
+  const RunResult d = calib("--json-in " + kExample + " --blob-out " + link);
+  EXPECT_EQ(d.exit_code, 2) << d.err;
+  EXPECT_NE(d.err.find("dangling link"), std::string::npos) << d.err;
+  EXPECT_TRUE(std::filesystem::is_symlink(link));
+  EXPECT_FALSE(std::filesystem::exists(path("no_such_target")));
+  std::filesystem::remove(link);
   for (const auto& [args, says] : cases) {
     const RunResult r = calib(args);
     EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
