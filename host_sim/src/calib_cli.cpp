@@ -119,13 +119,13 @@ std::string make_blob(const algo::Calibration<double>& cal, std::vector<std::uin
   blob.assign(fw::kCalibBlobSize, 0);
   static_cast<void>(fw::serialize_calibration(cal, blob.data(), blob.size()));
   algo::Calibration<double> back;
-  if (fw::deserialize_calibration(blob.data(), blob.size(), back) == fw::BlobStatus::kOk) return "";
+  algo::CalibrationIssue issue;
+  const fw::BlobStatus st = fw::deserialize_calibration(blob.data(), blob.size(), back, &issue);
+  if (st == fw::BlobStatus::kOk) return "";
   // It passed the checks in double: the rounding to binary32 pushed a value past a limit.
-  const algo::CalibrationIssue i = algo::check_calibration(cal.cast<float>());
-  std::string path = i.ok() ? "(blob)" : i.key;
-  if (i.row >= 0) path += "[" + std::to_string(i.row) + "]";
-  if (i.col >= 0) path += "[" + std::to_string(i.col) + "]";
-  return path + ": " + (i.ok() ? "refused" : i.what) + " once rounded to binary32 as the blob stores it";
+  char what[128] = "(blob) refused";
+  if (st == fw::BlobStatus::kBadValue) fw::format_issue(issue, what, sizeof what);
+  return std::string(what) + " once rounded to binary32 as the blob stores it";
 }
 
 const char* blob_advice(fw::BlobStatus st) {
