@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <random>
 #include <vector>
 
 #include "mwd/algo/conversion_track.hpp"
@@ -305,6 +306,76 @@ TEST(ConversionTrack, FloatCloseToDouble) {
     }
   }
   EXPECT_LT(w, 0.002);
+}
+
+// Incremental mode (`auto`) against the full Gauss–Newton (`track`), with ISCWSA-size noise: the
+// gravity toolface's error at each frame (RMS over the track, and the worst of its first and last
+// four frames). In a full window of kept measurements the incremental fit leaves the secondary
+// triad out (at 45° the magnetometer's (σg/σm)²·|S|² is ≈ 4 % of the gravity's |a|²); a track's
+// first windows (linearised anew after its cold start) and its last ones (short) take it.
+struct NoisyErr {
+  double rms = 0, ends = 0;
+  std::vector<double> tf;  ///< the gravity toolface of every frame, deg
+};
+NoisyErr noisy_tf_err(double inc, bool incremental, const Order& o) {
+  mwd::algo::TrackConfig<double> tcfg;
+  tcfg.incremental = incremental;
+  ConversionTracker<double> trk(tcfg);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> ng(0.0, 1e-4), nm(0.0, 30.0 / 50000.0);
+  constexpr int kFrames = 200;
+  const std::int64_t slot_ns = 1000000;
+  const mwd::algo::SolverConfig<double> cfg;
+  CorrectedFrame<double> c;
+  NoisyErr e;
+  int n_sum = 0;
+  auto take = [&](const CorrectedFrame<double>& r) {
+    const auto s = mwd::algo::solve_static<double>(r.g, r.m, cfg, r.flags);
+    const double d = wrap180((s.gtf_rad - sine_5hz(1e-9 * static_cast<double>(r.t_ref_ns))) / kD2R);
+    e.rms += d * d;
+    e.tf.push_back(s.gtf_rad / kD2R);
+    ++n_sum;
+    if (r.seq < 4 || r.seq >= kFrames - 4) e.ends = std::max(e.ends, std::fabs(d));
+  };
+  for (int n = 0; n < kFrames; ++n) {
+    TimedFrame<double> f;
+    const std::int64_t t0 = static_cast<std::int64_t>(n) * o.count * slot_ns;
+    for (std::size_t ch = 0; ch < 6; ++ch) f.t_ns[ch] = t0 + o.slot[ch] * slot_ns;
+    f.t_ref_ns = f.t_ns[0];
+    f.seq = static_cast<std::uint32_t>(n);
+    for (int ch = 0; ch < 6; ++ch) {
+      Vec3<double> g, m;
+      mwd::algo::forward_model<double>(inc, kAzi, sine_5hz(1e-9 * static_cast<double>(f.t_ns[static_cast<std::size_t>(ch)])), kDip, g, m);
+      if (ch < 3) f.g[ch] = g[ch] + ng(rng);
+      else f.m[ch - 3] = m[ch - 3] + nm(rng);
+    }
+    trk.push(f);
+    while (trk.pop(c)) take(c);
+  }
+  trk.finish();
+  while (trk.pop(c)) take(c);
+  e.rms = std::sqrt(e.rms / n_sum);
+  return e;
+}
+
+TEST(ConversionTrack, IncrementalAsGoodAsFullWithNoise) {
+  for (int v = 0; v < 4; ++v) {
+    for (const double inc_deg : {45.0, 6.0}) {
+      const NoisyErr full = noisy_tf_err(inc_deg * kD2R, false, kOrders[v]);
+      const NoisyErr incr = noisy_tf_err(inc_deg * kD2R, true, kOrders[v]);
+      SCOPED_TRACE(testing::Message() << "variant " << v + 1 << ", inclination " << inc_deg);
+      ASSERT_EQ(full.tf.size(), incr.tf.size());
+      EXPECT_GT(full.rms, 0.0);
+      EXPECT_LT(incr.rms, 1.03 * full.rms);
+      // A track's ends: short windows (kept measurements without the secondary lost 4× here).
+      EXPECT_LT(incr.ends, 1.2 * full.ends + 0.002);
+      // Frame by frame: at 6° (the magnetometer carries ≈ 40 % of the information: kept in the
+      // fit) within linearisation differences of `track`; left out, they differed by 0.015–0.035°.
+      double diff = 0;
+      for (std::size_t i = 10; i + 10 < full.tf.size(); ++i) diff = std::max(diff, std::fabs(wrap180(full.tf[i] - incr.tf[i])));
+      EXPECT_LT(diff, inc_deg < 10 ? 0.008 : 0.005);
+    }
+  }
 }
 
 }  // namespace

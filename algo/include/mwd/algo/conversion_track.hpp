@@ -40,7 +40,9 @@
 // Incremental mode (TrackConfig::incremental, the pipeline's `auto`): once warm, each conversion
 // is linearised once about the previous fit into a phase measurement with a weight, and a frame's
 // polynomial is the linear least-squares fit to the window's measurements (fit_incremental);
-// 4 sin/cos per frame for the new conversions instead of 24 per iteration. The new conversions
+// 4 sin/cos per frame for the new conversions instead of 24 per iteration (2 where the secondary
+// triad's share of the information is small and the window is full of kept measurements: its
+// conversions then stay out of the fit, docs/dynamic-correction.md). The new conversions
 // lie beyond the previous window: their prediction is the previous fit's second-order Taylor
 // polynomial at its last conversion (eval_prev), not the whole polynomial extrapolated. Cold starts
 // and mispredictions (kRelinRad) take the Gauss–Newton path above. docs/dynamic-correction.md.
@@ -100,6 +102,9 @@ class ConversionTracker {
   /// sends the frame through the full Gauss–Newton fit (the linearisation is second order, so its
   /// error at this distance is ~δ³/6 ≈ 2e-5 rad; docs/dynamic-correction.md).
   static constexpr double kRelinRad = 0.05;
+  /// Incremental mode: the secondary triad's conversions enter the fit only where their share of
+  /// the phase information, (σp/σs)²·|S|² against |a|², is above this.
+  static constexpr double kSecondaryShare = 0.1;
   static constexpr int kColdIterations = 6;
   /// Incremental mode, a frame sent to Gauss–Newton by a misprediction: the iterations (one more
   /// if the last step > kStepTol, as for kIterations). Measured (mwd-bench dynamic): against
@@ -149,6 +154,7 @@ class ConversionTracker {
     T pm_phi[4] = {};  ///< the measured phase (linearised once), same origin as rho
     T pm_w[4] = {};    ///< its weight: (channel weight)·hφ²
     bool pm_valid = false;
+    std::int8_t pm_nch = 0;  ///< channels linearised (2: the primary pair only, 4: all)
     std::int64_t off_ns[4] = {};  ///< conversion instants of px py sx sy less f.t_ref_ns
     std::int32_t off32[4] = {};   ///< the same in int32, if off_narrow
     bool off_narrow = false;      ///< every |off_ns| < kNarrowNs
@@ -288,10 +294,21 @@ class ConversionTracker {
     // The amplitudes' squares and the weak-sensitivity thresholds, once (primary, secondary).
     const T amp2_p = amp_a_ * amp_a_, amp2_s = amp_r_ * amp_r_ + amp_i_ * amp_i_;
     const T weak_p = kWeak * amp2_p, weak_s = kWeak * amp2_s;
+    // The secondary triad's conversions (a few % of the information where its share is below
+    // kSecondaryShare) are left out of a window made of measurements kept from earlier frames;
+    // they are taken where the window is short (a track's ends) or is linearised anew (after a
+    // Gauss–Newton fit), where the fit has less to go on.
+    constexpr T kShare = k<T>(kSecondaryShare);
+    int fresh = 0;
+    for (int i = lo; i <= hi; ++i) fresh += slot(i).pm_valid ? 0 : 1;
+    const bool short_window = hi - lo + 1 < kMaxFrames;
+    const int nch = (fresh > 1 || short_window || ws * amp2_s > kShare * amp2_p) ? 4 : 2;
     for (int i = lo; i <= hi; ++i) {
       Slot& sl = slot(i);
-      if (sl.pm_valid) continue;
-      for (int ch = 0; ch < 4; ++ch) {
+      const int from = sl.pm_valid ? sl.pm_nch : 0;
+      if (from >= nch) continue;
+      for (int ch = nch; ch < 4; ++ch) sl.pm_w[ch] = T(0);
+      for (int ch = from; ch < nch; ++ch) {
         const T ph = eval_prev(tc(sl.f, ch));
         T cp, sn;  // NOLINT(cppcoreguidelines-pro-type-member-init): sincos_fast_ writes them
         sincos_fast_(ph, sn, cp);  // to ~1e-9 (fixed point), far below a conversion's noise
@@ -330,6 +347,7 @@ class ConversionTracker {
         sl.pm_w[ch] = wt;
       }
       sl.pm_valid = true;
+      sl.pm_nch = static_cast<std::int8_t>(nch);
     }
     // The fit is of the measurements minus the predicted phase at the target instant: the ridge
     // below then pulls towards the prediction, not towards phase 0 (a static tool stays exact).
