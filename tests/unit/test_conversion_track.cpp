@@ -69,8 +69,10 @@ struct MaxErr {
   int frames = 0;
 };
 
-MaxErr run_track(const Order& o, double slot_s, Phi phi, int frames) {
-  ConversionTracker<double> trk;
+MaxErr run_track(const Order& o, double slot_s, Phi phi, int frames, bool incremental = false) {
+  mwd::algo::TrackConfig<double> tcfg;
+  tcfg.incremental = incremental;
+  ConversionTracker<double> trk(tcfg);
   std::vector<CorrectedFrame<double>> out;
   CorrectedFrame<double> c;
   for (int n = 0; n < frames; ++n) {
@@ -114,6 +116,20 @@ TEST(ConversionTrack, ExactFramesSine5HzAllOrders) {
     EXPECT_LT(e.tf, 0.04);
     EXPECT_LT(e.azi, 0.04);
     EXPECT_LT(e.inc, 0.01);
+  }
+}
+
+TEST(ConversionTrack, ExactFramesSine5HzIncremental) {
+  // `auto`: lean windows in the interior; a track's first and last frames in full.
+  for (int v = 0; v < 4; ++v) {
+    const MaxErr full = run_track(kOrders[v], 0.002, sine_5hz, 200);
+    const MaxErr e = run_track(kOrders[v], 0.002, sine_5hz, 200, true);
+    SCOPED_TRACE(v + 1);
+    EXPECT_EQ(e.frames, 200);
+    // Worst frames (a track's ends) as `track`'s (fitted lean there: azimuth up to 0.14°).
+    EXPECT_LT(e.tf, 1.05 * full.tf + 1e-4);
+    EXPECT_LT(e.azi, 1.05 * full.azi + 1e-4);
+    EXPECT_LT(e.inc, 1.05 * full.inc + 1e-4);
   }
 }
 
@@ -310,9 +326,10 @@ TEST(ConversionTrack, FloatCloseToDouble) {
 
 // Incremental mode (`auto`) against the full Gauss–Newton (`track`), with ISCWSA-size noise: the
 // gravity toolface's error at each frame (RMS over the track, and the worst of its first and last
-// four frames). In a full window of kept measurements the incremental fit leaves the secondary
-// triad out (at 45° the magnetometer's (σg/σm)²·|S|² is ≈ 4 % of the gravity's |a|²); a track's
-// first windows (linearised anew after its cold start) and its last ones (short) take it.
+// four frames). A full window of kept measurements is fitted lean (at 45° the magnetometer's
+// (σg/σm)²·|S|² is ≈ 4 % of the gravity's |a|²: the primary pair's well-conditioned conversions
+// only); a track's first windows (linearised anew after its cold start) and its last ones (short)
+// take every conversion.
 struct NoisyErr {
   double rms = 0, ends = 0;
   std::vector<double> tf;  ///< the gravity toolface of every frame, deg
@@ -369,11 +386,13 @@ TEST(ConversionTrack, IncrementalAsGoodAsFullWithNoise) {
       EXPECT_LT(incr.rms, 1.03 * full.rms);
       // A track's ends: short windows (kept measurements without the secondary lost 4× here).
       EXPECT_LT(incr.ends, 1.2 * full.ends + 0.002);
-      // Frame by frame: at 6° (the magnetometer carries ≈ 40 % of the information: kept in the
-      // fit) within linearisation differences of `track`; left out, they differed by 0.015–0.035°.
-      double diff = 0;
-      for (std::size_t i = 10; i + 10 < full.tf.size(); ++i) diff = std::max(diff, std::fabs(wrap180(full.tf[i] - incr.tf[i])));
-      EXPECT_LT(diff, inc_deg < 10 ? 0.008 : 0.005);
+      // Frame by frame, at 6° (the magnetometer carries ≈ 40 % of the information: the window
+      // stays full): within linearisation differences of `track`; lean, 0.015–0.035° apart.
+      if (inc_deg < 10) {
+        double diff = 0;
+        for (std::size_t i = 10; i + 10 < full.tf.size(); ++i) diff = std::max(diff, std::fabs(wrap180(full.tf[i] - incr.tf[i])));
+        EXPECT_LT(diff, 0.008);
+      }
     }
   }
 }

@@ -102,6 +102,12 @@ class ConversionTracker {
   /// sends the frame through the full Gauss–Newton fit (the linearisation is second order, so its
   /// error at this distance is ~δ³/6 ≈ 2e-5 rad; docs/dynamic-correction.md).
   static constexpr double kRelinRad = 0.05;
+  /// Incremental mode, a lean window: a primary conversion whose sensitivity² hφ² is below this
+  /// fraction of |a|² (|sin| or |cos| of its phase below ½) is left out of the fit (it carries
+  /// ~10 % of the information, and its step d/hφ with the second-order term is the noisiest);
+  /// in every window, a conversion above it that lies more than kRelinRad off the prediction
+  /// sends the frame to Gauss–Newton.
+  static constexpr double kLeanSens2 = 0.25;
   /// Incremental mode: the secondary triad's conversions enter the fit only where their share of
   /// the phase information, (σp/σs)²·|S|² against |a|², is above this.
   static constexpr double kSecondaryShare = 0.1;
@@ -154,7 +160,7 @@ class ConversionTracker {
     T pm_phi[4] = {};  ///< the measured phase (linearised once), same origin as rho
     T pm_w[4] = {};    ///< its weight: (channel weight)·hφ²
     bool pm_valid = false;
-    std::int8_t pm_nch = 0;  ///< channels linearised (2: the primary pair only, 4: all)
+    bool pm_full = false;  ///< linearised in full (all four channels), not lean (fit_incremental)
     std::int64_t off_ns[4] = {};  ///< conversion instants of px py sx sy less f.t_ref_ns
     std::int32_t off32[4] = {};   ///< the same in int32, if off_narrow
     bool off_narrow = false;      ///< every |off_ns| < kNarrowNs
@@ -290,25 +296,25 @@ class ConversionTracker {
   bool fit_incremental(int lo, int hi, int deg, std::int64_t t0, const T (&sw)[kMaxConv], T (&x)[kMaxParams]) {
     const T ws = use_m_ ? ws_m_ : ws_g_;  // the secondary's weight, (σp/σs)²
     // Compile-time constants (a k<T>() inside an expression may run at run time: scalar.hpp kPi).
-    constexpr T relin = k<T>(kRelinRad), kWeak = k<T>(1e-4), kHalf = k<T>(0.5), kFar = k<T>(0.25);
+    constexpr T relin = k<T>(kRelinRad), kWeak = k<T>(1e-4), kHalf = k<T>(0.5), kFar = k<T>(kLeanSens2);
     // The amplitudes' squares and the weak-sensitivity thresholds, once (primary, secondary).
     const T amp2_p = amp_a_ * amp_a_, amp2_s = amp_r_ * amp_r_ + amp_i_ * amp_i_;
-    const T weak_p = kWeak * amp2_p, weak_s = kWeak * amp2_s;
-    // The secondary triad's conversions (a few % of the information where its share is below
-    // kSecondaryShare) are left out of a window made of measurements kept from earlier frames;
-    // they are taken where the window is short (a track's ends) or is linearised anew (after a
-    // Gauss–Newton fit), where the fit has less to go on.
+    // Lean (a full window of kept measurements, the secondary's share of the information below
+    // kSecondaryShare): the primary pair's conversions above kLeanSens2 only. Full (the window is
+    // short, a track's ends; or linearised anew, after a Gauss–Newton fit; or the secondary
+    // carries more): every conversion above 1e-4, and slots kept lean are linearised again.
     constexpr T kShare = k<T>(kSecondaryShare);
     int fresh = 0;
     for (int i = lo; i <= hi; ++i) fresh += slot(i).pm_valid ? 0 : 1;
     const bool short_window = hi - lo + 1 < kMaxFrames;
-    const int nch = (fresh > 1 || short_window || ws * amp2_s > kShare * amp2_p) ? 4 : 2;
+    const bool full = fresh > 1 || short_window || ws * amp2_s > kShare * amp2_p;
+    const int nch = full ? 4 : 2;
+    const T weak_p = (full ? kWeak : kFar) * amp2_p, weak_s = kWeak * amp2_s;
     for (int i = lo; i <= hi; ++i) {
       Slot& sl = slot(i);
-      const int from = sl.pm_valid ? sl.pm_nch : 0;
-      if (from >= nch) continue;
+      if (sl.pm_valid && (sl.pm_full || !full)) continue;
       for (int ch = nch; ch < 4; ++ch) sl.pm_w[ch] = T(0);
-      for (int ch = from; ch < nch; ++ch) {
+      for (int ch = 0; ch < nch; ++ch) {
         const T ph = eval_prev(tc(sl.f, ch));
         T cp, sn;  // NOLINT(cppcoreguidelines-pro-type-member-init): sincos_fast_ writes them
         sincos_fast_(ph, sn, cp);  // to ~1e-9 (fixed point), far below a conversion's noise
@@ -347,7 +353,7 @@ class ConversionTracker {
         sl.pm_w[ch] = wt;
       }
       sl.pm_valid = true;
-      sl.pm_nch = static_cast<std::int8_t>(nch);
+      sl.pm_full = full;
     }
     // The fit is of the measurements minus the predicted phase at the target instant: the ridge
     // below then pulls towards the prediction, not towards phase 0 (a static tool stays exact).
