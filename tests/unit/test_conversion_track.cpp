@@ -41,7 +41,7 @@ double rotate_3rps(double t) { return 17 * kD2R + 2 * kPi * 3 * t; }
 double still(double /*t*/) { return 17 * kD2R; }
 
 /// Frame n with every channel from the forward model at its own conversion instant.
-TimedFrame<double> make_frame(int n, const Order& o, double slot_s, Phi phi) {
+TimedFrame<double> make_frame(int n, const Order& o, double slot_s, Phi phi, double inc = kInc) {
   TimedFrame<double> f;
   const std::int64_t slot_ns = static_cast<std::int64_t>(std::llround(slot_s * 1e9));
   const std::int64_t t0 = static_cast<std::int64_t>(n) * o.count * slot_ns;
@@ -50,7 +50,7 @@ TimedFrame<double> make_frame(int n, const Order& o, double slot_s, Phi phi) {
   f.seq = static_cast<std::uint32_t>(n);
   for (int c = 0; c < 6; ++c) {
     Vec3<double> g, m;
-    mwd::algo::forward_model<double>(kInc, kAzi, phi(1e-9 * static_cast<double>(f.t_ns[static_cast<std::size_t>(c)])), kDip, g, m);
+    mwd::algo::forward_model<double>(inc, kAzi, phi(1e-9 * static_cast<double>(f.t_ns[static_cast<std::size_t>(c)])), kDip, g, m);
     if (c < 3) f.g[c] = g[c];
     else f.m[c - 3] = m[c - 3];
   }
@@ -341,7 +341,6 @@ NoisyErr noisy_tf_err(double inc, bool incremental, const Order& o) {
   std::mt19937 rng(7);
   std::normal_distribution<double> ng(0.0, 1e-4), nm(0.0, 30.0 / 50000.0);
   constexpr int kFrames = 200;
-  const std::int64_t slot_ns = 1000000;
   const mwd::algo::SolverConfig<double> cfg;
   CorrectedFrame<double> c;
   NoisyErr e;
@@ -355,17 +354,9 @@ NoisyErr noisy_tf_err(double inc, bool incremental, const Order& o) {
     if (r.seq < 4 || r.seq >= kFrames - 4) e.ends = std::max(e.ends, std::fabs(d));
   };
   for (int n = 0; n < kFrames; ++n) {
-    TimedFrame<double> f;
-    const std::int64_t t0 = static_cast<std::int64_t>(n) * o.count * slot_ns;
-    for (std::size_t ch = 0; ch < 6; ++ch) f.t_ns[ch] = t0 + o.slot[ch] * slot_ns;
-    f.t_ref_ns = f.t_ns[0];
-    f.seq = static_cast<std::uint32_t>(n);
-    for (int ch = 0; ch < 6; ++ch) {
-      Vec3<double> g, m;
-      mwd::algo::forward_model<double>(inc, kAzi, sine_5hz(1e-9 * static_cast<double>(f.t_ns[static_cast<std::size_t>(ch)])), kDip, g, m);
-      if (ch < 3) f.g[ch] = g[ch] + ng(rng);
-      else f.m[ch - 3] = m[ch - 3] + nm(rng);
-    }
+    TimedFrame<double> f = make_frame(n, o, 0.001, sine_5hz, inc);
+    for (int ch = 0; ch < 3; ++ch) f.g[ch] += ng(rng);
+    for (int ch = 0; ch < 3; ++ch) f.m[ch] += nm(rng);
     trk.push(f);
     while (trk.pop(c)) take(c);
   }
