@@ -375,7 +375,7 @@ TEST(ConversionTrack, IncrementalAsGoodAsFullWithNoise) {
       ASSERT_EQ(full.tf.size(), incr.tf.size());
       EXPECT_GT(full.rms, 0.0);
       EXPECT_LT(incr.rms, 1.03 * full.rms);
-      // A track's ends: short windows (kept measurements without the secondary lost 4× here).
+      // A track's ends (short windows, taken in full; noise-free in ExactFramesSine5HzIncremental).
       EXPECT_LT(incr.ends, 1.2 * full.ends + 0.002);
       // Frame by frame, at 6° (the magnetometer carries ≈ 40 % of the information: the window
       // stays full): within linearisation differences of `track`; lean, 0.015–0.035° apart.

@@ -40,9 +40,10 @@
 // Incremental mode (TrackConfig::incremental, the pipeline's `auto`): once warm, each conversion
 // is linearised once about the previous fit into a phase measurement with a weight, and a frame's
 // polynomial is the linear least-squares fit to the window's measurements (fit_incremental);
-// 4 sin/cos per frame for the new conversions instead of 24 per iteration (2 where the secondary
-// triad's share of the information is small and the window is full of kept measurements: its
-// conversions then stay out of the fit, docs/dynamic-correction.md). The new conversions
+// 4 sin/cos per frame for the new conversions instead of 24 per iteration. A full window of kept
+// measurements is fitted lean where the secondary triad's share of the information is small: the
+// primary pair's well-conditioned conversions only (kLeanSens2, kSecondaryShare; about 8 of 24;
+// docs/dynamic-correction.md). The new conversions
 // lie beyond the previous window: their prediction is the previous fit's second-order Taylor
 // polynomial at its last conversion (eval_prev), not the whole polynomial extrapolated. Cold starts
 // and mispredictions (kRelinRad) take the Gauss–Newton path above. docs/dynamic-correction.md.
@@ -297,7 +298,7 @@ class ConversionTracker {
     const T ws = use_m_ ? ws_m_ : ws_g_;  // the secondary's weight, (σp/σs)²
     // Compile-time constants (a k<T>() inside an expression may run at run time: scalar.hpp kPi).
     constexpr T relin = k<T>(kRelinRad), kWeak = k<T>(1e-4), kHalf = k<T>(0.5), kFar = k<T>(kLeanSens2);
-    // The amplitudes' squares and the weak-sensitivity thresholds, once (primary, secondary).
+    // The amplitudes' squares, once (primary, secondary).
     const T amp2_p = amp_a_ * amp_a_, amp2_s = amp_r_ * amp_r_ + amp_i_ * amp_i_;
     // Lean (a full window of kept measurements, the secondary's share of the information below
     // kSecondaryShare): the primary pair's conversions above kLeanSens2 only. Full (the window is
