@@ -1015,6 +1015,7 @@ class ConversionTracker {
     // δ for the target's conversions: P(s_c) − P(0) (channels px py sx sy: g first unless use_m_).
     auto delta = [&](int ch) {
       const T s = sw[4 * (target - lo) + ch];
+      if (s == T(0)) return T(0);  // the reference conversion (gx): P(0) − P(0), without the Horner
       T v = T(0);
       if (deg == kDegree) {
         MWD_TRACK_UNROLL for (int kk = kDegree; kk >= 1; --kk) v = v * s + x[kk];  // the usual case
