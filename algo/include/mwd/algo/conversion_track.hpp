@@ -450,14 +450,17 @@ class ConversionTracker {
     int n = 0;
     for (int i = lo; i <= hi; ++i) {
       const Slot& sl = slot(i);
+      const T* swi = &sw[4 * (i - lo)];
       for (int ch = 0; ch < 4; ++ch) {
         const std::int64_t w = sl.pm_w[ch].raw();
         if (w <= 0) continue;
-        const std::int64_t s = sw[4 * (i - lo) + ch].raw(), d = (sl.pm_phi[ch] - ref).raw();
+        const std::int64_t s = swi[ch].raw(), d = (sl.pm_phi[ch] - ref).raw();
         if (!fixed::detail::moment_terms_fit(w, s, d)) return false;
-        const std::uint64_t ud = T::mag(d);  // < 2⁴⁴: bit 63 holds the sign
-        sc.d[n++] = d < 0 ? ud | kSignBit : ud;
-        if (static_cast<std::uint64_t>(w) > wmax) wmax = static_cast<std::uint64_t>(w);
+        const std::uint64_t ud = T::mag(d), uw = static_cast<std::uint64_t>(w);  // < 2⁴⁴, < 2⁴⁰
+        sc.d[n] = d < 0 ? ud | kSignBit : ud;
+        sc.idx[n] = static_cast<std::uint8_t>(4 * (i - lo) + ch);
+        ++n;
+        if (uw > wmax) wmax = uw;
         if (ud > dmax) dmax = ud;
       }
     }
@@ -472,18 +475,13 @@ class ConversionTracker {
     };
     fixed::detail::MomentSums& acc = sc.acc;
     acc = fixed::detail::MomentSums{};
-    n = 0;
-    for (int i = lo; i <= hi; ++i) {  // the same measurements in the same order
-      const Slot& sl = slot(i);
-      for (int ch = 0; ch < 4; ++ch) {
-        const std::int64_t w = sl.pm_w[ch].raw();
-        if (w <= 0) continue;
-        const std::int64_t s = sw[4 * (i - lo) + ch].raw();
-        const std::uint64_t d = sc.d[n++];
-        const auto us = static_cast<std::uint32_t>((T::mag(s) + 1u) >> 1);  // |s| in Q1.31, ≤ 2³¹
-        fixed::detail::moment_terms32(scaled(static_cast<std::uint64_t>(w), ew, 0xFFFFFFFFu), us, s < 0,
-                                      (d & kSignBit) != 0, scaled(d & ~kSignBit, ed, 0x7FFFFFFFu), acc);
-      }
+    for (int j = 0; j < n; ++j) {  // the same measurements in the same order
+      const int c = sc.idx[j];
+      const std::int64_t w = slot(lo + c / 4).pm_w[c % 4].raw(), s = sw[c].raw();
+      const std::uint64_t d = sc.d[j];
+      const auto us = static_cast<std::uint32_t>((T::mag(s) + 1u) >> 1);  // |s| in Q1.31, ≤ 2³¹
+      fixed::detail::moment_terms32(scaled(static_cast<std::uint64_t>(w), ew, 0xFFFFFFFFu), us, s < 0,
+                                    (d & kSignBit) != 0, scaled(d & ~kSignBit, ed, 0x7FFFFFFFu), acc);
     }
     // Back to Q31.32: M·2^−ew, and B·2⁵·2^−(ew+ed+32) (B holds w·d·s^k·2^(ew+ed−5) in raw units).
     auto unscale = [](std::int64_t v, int sh) -> std::int64_t {  // v·2^−sh, rounded; sh ≥ −8
@@ -1130,10 +1128,11 @@ class ConversionTracker {
   int amp_n_ = 0;
   T amp_a_ = T(0), amp_r_ = T(0), amp_i_ = T(0);
   FrameQueue<T, kQueue> out_{};
-  // Q31.32: accumulate_moments_words' offsets and sums (464 bytes: here, not on the M0's full
-  // stack).
+  // Q31.32: accumulate_moments_words' list of measurements and its sums (488 bytes: here, not
+  // on the M0's full stack).
   struct WordScratch {
-    std::uint64_t d[kMaxConv];  ///< |φ − ref| in raw Q31.32, its sign in bit 63
+    std::uint64_t d[kMaxConv];    ///< |φ − ref| in raw Q31.32, its sign in bit 63
+    std::uint8_t idx[kMaxConv];   ///< the measurement's place in the window, 4·(frame − lo) + channel
     fixed::detail::MomentSums acc;
   };
   struct NoScratch {};
