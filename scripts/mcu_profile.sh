@@ -5,7 +5,8 @@
 #   scripts/mcu_profile.sh [--core cortex-m4f|cortex-m0] [METHOD] [OUT]
 #   METHOD: none|seed|resample|track|auto (default auto); core default cortex-m4f
 # The trace is about 1 GB (M4F) to several GB (M0) in /tmp, deleted afterwards; minutes.
-# MWD_PROFILE_ARGS: more options for tests/mcu/profile_trace.py (e.g. "--top 200").
+# MWD_PROFILE_ARGS: more options for tests/mcu/profile_trace.py (e.g. "--top 200", or
+#   "--call-sites 'ConversionTracker.*correct'": that function's time by source line, callees included).
 set -euo pipefail
 core=cortex-m4f
 if [ "${1:-}" = --core ]; then core=${2:-}; shift 2 || shift $#; fi
@@ -15,7 +16,7 @@ case "$core" in
   *) echo "mcu_profile.sh: unknown core '$core' (cortex-m4f or cortex-m0)" >&2; exit 2 ;;
 esac
 case "${1:-auto}" in
-  -h | --help) sed -n '2,8p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+  -h | --help) sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
   none | seed | resample | track | auto) ;;
   *) echo "mcu_profile.sh: unknown method '$1' (none, seed, resample, track or auto; --help)" >&2; exit 2 ;;
 esac

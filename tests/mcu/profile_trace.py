@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Per-frame instruction profile of an MCU image from a QEMU trace (scripts/mcu_profile.sh runs it).
 
-usage: profile_trace.py TRACE ELF START_HEX END_HEX [--split N] [--top K]
+usage: profile_trace.py TRACE ELF START_HEX END_HEX [--split N] [--top K] [--call-sites REGEX]
 
 TRACE is the log of `qemu-system-arm ... -d in_asm,exec,nochain -D TRACE`: in_asm lists each
 translated block's instructions, exec logs every execution of a block (nochain: every one).
@@ -13,6 +13,10 @@ are left out. Under -icount QEMU also translates blocks cut short at a given ins
 each pc keeps its longest listing and an execution counts the cflags' limit of it when there is one. Windows above --split instructions (default
 15000) are listed apart (frames that took the Gauss-Newton path), and each group is attributed
 per function and per source line with addr2line (inlined code: the innermost function and line).
+--call-sites REGEX: also the instructions per frame by source line of the functions whose names
+match REGEX, callees included: each call charged to the line of its call instruction, the
+function's own code to its line (inlined code to the line of the matching function that it is
+inlined into) -- where a function's time goes, line by line.
 """
 import argparse
 import bisect
@@ -30,6 +34,8 @@ def main():
     ap.add_argument('end', help='window end address (hex)')
     ap.add_argument('--split', type=int, default=15000, help='instructions above which a frame is listed apart')
     ap.add_argument('--top', type=int, default=30, help='rows per listing')
+    ap.add_argument('--call-sites', default=None, metavar='REGEX',
+                    help='per source line of the matching functions, callees included')
     a = ap.parse_args()
     start, end = int(a.start, 16), int(a.end, 16)
     # Function ranges (for the inclusive listing: a shadow call stack over the executed blocks).
@@ -58,6 +64,10 @@ def main():
     rx_ins = re.compile(r'^0x([0-9a-f]+):')
     rx_tr = re.compile(r'^Trace \d+: 0x[0-9a-f]+ \[[0-9a-f]+/([0-9a-f]+)/[0-9a-f]+/([0-9a-f]+)\]')
     cur_pc = None
+    sites_rx = re.compile(a.call_sites) if a.call_sites else None
+    sites = collections.Counter()  # address of the charged instruction -> instructions
+    call_pc = []  # per stack entry: the address of the call instruction that entered it (0: none)
+    last_pc = 0  # the last instruction executed
     with open(a.trace, errors='replace') as fh:
         for line in fh:
             if line.startswith('IN:'):
@@ -95,14 +105,27 @@ def main():
                 f = fn_of(pc)
                 if pc == f[0]:
                     stack.append(f[2])  # entry: a call
+                    call_pc.append(last_pc)
                 elif f[2] in stack:
-                    del stack[len(stack) - 1 - stack[::-1].index(f[2]) + 1:]  # a return to it
+                    k = len(stack) - 1 - stack[::-1].index(f[2]) + 1
+                    del stack[k:]  # a return to it
+                    del call_pc[k:]
                 elif stack:
                     stack[-1] = f[2]  # a tail call or a jump into the middle
                 else:
                     stack.append(f[2])
+                    call_pc.append(0)
                 for name in set(stack):
                     wincl[name] += n
+                if sites_rx:
+                    # The innermost matching function: its own code, or the call made from it.
+                    for i in range(len(stack) - 1, -1, -1):
+                        if sites_rx.search(stack[i]):
+                            at = pc if i == len(stack) - 1 else call_pc[i + 1]
+                            if at:
+                                sites[at] += n
+                            break
+                last_pc = tb[pc][n - 1]
     if not wins:
         sys.exit('profile_trace.py: no window found (check START/END against the ELF)')
     slow = [w for w in wins if w[0] > a.split]
@@ -114,6 +137,22 @@ def main():
     print('-- inclusive per function (instructions per frame, with its callees)')
     for k, v in incl.most_common(a.top * 2):
         print('%8.0f  %s' % (v / len(wins), k))
+    if sites_rx and sites:
+        addrs = sorted(sites)
+        out = subprocess.run(['arm-none-eabi-addr2line', '-a', '-i', '-e', a.elf] + ['%x' % x for x in addrs],
+                             capture_output=True, text=True, check=True).stdout.splitlines()
+        chains = []
+        for ln in out:
+            if ln.startswith('0x'):
+                chains.append([])
+            elif chains:
+                chains[-1].append(re.sub(r' \(discriminator \d+\)', '', ln))
+        by_site = collections.Counter()
+        for ad, ch in zip(addrs, chains):
+            by_site[ch[-1] if ch else '??'] += sites[ad] / len(wins)  # the outermost: the function's own line
+        print('\n-- per source line of %s, callees included (instructions per frame)' % a.call_sites)
+        for k, v in sorted(by_site.items(), key=lambda kv: -kv[1])[:a.top]:
+            print('%8.0f  %s' % (v, k))
     for label, ws in (('at most %d' % a.split, fast), ('above %d' % a.split, slow)):
         if not ws:
             continue
