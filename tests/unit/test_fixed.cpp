@@ -713,6 +713,35 @@ TEST(Fixed, SqrtFastAccuracy) {
   std::printf("fixed sqrt_fast: worst %.3f of the bound over %ld values\n", worst, n);
 }
 
+TEST(Fixed, RsqrtFastAccuracy) {
+  // The 32-bit-word inverse root (the tracker's amplitude prior): within 2^-28 relative of
+  // 1/sqrt of the Q32 argument, or one LSB where the result has fewer bits than that (arguments
+  // above ~2^8); powers of four exact; v <= 0 and the rails give the positive rail.
+  double worst = 0;  // error in units of the bound
+  long n = 0;
+  auto check = [&](Q32 q) {
+    const double x = d(q), want = 1.0 / std::sqrt(x), got = d(fixed::rsqrt_fast(q));
+    const double bound = std::max(want * std::ldexp(1.0, -28), kLsb) + 1e-3 * kLsb;
+    worst = std::max(worst, std::fabs(got - want) / bound);
+    ++n;
+  };
+  for (int k = 0; k <= 200000; ++k) check(Q32(std::pow(10.0, -9.0 + 18.3 * k / 200000.0)));  // 1e-9 .. 2e9
+  for (std::int64_t r = 1; r < 5000; ++r) check(Q32::from_raw(r));                        // the smallest
+  for (const std::int64_t r : {Q32::kMaxRaw - 1, std::int64_t{1} << 62, (std::int64_t{1} << 62) - 1,
+                               std::int64_t{3} << 61, (std::int64_t{1} << 32) - 1, (std::int64_t{1} << 32) + 1})
+    check(Q32::from_raw(r));
+  EXPECT_LT(worst, 1.0);
+  for (const double sq : {1.0, 4.0, 0.25, 16.0, 1.0 / 65536.0, 1048576.0}) {
+    EXPECT_EQ(fixed::rsqrt_fast(Q32(sq)), Q32(1.0 / std::sqrt(sq))) << sq;
+  }
+  EXPECT_EQ(fixed::rsqrt_fast(Q32::from_raw(1)), Q32(65536.0));  // 1/sqrt(2^-32) = 2^16
+  EXPECT_EQ(fixed::rsqrt_fast(Q32()), Q32::rail(false));
+  EXPECT_EQ(fixed::rsqrt_fast(Q32(-3.0)), Q32::rail(false));
+  EXPECT_EQ(fixed::rsqrt_fast(Q32::rail(false)), Q32::rail(false));
+  EXPECT_EQ(fixed::rsqrt_fast(Q32::rail(true)), Q32::rail(false));
+  std::printf("fixed rsqrt_fast: worst %.3f of the bound over %ld values\n", worst, n);
+}
+
 TEST(Fixed, EigenOperations) {
   Mat3<Q32> a = Mat3<Q32>::Identity();
   a(0, 1) = Q32(0.01);

@@ -510,7 +510,18 @@ class ConversionTracker {
         if (x < IntNorm::kMaxX && x > -IntNorm::kMaxX) return T::from_raw(prev_norm_.raw(x));
       }
     }
-    return seconds<T>(t_ns, prev_t0_ns_) * prev_inv_scale_;
+    return seconds<T>(t_ns, prev_t0_ns_) * prev_inv_scale();
+  }
+
+  /// The previous window's 1/T (1/s). Q31.32 with IntNorm (prev_norm_, which needs no 1/T) takes
+  /// the reciprocal on first use: most frames never do (Cortex-M0: ~400 instructions a frame).
+  T prev_inv_scale() const {
+    if (!std::is_same_v<T, fixed::Q32>) return prev_inv_scale_;  // set with each fit
+    if (prev_span_lazy_ns_ != 0) {
+      prev_inv_scale_ = recip_(seconds_of_ns<T>(prev_span_lazy_ns_));
+      prev_span_lazy_ns_ = 0;
+    }
+    return prev_inv_scale_;
   }
 
   /// The previous fit's φ at an instant.
@@ -532,10 +543,10 @@ class ConversionTracker {
   }
   T eval_prev_rate(std::int64_t t_ns) const {  // dφ/dt, rad/s
     const T s = prev_s(t_ns);
-    if (s > prev_s_end_) return (prev_e_[1] + T(2) * (s - prev_s_end_) * prev_e_[2]) * prev_inv_scale_;
+    if (s > prev_s_end_) return (prev_e_[1] + T(2) * (s - prev_s_end_) * prev_e_[2]) * prev_inv_scale();
     T v = T(0);
     for (int j = prev_deg_; j >= 1; --j) v = v * s + static_cast<T>(j) * prev_c_[j];
-    return v * prev_inv_scale_;
+    return v * prev_inv_scale();
   }
 
   void emit_next() {
@@ -694,6 +705,7 @@ class ConversionTracker {
     // half span (the largest |t − t0|).
     T sw[kMaxConv];
     T inv_span = T(0);  // 1/s
+    std::int64_t lazy_span_ns = 0;  // Q31.32 with IntNorm: the span whose 1/T is left to prev_inv_scale
     IntNorm norm;       // Q31.32: s from the integers (unusable elsewhere)
     bool timed = false;
     if constexpr (!std::numeric_limits<T>::is_exact) {
@@ -757,12 +769,13 @@ class ConversionTracker {
           prev_valid_ = false;
           return out;
         }
-        inv_span = recip_(seconds_of_ns<T>(span_ns));
         std::int64_t beyond = 0;  // the largest |offset| beyond span_ns (0: none)
         bool done = false;
+        lazy_span_ns = 0;
         if constexpr (std::is_same_v<T, fixed::Q32>) {
           norm = IntNorm::of_span(span_ns);
           if (norm.usable()) {
+            lazy_span_ns = span_ns;  // 1/T only if a later frame needs it (prev_inv_scale)
             for (int i = lo; i <= hi; ++i) {
               const Slot& sl = slot(i);
               const std::int64_t base = sl.f.t_ref_ns - t0;
@@ -780,6 +793,7 @@ class ConversionTracker {
             done = true;
           }
         }
+        if (!done) inv_span = recip_(seconds_of_ns<T>(span_ns));
         for (int i = lo; i <= hi && !done; ++i) {
           const Slot& sl = slot(i);
           const std::int64_t base = sl.f.t_ref_ns - t0;
@@ -1019,7 +1033,8 @@ class ConversionTracker {
     // δ for the target's conversions: P(s_c) − P(0) (channels px py sx sy: g first unless use_m_).
     auto delta = [&](int ch) {
       const T s = sw[4 * (target - lo) + ch];
-      if (s == T(0)) return T(0);  // the reference conversion (gx): P(0) − P(0), without the Horner
+      // The reference conversion (gx): P(0) − P(0), without the Horner (fixed point: five products).
+      if (std::numeric_limits<T>::is_exact && s == T(0)) return T(0);
       T v = T(0);
       if (deg == kDegree) {
         MWD_TRACK_UNROLL for (int kk = kDegree; kk >= 1; --kk) v = v * s + x[kk];  // the usual case
@@ -1073,6 +1088,7 @@ class ConversionTracker {
     }
     prev_t0_ns_ = t0;
     prev_inv_scale_ = inv_span;
+    prev_span_lazy_ns_ = lazy_span_ns;
     prev_norm_ = norm;
     prev_last_ns_ = slot(hi).f.t_ref_ns;
     prev_valid_ = true;
@@ -1080,11 +1096,19 @@ class ConversionTracker {
     // The amplitude prior from the corrected frame: a = |Zp*|, S = Zs*·conj(Zp*)/|Zp*|.
     {
       const T zx = -px_of(out), zy = py_of(out);
-      const T mag = sqrt_fast_(zx * zx + zy * zy);
-      if (mag > T(0) && isfinite_(mag)) {
-        const T wx = -sx_of(out), wy = sy_of(out);
-        T fr, fi;  // NOLINT(cppcoreguidelines-pro-type-member-init): divide_both writes them
+      const T n2 = zx * zx + zy * zy, wx = -sx_of(out), wy = sy_of(out);
+      T mag, fr, fi;  // NOLINT(cppcoreguidelines-pro-type-member-init): both branches write them
+      if constexpr (std::is_same_v<T, fixed::Q32>) {
+        // One inverse root for the norm and the division (fixed::rsqrt_fast): not finite for 0.
+        const T inv = fixed::rsqrt_fast(n2);
+        mag = n2 * inv;
+        fr = (wx * zx + wy * zy) * inv;
+        fi = (wy * zx - wx * zy) * inv;
+      } else {
+        mag = sqrt_fast_(n2);
         divide_both(wx * zx + wy * zy, wy * zx - wx * zy, mag, fr, fi);
+      }
+      if (mag > T(0) && isfinite_(mag) && isfinite_(fr) && isfinite_(fi)) {
         const T fa = mag;
         if (amp_n_ < kAmpFrames) ++amp_n_;
         // 1/kAmpFrames is exact in every scalar (a power of two): no division once it is reached.
@@ -1126,7 +1150,8 @@ class ConversionTracker {
   T prev_c_[kDegree + 1] = {};
   int prev_deg_ = 0;
   std::int64_t prev_t0_ns_ = 0, prev_last_ns_ = 0;
-  T prev_inv_scale_ = T(1);
+  mutable T prev_inv_scale_ = T(1);       ///< see prev_inv_scale()
+  mutable std::int64_t prev_span_lazy_ns_ = 0;  ///< ≠ 0: prev_inv_scale_ is 1/seconds of this, not yet taken
   IntNorm prev_norm_{};  ///< Q31.32: the previous window's s from the integers (prev_s)
   T prev_s_end_ = T(1);  ///< s of the previous window's last conversion
   T prev_e_[3] = {};     ///< its Taylor coefficients there (the constant one less prev_c_[0])

@@ -139,11 +139,17 @@ T seconds(std::int64_t t1_ns, std::int64_t t0_ns) {
 /// the pair is degenerate (|cos(δx − δy)| small: the body turned by nearly 90° between them).
 template <class T>
 bool derotate_pair(T x, T y, T dx, T dy, T& x_ref, T& y_ref) {
-  T cx = T(1), sx = T(0), cy, sy;  // NOLINT(cppcoreguidelines-pro-type-member-init): sincos_fast_ writes them
-  // δx is 0 where x is the reference conversion (gx, the frame's t_ref): sin 0 = 0, cos 0 = 1
-  // exactly in every scalar, so the call is skipped (the same bits).
-  if (dx != T(0)) sincos_fast_(dx, sx, cx);  // to ~1e-9 in fixed point (~1e-7°); floating point: sincos_
-  sincos_fast_(dy, sy, cy);
+  T cx, sx, cy, sy;  // NOLINT(cppcoreguidelines-pro-type-member-init): sincos_fast_ writes them
+  if constexpr (std::numeric_limits<T>::is_exact) {
+    // δx is 0 where x is the reference conversion (gx, the frame's t_ref): sin 0 = 0 and
+    // cos 0 = 1 exactly, so the call is skipped (the same bits; ~300 Cortex-M0 instructions).
+    sx = T(0);
+    cx = T(1);
+    if (dx != T(0)) sincos_fast_(dx, sx, cx);
+  } else {
+    sincos_fast_(dx, sx, cx);  // floating point: sincos_
+  }
+  sincos_fast_(dy, sy, cy);  // to ~1e-9 in fixed point (~1e-7°)
   const T det = cx * cy + sx * sy;  // cos(δx − δy)
   constexpr T kMinDet = k<T>(0.5);  // a compile-time constant (scalar.hpp kPi)
   if (abs_(det) < kMinDet) {

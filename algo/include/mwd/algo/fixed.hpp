@@ -1359,6 +1359,37 @@ inline Q32 sqrt_fast(Q32 v) {
   return Q32::from_raw(static_cast<std::int64_t>(q));
 }
 
+/// 1/√v on 32-bit words, within 2⁻²⁸ relative or one LSB (test_fixed.cpp): sqrt_fast's table
+/// and its three Newton steps on v's top 32 significant bits, without a root's correction. For a
+/// norm that divides: the tracker's amplitude prior takes |Zp| = n·(1/√n) and Zs·conj(Zp)/|Zp|
+/// with one product each, where sqrt_fast and a reciprocal took ~830 Cortex-M0 instructions
+/// (M0 auto: −387 a frame). v ≤ 0 and a rail give the positive rail (not finite: the caller's
+/// checks see it).
+inline Q32 rsqrt_fast(Q32 v) {
+  if (v.saturated() || !(v > Q32())) return Q32::rail(false);
+  using detail::hi32;
+  using detail::mul32x32;
+  const auto x = static_cast<std::uint64_t>(v.raw());  // 1 ≤ x < 2⁶³
+  const int s = detail::clz64_fast(x) & ~1;              // even: 0..62
+  const std::uint32_t m = hi32(x << s);                   // ∈ [2³⁰, 2³²): m' = m·2⁻³²
+  std::uint32_t y = detail::kRsqrt.v[(m >> 26) - 16u];   // ≈ 1/√m' in Q2.30
+  for (int k = 0; k < 3; ++k) {
+    const auto y2 = static_cast<std::uint32_t>((mul32x32(y, y) + (1u << 30)) >> 31);  // y²·2²⁹ ≤ 2³¹
+    const std::uint32_t my2 = hi32(mul32x32(m, y2) + 0x80000000u);                   // m'y²·2²⁹
+    const std::uint32_t t = (3u << 29) - my2;                                        // (3 − m'y²)·2²⁹
+    y = static_cast<std::uint32_t>((mul32x32(y, t) + (1u << 29)) >> 30);             // Q2.30
+  }
+  // v = m'·2^(32 − s), so 1/√v = y·2⁻³⁰·2^(s/2 − 16): raw = y·2^(s/2 − 14).
+  const int sh = s / 2 - 14;  // −14..17
+  std::uint64_t q = y;
+  if (sh > 0) {
+    q <<= sh;
+  } else if (sh < 0) {
+    q = (q + (1ull << (-sh - 1))) >> -sh;
+  }
+  return Q32::from_raw(static_cast<std::int64_t>(q));
+}
+
 namespace detail {
 /// floor((2⁶⁴ − 1)/d) − 2³² for a normalised d (d ≥ 2³¹), the value of reciprocal32, on every
 /// target: on armv6-m reciprocal32 itself (no 64-bit division there), elsewhere the quotient's low
