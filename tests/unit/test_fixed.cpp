@@ -684,6 +684,19 @@ TEST(Fixed, Atan2FastAccuracy) {
   std::printf("fixed atan2_fast: max %.3e rms %.3e over %ld angles\n", e.max, e.rms(), e.n);
 }
 
+namespace {
+/// Positive Q32 arguments of every magnitude for the root tests: 200 001 values from 1e-9 to 2e9
+/// (log-spaced), the 4 999 smallest raw values, and the edges near 1 and the largest.
+template <class F>
+void for_each_positive_magnitude(F&& check) {
+  for (int k = 0; k <= 200000; ++k) check(Q32(std::pow(10.0, -9.0 + 18.3 * k / 200000.0)));
+  for (std::int64_t r = 1; r < 5000; ++r) check(Q32::from_raw(r));
+  for (const std::int64_t r : {Q32::kMaxRaw - 1, std::int64_t{1} << 62, (std::int64_t{1} << 62) - 1,
+                               std::int64_t{3} << 61, (std::int64_t{1} << 32) - 1, (std::int64_t{1} << 32) + 1})
+    check(Q32::from_raw(r));
+}
+}  // namespace
+
 TEST(Fixed, SqrtFastAccuracy) {
   // The 32-bit-word root (the static solution's norms, the tracker's amplitude): within 2^-31
   // relative of the true root of the Q32 argument, or half an LSB where the root is below 1
@@ -696,11 +709,7 @@ TEST(Fixed, SqrtFastAccuracy) {
     worst = std::max(worst, std::fabs(got - want) / bound);
     ++n;
   };
-  for (int k = 0; k <= 200000; ++k) check(Q32(std::pow(10.0, -9.0 + 18.3 * k / 200000.0)));  // 1e-9 .. 2e9
-  for (std::int64_t r = 1; r < 5000; ++r) check(Q32::from_raw(r));                        // the smallest
-  for (const std::int64_t r : {Q32::kMaxRaw - 1, std::int64_t{1} << 62, (std::int64_t{1} << 62) - 1,
-                               std::int64_t{3} << 61, (std::int64_t{1} << 32) - 1, (std::int64_t{1} << 32) + 1})
-    check(Q32::from_raw(r));
+  for_each_positive_magnitude(check);
   EXPECT_LT(worst, 1.0);
   for (const double sq : {1.0, 4.0, 0.25, 9.0, 1.0 / 65536.0, 1048576.0, 0.5625}) {
     EXPECT_EQ(fixed::sqrt_fast(Q32(sq)), Q32(std::sqrt(sq))) << sq;
@@ -725,11 +734,7 @@ TEST(Fixed, RsqrtFastAccuracy) {
     worst = std::max(worst, std::fabs(got - want) / bound);
     ++n;
   };
-  for (int k = 0; k <= 200000; ++k) check(Q32(std::pow(10.0, -9.0 + 18.3 * k / 200000.0)));  // 1e-9 .. 2e9
-  for (std::int64_t r = 1; r < 5000; ++r) check(Q32::from_raw(r));                        // the smallest
-  for (const std::int64_t r : {Q32::kMaxRaw - 1, std::int64_t{1} << 62, (std::int64_t{1} << 62) - 1,
-                               std::int64_t{3} << 61, (std::int64_t{1} << 32) - 1, (std::int64_t{1} << 32) + 1})
-    check(Q32::from_raw(r));
+  for_each_positive_magnitude(check);
   EXPECT_LT(worst, 1.0);
   for (const double sq : {1.0, 4.0, 0.25, 16.0, 1.0 / 65536.0, 1048576.0}) {
     EXPECT_EQ(fixed::rsqrt_fast(Q32(sq)), Q32(1.0 / std::sqrt(sq))) << sq;
