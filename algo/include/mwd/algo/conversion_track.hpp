@@ -510,18 +510,7 @@ class ConversionTracker {
         if (x < IntNorm::kMaxX && x > -IntNorm::kMaxX) return T::from_raw(prev_norm_.raw(x));
       }
     }
-    return seconds<T>(t_ns, prev_t0_ns_) * prev_inv_scale();
-  }
-
-  /// The previous window's 1/T (1/s). Q31.32 with IntNorm (prev_norm_, which needs no 1/T) takes
-  /// the reciprocal on first use: most frames never do (Cortex-M0: ~400 instructions a frame).
-  T prev_inv_scale() const {
-    if (!std::is_same_v<T, fixed::Q32>) return prev_inv_scale_;  // set with each fit
-    if (prev_span_lazy_ns_ != 0) {
-      prev_inv_scale_ = recip_(seconds_of_ns<T>(prev_span_lazy_ns_));
-      prev_span_lazy_ns_ = 0;
-    }
-    return prev_inv_scale_;
+    return seconds<T>(t_ns, prev_t0_ns_) * prev_inv_scale_;
   }
 
   /// The previous fit's φ at an instant.
@@ -543,10 +532,10 @@ class ConversionTracker {
   }
   T eval_prev_rate(std::int64_t t_ns) const {  // dφ/dt, rad/s
     const T s = prev_s(t_ns);
-    if (s > prev_s_end_) return (prev_e_[1] + T(2) * (s - prev_s_end_) * prev_e_[2]) * prev_inv_scale();
+    if (s > prev_s_end_) return (prev_e_[1] + T(2) * (s - prev_s_end_) * prev_e_[2]) * prev_inv_scale_;
     T v = T(0);
     for (int j = prev_deg_; j >= 1; --j) v = v * s + static_cast<T>(j) * prev_c_[j];
-    return v * prev_inv_scale();
+    return v * prev_inv_scale_;
   }
 
   void emit_next() {
@@ -705,7 +694,6 @@ class ConversionTracker {
     // half span (the largest |t − t0|).
     T sw[kMaxConv];
     T inv_span = T(0);  // 1/s
-    std::int64_t lazy_span_ns = 0;  // Q31.32 with IntNorm: the span whose 1/T is left to prev_inv_scale
     IntNorm norm;       // Q31.32: s from the integers (unusable elsewhere)
     bool timed = false;
     if constexpr (!std::numeric_limits<T>::is_exact) {
@@ -769,13 +757,12 @@ class ConversionTracker {
           prev_valid_ = false;
           return out;
         }
+        inv_span = recip_(seconds_of_ns<T>(span_ns));
         std::int64_t beyond = 0;  // the largest |offset| beyond span_ns (0: none)
         bool done = false;
-        lazy_span_ns = 0;
         if constexpr (std::is_same_v<T, fixed::Q32>) {
           norm = IntNorm::of_span(span_ns);
           if (norm.usable()) {
-            lazy_span_ns = span_ns;  // 1/T only if a later frame needs it (prev_inv_scale)
             for (int i = lo; i <= hi; ++i) {
               const Slot& sl = slot(i);
               const std::int64_t base = sl.f.t_ref_ns - t0;
@@ -793,7 +780,6 @@ class ConversionTracker {
             done = true;
           }
         }
-        if (!done) inv_span = recip_(seconds_of_ns<T>(span_ns));
         for (int i = lo; i <= hi && !done; ++i) {
           const Slot& sl = slot(i);
           const std::int64_t base = sl.f.t_ref_ns - t0;
@@ -1088,7 +1074,6 @@ class ConversionTracker {
     }
     prev_t0_ns_ = t0;
     prev_inv_scale_ = inv_span;
-    prev_span_lazy_ns_ = lazy_span_ns;
     prev_norm_ = norm;
     prev_last_ns_ = slot(hi).f.t_ref_ns;
     prev_valid_ = true;
@@ -1150,8 +1135,7 @@ class ConversionTracker {
   T prev_c_[kDegree + 1] = {};
   int prev_deg_ = 0;
   std::int64_t prev_t0_ns_ = 0, prev_last_ns_ = 0;
-  mutable T prev_inv_scale_ = T(1);       ///< see prev_inv_scale()
-  mutable std::int64_t prev_span_lazy_ns_ = 0;  ///< ≠ 0: prev_inv_scale_ is 1/seconds of this, not yet taken
+  T prev_inv_scale_ = T(1);
   IntNorm prev_norm_{};  ///< Q31.32: the previous window's s from the integers (prev_s)
   T prev_s_end_ = T(1);  ///< s of the previous window's last conversion
   T prev_e_[3] = {};     ///< its Taylor coefficients there (the constant one less prev_c_[0])
