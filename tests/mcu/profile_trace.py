@@ -37,6 +37,10 @@ def main():
     ap.add_argument('--call-sites', default=None, metavar='REGEX',
                     help='per source line of the matching functions, callees included')
     a = ap.parse_args()
+    try:
+        sites_rx = re.compile(a.call_sites) if a.call_sites else None
+    except re.error as e:
+        ap.error('--call-sites: not a regular expression (%s): %r' % (e, a.call_sites))
     start, end = int(a.start, 16), int(a.end, 16)
     # Function ranges (for the inclusive listing: a shadow call stack over the executed blocks).
     syms = []
@@ -64,7 +68,6 @@ def main():
     rx_ins = re.compile(r'^0x([0-9a-f]+):')
     rx_tr = re.compile(r'^Trace \d+: 0x[0-9a-f]+ \[[0-9a-f]+/([0-9a-f]+)/[0-9a-f]+/([0-9a-f]+)\]')
     cur_pc = None
-    sites_rx = re.compile(a.call_sites) if a.call_sites else None
     sites = collections.Counter()  # address of the charged instruction -> instructions
     call_pc = []  # per stack entry: the address of the call instruction that entered it (0: none)
     last_pc = 0  # the last instruction executed

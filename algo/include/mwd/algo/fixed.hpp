@@ -1316,6 +1316,19 @@ struct RsqrtTable {
   }
 };
 inline constexpr RsqrtTable kRsqrt{};
+
+/// y ≈ 1/√(m·2⁻³²) in Q2.30 for m ∈ [2³⁰, 2³²): the table, then y ← y·(3 − m'y²)/2 three times
+/// (the table's 2⁻⁷ → below 2⁻³⁰); sqrt_fast's and rsqrt_fast's common first step.
+MWD_FIXED_INLINE std::uint32_t rsqrt_word(std::uint32_t m) {
+  std::uint32_t y = kRsqrt.v[(m >> 26) - 16u];
+  for (int k = 0; k < 3; ++k) {
+    const auto y2 = static_cast<std::uint32_t>((mul32x32(y, y) + (1u << 30)) >> 31);  // y²·2²⁹ ≤ 2³¹
+    const std::uint32_t my2 = hi32(mul32x32(m, y2) + 0x80000000u);                   // m'y²·2²⁹
+    const std::uint32_t t = (3u << 29) - my2;                                        // (3 − m'y²)·2²⁹
+    y = static_cast<std::uint32_t>((mul32x32(y, t) + (1u << 29)) >> 30);             // Q2.30
+  }
+  return y;
+}
 }  // namespace detail
 
 /// √v on 32-bit words, for the norms of the static solution and the tracker (their noise is
@@ -1335,14 +1348,7 @@ inline Q32 sqrt_fast(Q32 v) {
   const int s = detail::clz64_fast(x) & ~1;              // even: 0..62
   const std::uint64_t xn = x << s;                        // ∈ [2⁶², 2⁶⁴)
   const std::uint32_t m = hi32(xn);                       // ∈ [2³⁰, 2³²)
-  // y ≈ 1/√(m·2⁻³²) in Q2.30: y ← y·(3 − m'y²)/2, three times (the table's 2⁻⁷ → below 2⁻³⁰).
-  std::uint32_t y = detail::kRsqrt.v[(m >> 26) - 16u];
-  for (int k = 0; k < 3; ++k) {
-    const auto y2 = static_cast<std::uint32_t>((mul32x32(y, y) + (1u << 30)) >> 31);  // y²·2²⁹ ≤ 2³¹
-    const std::uint32_t my2 = hi32(mul32x32(m, y2) + 0x80000000u);                   // m'y²·2²⁹
-    const std::uint32_t t = (3u << 29) - my2;                                        // (3 − m'y²)·2²⁹
-    y = static_cast<std::uint32_t>((mul32x32(y, t) + (1u << 29)) >> 30);             // Q2.30
-  }
+  const std::uint32_t y = detail::rsqrt_word(m);  // ≈ 1/√(m·2⁻³²) in Q2.30
   // r = ⌊√xn⌋ (< 2³²): from m'·y, then stepped to the floor against r² (xn's low word included).
   std::uint64_t r = (mul32x32(m, y) + (1u << 29)) >> 30;  // √m'·2³², ≈ √xn
   if (r > 0xFFFFFFFFu) r = 0xFFFFFFFFu;
@@ -1368,17 +1374,10 @@ inline Q32 sqrt_fast(Q32 v) {
 inline Q32 rsqrt_fast(Q32 v) {
   if (v.saturated() || !(v > Q32())) return Q32::rail(false);
   using detail::hi32;
-  using detail::mul32x32;
   const auto x = static_cast<std::uint64_t>(v.raw());  // 1 ≤ x < 2⁶³
   const int s = detail::clz64_fast(x) & ~1;              // even: 0..62
   const std::uint32_t m = hi32(x << s);                   // ∈ [2³⁰, 2³²): m' = m·2⁻³²
-  std::uint32_t y = detail::kRsqrt.v[(m >> 26) - 16u];   // ≈ 1/√m' in Q2.30
-  for (int k = 0; k < 3; ++k) {
-    const auto y2 = static_cast<std::uint32_t>((mul32x32(y, y) + (1u << 30)) >> 31);  // y²·2²⁹ ≤ 2³¹
-    const std::uint32_t my2 = hi32(mul32x32(m, y2) + 0x80000000u);                   // m'y²·2²⁹
-    const std::uint32_t t = (3u << 29) - my2;                                        // (3 − m'y²)·2²⁹
-    y = static_cast<std::uint32_t>((mul32x32(y, t) + (1u << 29)) >> 30);             // Q2.30
-  }
+  const std::uint32_t y = detail::rsqrt_word(m);  // ≈ 1/√m' in Q2.30
   // v = m'·2^(32 − s), so 1/√v = y·2⁻³⁰·2^(s/2 − 16): raw = y·2^(s/2 − 14).
   const int sh = s / 2 - 14;  // −14..17
   std::uint64_t q = y;
