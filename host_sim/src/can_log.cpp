@@ -15,12 +15,16 @@ CanLogWriter::CanLogWriter(std::FILE* out, std::uint8_t node, const std::string&
       sched_(node, can::Rates{}) {}
 
 void CanLogWriter::on_frame(const fw::FrameResult& r, const fw::SamplerCounters& c, bool calibrated) {
-  const std::int64_t now_ns = static_cast<std::int64_t>(std::llround(r.t_s * 1e9)) + frame_ns_;
+  // An instant within ±9e18 ns (a raw log can carry any); beyond, 0 (as before: no overflow).
+  constexpr std::uint64_t kMaxNs = 9000000000000000000u;  // 9e18
+  const auto u_ns = static_cast<std::uint64_t>(r.t_ref_ns);
+  const std::uint64_t mag_ns = r.t_ref_ns < 0 ? 0 - u_ns : u_ns;
+  const std::int64_t now_ns = (mag_ns < kMaxNs ? r.t_ref_ns : 0) + frame_ns_;
   can::Health h;
   h.state = can::ProbeState::kSampling;
   h.calibrated = calibrated;
   h.supply_v = sc_.vsup_v;
-  h.temp_c = sc_.temp_c + sc_.temp_rate_c_s * r.t_s;
+  h.temp_c = sc_.temp_c + sc_.temp_rate_c_s * r.t_s();
   h.overruns = c.overruns;
   h.dropped_conversions = c.dropped;
   sched_.tick(now_ns, &r, h, nullptr, q_);

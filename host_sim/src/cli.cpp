@@ -380,7 +380,7 @@ int run_main(RunCli& rc) {
     if (can_log) can_log->on_frame(r, live, !(r.flags & algo::kFlagUncalibrated));
     if (table) write_table_row(stdout, r);
     if (plot_data)
-      std::fprintf(plot_data, "%.6f %.5f %.5f %.5f %.5f %.5f\n", r.t_s, r.tf_deg,
+      std::fprintf(plot_data, "%.6f %.5f %.5f %.5f %.5f %.5f\n", r.t_s(), r.tf_deg,
                    (r.tf_type == algo::ToolfaceType::kGravity ? tr.gtf_rad : tr.mtf_rad) * 57.29577951308232,
                    tf_error_deg(r, tr), azi_error_deg(r, tr), inc_error_deg(r, tr));
   });

@@ -14,7 +14,7 @@ void write_table_header(std::FILE* out) {
 
 void write_table_row(std::FILE* out, const fw::FrameResult& r) {
   const std::string names = flag_names(r.flags);
-  std::fprintf(out, "%6u %12.6f %9.3f %9.3f %9.3f %4s %9.5f %10.1f %8.3f  %s\n", static_cast<unsigned>(r.seq), r.t_s,
+  std::fprintf(out, "%6u %12.6f %9.3f %9.3f %9.3f %4s %9.5f %10.1f %8.3f  %s\n", static_cast<unsigned>(r.seq), r.t_s(),
                r.inc_deg, r.azi_deg, r.tf_deg, algo::to_string(r.tf_type), r.gtotal_g, r.btotal_nT, r.dip_deg,
                names.empty() ? "-" : names.c_str());
 }

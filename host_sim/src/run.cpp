@@ -86,7 +86,7 @@ const char* run_typed(const RunConfig& cfg, RunResult& out, const FrameObserver&
 
   ErrorStats& es = out.err;
   auto emit = [&](const fw::FrameResult& r) {
-    const Truth tr = probe.truth(r.t_s);
+    const Truth tr = probe.truth(r.t_s());
     ++es.frames;
     es.flags_seen |= r.flags;
     if (!(std::isfinite(r.inc_deg) && std::isfinite(r.azi_deg) && std::isfinite(r.tf_deg))) ++es.non_finite;

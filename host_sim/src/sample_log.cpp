@@ -295,7 +295,7 @@ void write_frames_header(std::FILE* out) {
 }
 
 void write_frame_row(std::FILE* out, const fw::FrameResult& r) {
-  std::fprintf(out, "%.9f,%.6f,%.6f,%.6f,%.7f,%.3f,%.6f,%s,%u,%u,%s\n", r.t_s, r.inc_deg, r.azi_deg, r.tf_deg,
+  std::fprintf(out, "%.9f,%.6f,%.6f,%.6f,%.7f,%.3f,%.6f,%s,%u,%u,%s\n", r.t_s(), r.inc_deg, r.azi_deg, r.tf_deg,
                r.gtotal_g, r.btotal_nT, r.dip_deg, algo::to_string(r.tf_type), static_cast<unsigned>(r.flags),
                static_cast<unsigned>(r.seq), flag_names(r.flags).c_str());
 }

@@ -274,13 +274,13 @@ int soak_main(int argc, char** argv) {
       ++flagged;
       std::uint32_t allowed = 0;
       for (Window& w : windows) {
-        if (r.t_s >= w.fault.t0_s - margin_s && r.t_s < w.fault.t1_s + margin_s) {
+        if (r.t_s() >= w.fault.t0_s - margin_s && r.t_s() < w.fault.t1_s + margin_s) {
           allowed |= w.allowed;
           if (r.flags & w.primary) w.seen = true;
         }
       }
       if (r.flags & ~allowed)
-        fail("frame " + std::to_string(r.seq) + " at t " + std::to_string(r.t_s) + " s: flag " +
+        fail("frame " + std::to_string(r.seq) + " at t " + std::to_string(r.t_s()) + " s: flag " +
              flag_text(r.flags & ~allowed) + " without a cause");
     }
     if (seen > 1 && seen % o.report_every == 0) {

@@ -56,7 +56,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   sim::RunResult result;
   bool bad = false;
   const char* why = sim::run_scenario(rc.cfg, result, [&](const fw::FrameResult& r, const sim::Truth&) {
-    for (double v : {r.t_s, r.inc_deg, r.azi_deg, r.tf_deg, r.gtotal_g, r.btotal_nT, r.dip_deg})
+    for (double v : {r.t_s(), r.inc_deg, r.azi_deg, r.tf_deg, r.gtotal_g, r.btotal_nT, r.dip_deg})
       bad = bad || !std::isfinite(v);
   });
   if (why && !*why) fail("run_scenario refused without a reason", text);

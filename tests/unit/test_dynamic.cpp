@@ -82,7 +82,7 @@ Err run_pipeline(fw::Method method, const fw::PollSequence& seq, const std::vect
     ++e.frames;
     // The first two and the last frame see a shorter fit (fewer neighbours): the edges of a record.
     if (r.seq < 2 || r.seq + 1 >= frames.size()) return;
-    e.tf = std::max(e.tf, angdiff_deg(r.tf_deg, mo.phi(r.t_s) * kR2D));
+    e.tf = std::max(e.tf, angdiff_deg(r.tf_deg, mo.phi(r.t_s()) * kR2D));
     e.azi = std::max(e.azi, angdiff_deg(r.azi_deg, 120.0));
     e.inc = std::max(e.inc, std::fabs(r.inc_deg - inc_deg));
   };
@@ -167,7 +167,7 @@ TEST(Resample, UnusableFramePassesThroughAndTheTrackRestarts) {
   EXPECT_TRUE(out[30].flags & algo::kFlagMInvalid);
   EXPECT_TRUE(out[31].flags & algo::kFlagSaturated);
   // Frames well after the gap are corrected again.
-  for (std::size_t i = 34; i < 59; ++i) EXPECT_LT(angdiff_deg(out[i].tf_deg, mo.phi(out[i].t_s) * kR2D), 0.01) << i;
+  for (std::size_t i = 34; i < 59; ++i) EXPECT_LT(angdiff_deg(out[i].tf_deg, mo.phi(out[i].t_s()) * kR2D), 0.01) << i;
 }
 
 TEST(Resample, LoneFrameIsFlagged) {

@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <set>
 #include <utility>
@@ -572,3 +573,45 @@ TEST(FrontEnd, UncalibratedFlagOnEveryFrameWhenNotCalibrated) {
   }
 }
 
+
+TEST(FrontEnd, Q32CodeValueIsTheProducts) {
+  // The fixed-point front end's integer form of (code·gain·2^k)·2^−k + offset must give the bits of
+  // the two Q31.32 products, for every board's gains (positive and negative, 16- and 24-bit
+  // converters, tiny and large units per volt), every edge code and random ones.
+  using Q = algo::fixed::Q32;
+  fw::BoardConfig odd = mwd::board::kHostBoard;
+  odd.code_max = (1 << 24) - 1;
+  const double vpu[] = {-0.7, 1e-6, 3.3e-5, 1.0, 2.5e-3, -1e-4, 1e4, 0.03125};
+  for (std::size_t i = 0; i < algo::kNumChannels; ++i) {
+    odd.analog[i].volts_per_unit = vpu[i];
+    odd.analog[i].offset_v = 0.1 * static_cast<double>(i) - 0.35;
+  }
+  std::uint64_t state = 0x9E3779B97F4A7C15ull;
+  auto next = [&state] {
+    state ^= state << 13;
+    state ^= state >> 7;
+    state ^= state << 17;
+    return state;
+  };
+  const fw::BoardConfig* const boards[] = {&mwd::board::kHostBoard, &mwd::board::kHostBoardIdeal, &odd};
+  for (const fw::BoardConfig* b : boards) {
+    const fw::FrontEnd<Q> fe(*b, algo::Calibration<Q>::identity(), true);
+    for (std::size_t i = 0; i < algo::kNumChannels; ++i) {
+      std::vector<std::int32_t> codes = {0, 1, -1, 2, -2, b->code_max, -b->code_max, b->code_max + 1,
+                                         std::numeric_limits<std::int32_t>::max(),
+                                         std::numeric_limits<std::int32_t>::min(),
+                                         std::numeric_limits<std::int32_t>::min() + 1};
+      for (int n = 0; n < 4000; ++n) {
+        const std::uint64_t r = next();
+        // Mostly within the converter's range, some anywhere in int32.
+        codes.push_back(n % 4 == 0 ? static_cast<std::int32_t>(static_cast<std::uint32_t>(r))
+                                   : static_cast<std::int32_t>(r % (2u * static_cast<std::uint64_t>(b->code_max) + 1)) -
+                                         b->code_max);
+      }
+      for (const std::int32_t c : codes) {
+        const Q want = fe.code_value_products(i, c), got = fe.code_value(i, c);
+        ASSERT_EQ(got.raw(), want.raw()) << b->name << " ch " << i << " code " << c;
+      }
+    }
+  }
+}

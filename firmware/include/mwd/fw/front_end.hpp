@@ -6,9 +6,11 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 
 #include "mwd/algo/calibration.hpp"
 #include "mwd/algo/channels.hpp"
+#include "mwd/algo/fixed.hpp"
 #include "mwd/algo/flags.hpp"
 #include "mwd/fw/board.hpp"
 #include "mwd/fw/sampler.hpp"
@@ -52,10 +54,47 @@ class FrontEnd {
       }
       gain_scaled_[i] = static_cast<T>(scaled);
       unscale_[i] = static_cast<T>(un);
+      if constexpr (kQ32) {
+        // The integer form of the two products (code_value): 2^−k's exponent and the largest
+        // |code| whose product with gain·2^k stays below 2⁶² (every code of the converter).
+        int k = 0;
+        while (k < 32 && (unscale_[i].raw() >> (32 - k)) == 0) ++k;
+        shift_[i] = k;
+        const std::uint64_t g = T::mag(gain_scaled_[i].raw());
+        const std::uint64_t lim = g == 0 ? 0x7FFFFFFFull : ((1ull << 62) - 1) / g;
+        code_lim_[i] = static_cast<std::uint32_t>(lim > 0x7FFFFFFFull ? 0x7FFFFFFFull : lim);
+      }
       offset_[i] = static_cast<T>(-board.analog[i].offset_v / board.analog[i].volts_per_unit);
     }
     spike_g_ = static_cast<T>(cfg.spike_margin * cfg.g_ref);
     spike_m_nT_ = static_cast<T>(cfg.spike_margin * cfg.b_ref_nT);
+  }
+
+  /// Channel i's code in its units: (code·gain·2^k)·2^−k + offset, in T's arithmetic.
+  T code_value(std::size_t i, std::int32_t code) const {
+    if constexpr (kQ32) {
+      // Q31.32: code·(gain·2^k) is exact in integers (a code has no fraction bits) and the product
+      // with 2^−k is a shift rounded to nearest, ties away from zero: the bits of the two Q31.32
+      // products (test FrontEnd.Q32CodeValueIsTheProducts) for a third of their instructions on the
+      // M0. Codes beyond code_lim_ (none of the converter's) take the products.
+      const std::uint32_t c = code < 0 ? 0u - static_cast<std::uint32_t>(code) : static_cast<std::uint32_t>(code);
+      const std::int64_t g = gain_scaled_[i].raw();
+      if (c <= code_lim_[i]) {
+        const std::uint64_t ug = T::mag(g);
+        // |code·g| < 2⁶², so c·hi32(g) < 2³⁰: one 32-bit product for the high word.
+        std::uint64_t p = algo::fixed::detail::mul32x32(c, static_cast<std::uint32_t>(ug)) +
+                          (static_cast<std::uint64_t>(c * static_cast<std::uint32_t>(ug >> 32)) << 32);
+        const int k = shift_[i];
+        if (k > 0) p = (p + (1ull << (k - 1))) >> k;
+        const auto v = static_cast<std::int64_t>(p);
+        return T::from_raw((code < 0) != (g < 0) ? -v : v) + offset_[i];
+      }
+    }
+    return code_value_products(i, code);
+  }
+  /// The same as the products in T (code_value's reference).
+  T code_value_products(std::size_t i, std::int32_t code) const {
+    return (static_cast<T>(code) * gain_scaled_[i]) * unscale_[i] + offset_[i];
   }
 
   void process(const RawFrame& r, CalibratedFrame<T>& out) {
@@ -68,8 +107,7 @@ class FrontEnd {
     std::uint32_t frame_flags = r.flags;
     for (std::size_t i = 0; i < algo::kNumChannels; ++i) {
       const bool has = (r.present >> i) & 1u;
-      const T code = static_cast<T>(r.code[i]);
-      s.value[i] = has ? (code * gain_scaled_[i]) * unscale_[i] + offset_[i] : T(0);
+      s.value[i] = has ? code_value(i, r.code[i]) : T(0);
       // Stuck: the identical code frame after frame.
       if (board_.stuck_frames > 0 && has) {
         if (r.code[i] == last_code_[i] && have_last_[i]) {
@@ -112,7 +150,10 @@ class FrontEnd {
   const BoardConfig& board_;
   algo::Calibration<T> cal_;
   bool calibrated_;
+  static constexpr bool kQ32 = std::is_same_v<T, algo::fixed::Q32>;
   std::array<T, algo::kNumChannels> gain_scaled_{}, unscale_{}, offset_{};
+  std::array<int, algo::kNumChannels> shift_{};               ///< Q31.32: k of 2^−k
+  std::array<std::uint32_t, algo::kNumChannels> code_lim_{};  ///< Q31.32: the integer form's |code| bound
   std::array<std::int32_t, algo::kNumChannels> last_code_{};
   std::array<std::uint16_t, algo::kNumChannels> same_count_{};
   std::array<bool, algo::kNumChannels> have_last_{};

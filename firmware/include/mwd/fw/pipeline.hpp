@@ -81,7 +81,12 @@ struct PipelineConfig {
 
 /// One output frame, in engineering units (what the frames CSV and the CAN survey carry).
 struct FrameResult {
-  double t_s = 0;  ///< the instant the angles refer to
+  /// The instant the angles refer to (the frame's reference conversion), ns on the probe's clock.
+  /// Kept in integers: seconds in double are made where they are printed (on the M0 the
+  /// conversion is ~400 instructions of soft double, outside the frame's work).
+  std::int64_t t_ref_ns = 0;
+  /// The same instant in seconds.
+  double t_s() const { return 1e-9 * static_cast<double>(t_ref_ns); }
   double inc_deg = 0, azi_deg = 0, tf_deg = 0;
   double gtotal_g = 0, btotal_nT = 0, dip_deg = 0;
   algo::ToolfaceType tf_type = algo::ToolfaceType::kGravity;
@@ -225,7 +230,7 @@ class Pipeline {
   FrameResult solve(const algo::CorrectedFrame<T>& c) const {
     const algo::Solution<T> s = algo::solve_static<T>(c.g, c.m, solver_, c.flags);
     FrameResult r = to_result(s);
-    r.t_s = 1e-9 * static_cast<double>(c.t_ref_ns);
+    r.t_ref_ns = c.t_ref_ns;
     r.seq = c.seq;
     return r;
   }

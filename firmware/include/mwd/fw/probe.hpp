@@ -35,7 +35,7 @@ struct ProbeSetup {
 class ResultHash {
  public:
   void add(const FrameResult& r) {
-    for (double v : {r.t_s, r.inc_deg, r.azi_deg, r.tf_deg, r.gtotal_g, r.btotal_nT, r.dip_deg}) {
+    for (double v : {r.t_s(), r.inc_deg, r.azi_deg, r.tf_deg, r.gtotal_g, r.btotal_nT, r.dip_deg}) {
       std::uint64_t b = 0;
       static_assert(sizeof(b) == sizeof(v));
       __builtin_memcpy(&b, &v, sizeof(b));
@@ -103,9 +103,11 @@ class Probe {
     out.frame(r);
     hash_.add(r);  // after the sink: the hash is the tests' check, not the probe's work
     // The frame's data is complete one frame after its reference instant.
-    const double t = r.t_s * 1e9;
-    const std::int64_t now_ns =
-        (t == t && t > -9e18 && t < 9e18 ? static_cast<std::int64_t>(t < 0 ? t - 0.5 : t + 0.5) : 0) + setup_.frame_ns;
+    // An instant within ±9e18 ns (a raw log can carry any); beyond, 0 (as before: no overflow).
+    constexpr std::uint64_t kMaxNs = 9000000000000000000u;  // 9e18
+    const auto u_ns = static_cast<std::uint64_t>(r.t_ref_ns);
+    const std::uint64_t mag_ns = r.t_ref_ns < 0 ? 0 - u_ns : u_ns;
+    const std::int64_t now_ns = (mag_ns < kMaxNs ? r.t_ref_ns : 0) + setup_.frame_ns;
     can::Health h;
     h.state = can::ProbeState::kSampling;
     h.calibrated = calibrated_;
@@ -145,7 +147,7 @@ inline constexpr const char* kFramesCsvHeader =
 
 template <std::size_t N>
 void format_frame_row(const FrameResult& r, Line<N>& l) {
-  l.fixed(r.t_s, 9).ch(',').fixed(r.inc_deg, 6).ch(',').fixed(r.azi_deg, 6).ch(',').fixed(r.tf_deg, 6).ch(',');
+  l.fixed(r.t_s(), 9).ch(',').fixed(r.inc_deg, 6).ch(',').fixed(r.azi_deg, 6).ch(',').fixed(r.tf_deg, 6).ch(',');
   l.fixed(r.gtotal_g, 7).ch(',').fixed(r.btotal_nT, 3).ch(',').fixed(r.dip_deg, 6).ch(',');
   l.str(algo::to_string(r.tf_type)).ch(',').u64(r.flags).ch(',').u64(r.seq).ch(',').flag_names(r.flags).ch('\n');
 }
