@@ -30,7 +30,8 @@
 // watchdog frame=<n> pc=0x<pc> resets <k>` (k also goes out as MWD_Health's ResetCount); a second
 // expiry after a watchdog reset ends the run with exit status 3. At the end: `watchdog <core> timeout_us <T> max_kick_gap_us <G>`.
 // Fault injection, words of the command line: slow=N (frame N's work busy-waits kSlowUs more:
-// a missed deadline) and hang=N (frame N's work never returns: the watchdog).
+// a missed deadline) and hang=N (frame N's work never returns: the watchdog). Also frames=N (the
+// first N frames of the table) and quiet (no per-frame text output: timing at a realistic clock).
 #include <cstdint>
 #include <limits>
 #include <new>
@@ -107,6 +108,7 @@ struct Captured {
     }
     nframes = ncan = 0;
   }
+  void discard() { nframes = ncan = 0; }
 };
 
 /// Instructions per SysTick count ×1024, from a loop of known length (2 instructions per pass).
@@ -131,6 +133,9 @@ std::uint32_t calibrate(mwd::hal::cortex_m::SysTickClock& clk, std::uint64_t& co
 }
 
 std::uint32_t g_frames_to_run = mwd::app::table::kFrames;
+/// quiet: no per-frame text output (the frames CSV, CAN log and raw log keep their headers only),
+/// for timing runs at a realistic clock (-icount shift=6): a probe formats no text.
+bool g_quiet = false;
 
 // --- deadline, watchdog, fault injection ---
 constexpr std::uint32_t kNoFrame = 0xFFFFFFFFu;
@@ -255,6 +260,10 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
       counts += split - c0;
       tele_counts += c1 - split;
       ++frames;
+      if (g_quiet) {
+        cap.discard();
+        continue;
+      }
       l.clear();
       fw::format_raw_row(raw, l);
       g_raw.put(l.c_str(), l.size());
@@ -270,6 +279,7 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
     if (gap > g_max_kick_gap_us) g_max_kick_gap_us = gap;
   }
   probe->finish(cap);
+  if (g_quiet) cap.discard();
   cap.write_out();
   g_frames.close();
   g_can.close();
@@ -470,6 +480,10 @@ extern "C" int mwd_firmware_main() {
       fw::Method m{};
       const auto len = static_cast<std::size_t>(p - w);
       std::uint32_t v = 0;
+      if (len == 5 && __builtin_memcmp(w, "quiet", 5) == 0) {
+        g_quiet = true;
+        continue;
+      }
       if (word_value(w, len, "frames=", 7, v)) {
         if (v == 0 || v > mwd::app::table::kFrames) {
           say("FATAL: frames=N must be 1..the table's frames\n");
@@ -492,7 +506,7 @@ extern "C" int mwd_firmware_main() {
       if (fw::method_from_name(std::string_view(w, static_cast<std::size_t>(p - w)), m)) {
         methods[nmethods++] = m;
       } else {
-        say("FATAL: unknown method on the command line (none seed resample track auto)\n");
+        say("FATAL: unknown word on the command line (methods: none seed resample track auto; frames=N slow=N hang=N quiet)\n");
         return 1;
       }
     }
@@ -512,6 +526,7 @@ extern "C" int mwd_firmware_main() {
     g_slow_frame = g_hang_frame = kNoFrame;
     say("fault words ignored after a watchdog reset\n");
   }
+  if (g_quiet) say("quiet: no per-frame output (the CSVs and the CAN log keep their headers only)\n");
   if (g_slow_frame != kNoFrame || g_hang_frame != kNoFrame) {
     l.clear();
     if (g_slow_frame != kNoFrame) l.str("fault slow frame=").u64(g_slow_frame).str(" busy_us ").u64(kSlowUs).ch('\n');

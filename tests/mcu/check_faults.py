@@ -21,7 +21,8 @@
         power_on` and ResetCount 0 on CAN; a valid record (frame 5, pc 0x1234, count 7) is read:
         `reset_cause <core> watchdog frame=5 pc=0x00001234 resets 7` and ResetCount 7.
     check_faults.py words --machine M --elf ELF --workdir DIR [--timeout S]
-        Malformed or unknown words are refused (FATAL, exit status 1) before any frame runs.
+        Malformed or unknown words are refused (FATAL, exit status 1) before any frame runs;
+        `none frames=20 quiet` runs clean and leaves the outputs with their headers only.
 Exit 1 with a message on the first failed check.
 """
 import argparse
@@ -174,6 +175,15 @@ def check_words(a):
         rc, console = qemu(a.machine, a.elf, words, a.workdir, a.timeout)
         if rc != 1 or "FATAL" not in console or "insns_per_frame" in console:
             fail(f"'{words}' was not refused (exit status {rc})")
+    # quiet: the run goes through with its counts, and the outputs keep their headers only.
+    rc, console = qemu(a.machine, a.elf, "none frames=20 quiet", a.workdir, a.timeout)
+    if rc != 0 or "quiet: no per-frame output" not in console or \
+            not re.search(r"^frames \S+ none 20 late \d+ dropped 0 overruns 0 lost 0$", console, re.M):
+        fail(f"'none frames=20 quiet' did not run clean (exit status {rc})")
+    for name in ("frames_none.csv", "raw_none.csv", "can_none.log"):
+        lines = open(os.path.join(a.workdir, name)).read().splitlines()
+        if len(lines) > 1:
+            fail(f"quiet: {name} has {len(lines)} lines, expected its header only")
     print("check_faults: PASS (words)")
 
 
