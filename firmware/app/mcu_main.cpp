@@ -1,8 +1,10 @@
 // The probe firmware on a Cortex-M image (boards/cortex-m4f, boards/cortex-m0), run under QEMU.
 //
-// The sampling loop is the firmware's Sampler on the SysTick clock (a 50 µs scheduling tick;
-// the loop sleeps in WFI between ticks) with a simulated ADC: a table of codes in flash
-// (code_table.hpp, made by the host simulator). Behind it the Probe (front end, pipeline, CAN
+// The firmware's Sampler runs from the SysTick interrupt (a 50 µs tick; on the tick nearest each
+// slot's deadline it converts that slot, and a completed frame goes into a 2-frame ring) with a
+// simulated ADC: a table of codes in flash (code_table.hpp, made by the host simulator). The loop
+// takes the frames from the ring (sleeping in WFI while it is empty), so a frame's work overlaps
+// the next frame's conversions instead of delaying them. Behind it the Probe (front end, pipeline, CAN
 // telemetry) in the board's scalar. For each method of kMethods the whole table is run once and
 // written over semihosting to the host's working directory:
 //     frames_<method>.csv  the frames CSV (README format)
@@ -21,8 +23,8 @@
 // and output formatting (semihosting) is outside both.
 //
 // Deadline and watchdog (docs/mcu-watchdog.md): a frame's work (Probe::process and its output)
-// must be done within one frame period of the frame's last conversion, else the sampler is told
-// (Sampler::note_deadline_miss: counted as an overrun, the next frame carries OVERRUN); per method
+// must be done within one frame period of the frame's last conversion, else it counts as an
+// overrun (Sampler::count_deadline_miss) and the next frame the loop takes carries OVERRUN; per method
 //     deadline <core> <method> budget_us <B> worst_us <W> misses <M>
 // The loop kicks the board's watchdog (hal/cortex_m/watchdog.hpp) once per completed frame; an
 // expiry records the cause in .noinit, prints `WATCHDOG <core> frame=<n> pc=0x<stacked pc>` and
@@ -176,7 +178,70 @@ bool read_reset_record(std::uint32_t& frame, std::uint32_t& pc) {
   return wd;
 }
 alignas(8) unsigned char g_probe_storage[sizeof(fw::Probe<Scalar>)];
-fw::RingBuffer<fw::RawFrame, 2> g_ring;  // the loop drains it after every frame
+// --- interrupt-driven sampling ---
+/// Frames the ring holds. The sampler converts on the SysTick interrupt while the loop processes,
+/// so a frame's work may take up to three frame periods before a frame is lost (frame n is out of
+/// the ring while it is worked on; n+1 and n+2 wait; n+3 finds it full): a cold start of `auto`
+/// (~270 k instructions on the M0, 17 ms at 16 MHz against 8 ms frames) fits. (4 would not fit the
+/// M0's 16 KiB beside its stack.)
+constexpr std::size_t kRing = 2;
+using IsrSampler = fw::Sampler<kRing>;
+fw::RingBuffer<fw::RawFrame, kRing> g_ring;  // pushed by the interrupt, popped by the loop
+/// The sampler the SysTick interrupt runs (null: none), the frames it still converts, the tick at
+/// which its next slot is due, and each ring slot's SysTick count when its frame was completed.
+IsrSampler* volatile g_isr_sampler = nullptr;
+volatile std::uint32_t g_isr_frames_left = 0;
+volatile std::uint32_t g_due_tick = 0;
+volatile std::uint64_t g_release_counts[kRing] = {};
+mwd::hal::cortex_m::SysTickClock* g_isr_clock = nullptr;
+
+/// The slot's tick: the one nearest its deadline. A deadline one slot after the last is that
+/// many ticks after it (a slot is a whole number of ticks on both boards: 1 ms = 20 ticks); any
+/// other (the start, a resync) takes the divisions (64-bit library calls on the M0, ~600
+/// instructions: not on every slot, in the interrupt).
+std::int64_t g_last_deadline_ns = -1;
+std::uint32_t due_tick(std::int64_t deadline_ns, std::int64_t slot_ns) {
+  constexpr std::int64_t kTickNs = static_cast<std::int64_t>(std::uint64_t{bd::kTickCounts} * bd::kNsNum / bd::kNsDen);
+  const std::int64_t last = g_last_deadline_ns;
+  g_last_deadline_ns = deadline_ns;
+  if (last >= 0 && deadline_ns - last == slot_ns && slot_ns % kTickNs == 0)
+    return g_due_tick + static_cast<std::uint32_t>(slot_ns / kTickNs);
+  const std::uint64_t c = static_cast<std::uint64_t>(deadline_ns < 0 ? 0 : deadline_ns) * bd::kNsDen / bd::kNsNum;
+  return static_cast<std::uint32_t>((c + bd::kTickCounts / 2u) / bd::kTickCounts);
+}
+
+/// Interrupts off around the loop's side of what the interrupt writes (one core: that is enough).
+struct IrqMask {
+  std::uint32_t primask;
+  IrqMask() {
+    __asm__ volatile("mrs %0, primask\n\tcpsid i" : "=r"(primask)::"memory");
+  }
+  ~IrqMask() { __asm__ volatile("msr primask, %0" ::"r"(primask) : "memory"); }
+  IrqMask(const IrqMask&) = delete;
+  IrqMask& operator=(const IrqMask&) = delete;
+};
+
+}  // namespace
+
+/// Called by SysTick_Handler (hal/cortex_m startup.cpp) after it counts the tick: the sampler's
+/// slot when it is due (a compare on the other ticks).
+extern "C" __attribute__((optimize("Os"))) void mwd_systick_hook() {
+  IsrSampler* s = g_isr_sampler;
+  if (s == nullptr || mwd::hal::cortex_m::g_systick_ticks < g_due_tick) return;
+  constexpr std::int64_t kLeadNs =
+      static_cast<std::int64_t>(static_cast<std::uint64_t>(bd::kTickCounts) * bd::kNsNum / bd::kNsDen / 2u);
+  const std::uint32_t seq = s->next_seq();
+  if (s->poll(kLeadNs)) {
+    g_release_counts[seq & (kRing - 1u)] = g_isr_clock->counts();
+    if (--g_isr_frames_left == 0) {
+      g_isr_sampler = nullptr;
+      return;
+    }
+  }
+  g_due_tick = due_tick(s->deadline_ns(), s->slot_ns());
+}
+
+namespace {
 
 /// hang=N: never returns (its own function, so that the watchdog's stacked pc names it).
 extern "C" [[noreturn]] __attribute__((noinline)) void mwd_inject_hang() {
@@ -212,7 +277,7 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
   mwd::hal::sim::TableAdc adc(table::kCodes, table::kConversions, mux_order, table::kOrderLen, bd::kBoard.code_max);
   mwd::hal::cortex_m::SysTickClock clk(bd::kTickCounts, bd::kNsNum, bd::kNsDen);
   clk.start();
-  fw::Sampler<2> sampler(adc, clk, bd::kBoard, seq, table::kSlotNs, g_ring);
+  IsrSampler sampler(adc, clk, bd::kBoard, seq, table::kSlotNs, g_ring);
 
   fw::ProbeSetup setup = table::probe_setup(m);
   setup.resets = g_resets;
@@ -245,25 +310,48 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
   // In SysTick counts (no 64-bit division in the loop): the budget is one frame period.
   const std::uint64_t budget = static_cast<std::uint64_t>(setup.frame_ns) * bd::kNsDen / bd::kNsNum;
   std::uint64_t worst = 0;
-  std::uint32_t misses = 0;
+  std::uint32_t misses = 0, first_miss = 0, last_miss = 0;
   fw::RawFrame raw;
+  // What the Probe sees of the sampler, as the host replay rebuilds it from the raw log: the
+  // frames taken so far, and one overrun for each frame that carries OVERRUN.
+  static fw::SamplerCounters seen;  // static: the main path's stack (stack_budget.py)
+  seen = fw::SamplerCounters{};
+  bool overrun_next = false;  // a missed deadline: the next frame carries OVERRUN
+  g_ring = {};
+  g_isr_clock = &clk;
+  g_isr_frames_left = g_frames_to_run;
+  g_due_tick = 0;
+  g_last_deadline_ns = -1;
+  g_isr_sampler = &sampler;  // from the next tick on, the interrupt converts the slots
   for (std::uint32_t n = 0; n < g_frames_to_run; ++n) {
     g_wdt_frame = n;
-    sampler.run_frame();
-    const std::uint64_t released = clk.counts();
-    while (g_ring.pop(raw)) {
-      const std::uint64_t c0 = clk.counts();
-      probe->process(raw, sampler.counters(), cap);
-      const std::uint64_t c1 = clk.counts();
-      if (n == g_slow_frame || n == g_hang_frame) inject_fault(n, clk);
-      const std::uint64_t split = cap.nframes > 0 ? cap.first_result_counts : c1;
-      counts += split - c0;
-      tele_counts += c1 - split;
-      ++frames;
-      if (g_quiet) {
-        cap.discard();
-        continue;
+    std::uint64_t released = 0;
+    bool got = false, sampling = true;
+    while (!got && sampling) {
+      {
+        const IrqMask off;
+        sampling = g_isr_sampler != nullptr;  // read first: a frame it pushes last is still seen
+        got = g_ring.pop(raw);
+        if (got) released = g_release_counts[raw.seq & (kRing - 1u)];
       }
+      if (!got && sampling) __asm__ volatile("wfi");  // woken by the next tick
+    }
+    if (!got) break;  // the sampler is done and a frame was lost to a full ring
+    if (overrun_next) raw.flags |= mwd::algo::kFlagOverrun;
+    overrun_next = false;
+    ++seen.frames;
+    if (raw.flags & mwd::algo::kFlagOverrun) ++seen.overruns;
+    const std::uint64_t c0 = clk.counts();
+    probe->process(raw, seen, cap);
+    const std::uint64_t c1 = clk.counts();
+    if (n == g_slow_frame || n == g_hang_frame) inject_fault(n, clk);
+    const std::uint64_t split = cap.nframes > 0 ? cap.first_result_counts : c1;
+    counts += split - c0;
+    tele_counts += c1 - split;
+    ++frames;
+    if (g_quiet) {
+      cap.discard();
+    } else {
       l.clear();
       fw::format_raw_row(raw, l);
       g_raw.put(l.c_str(), l.size());
@@ -272,12 +360,17 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
     const std::uint64_t took = clk.counts() - released;
     if (took > worst) worst = took;
     if (took > budget) {
-      sampler.note_deadline_miss();
+      const IrqMask off;
+      sampler.count_deadline_miss();
+      overrun_next = true;
+      if (misses == 0) first_miss = n;
+      last_miss = n;
       ++misses;
     }
     const std::uint32_t gap = wdt::kick();
     if (gap > g_max_kick_gap_us) g_max_kick_gap_us = gap;
   }
+  g_isr_sampler = nullptr;
   probe->finish(cap);
   if (g_quiet) cap.discard();
   cap.write_out();
@@ -296,6 +389,10 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
   l.str(" overruns ").u64(sampler.counters().overruns).str(" lost ").u64(cap.lost).ch('\n');
   l.str("deadline ").str(bd::kCoreName).ch(' ').str(name).str(" budget_us ").u64(static_cast<std::uint64_t>(setup.frame_ns / 1000));
   l.str(" worst_us ").u64(worst * bd::kNsNum / bd::kNsDen / 1000u).str(" misses ").u64(misses).ch('\n');
+  if (misses > 0) {
+    l.str("deadline_misses ").str(bd::kCoreName).ch(' ').str(name).str(" first_frame ").u64(first_miss);
+    l.str(" last_frame ").u64(last_miss).ch('\n');
+  }
   say(l.c_str());
   // Clean: no overrun but the one slow=N asks for.
   const std::uint64_t expected_overruns = g_slow_frame != kNoFrame ? 1u : 0u;

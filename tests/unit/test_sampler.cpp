@@ -615,3 +615,53 @@ TEST(FrontEnd, Q32CodeValueIsTheProducts) {
     }
   }
 }
+
+TEST(Sampler, PollOnTimerTicksKeepsRunFramesScheduleFlagsAndCounters) {
+  // The MCU images run the sampler from the SysTick interrupt: poll() on every tick. On ticks that
+  // fall on the slots (50 µs ticks, 1 ms slots) it must give exactly run_frame()'s frames; on
+  // ticks that do not (300 µs), each slot on the tick nearest its deadline (never more than the
+  // lead early, never a tick late), the schedule not drifting.
+  const fw::PollSequence& seq = fw::kTable1[0];
+  constexpr int kFrames = 5;
+  Rig<8> a(seq);
+  for (int n = 0; n < kFrames; ++n) a.sampler.run_frame();
+  for (const std::int64_t tick : {std::int64_t{50'000}, std::int64_t{300'000}}) {
+    Rig<8> b(seq);
+    const std::int64_t lead = tick / 2;
+    int done = 0, polls = 0;
+    for (std::int64_t j = 0; done < kFrames && polls < 100000; ++j) {
+      const std::int64_t at = kStart + j * tick;
+      if (at < b.clock.now_ns()) continue;  // a conversion took the clock past this tick
+      b.clock.advance_ns(at - b.clock.now_ns());
+      ++polls;
+      if (b.sampler.poll(lead)) ++done;
+    }
+    ASSERT_EQ(done, kFrames) << "tick " << tick;
+    EXPECT_EQ(b.sampler.counters().frames, static_cast<std::uint64_t>(kFrames));
+    EXPECT_EQ(b.sampler.counters().conversions, a.sampler.counters().conversions);
+    EXPECT_EQ(b.sampler.counters().resyncs, 0u);
+    fw::RingBuffer<fw::RawFrame, 8> ra = a.ring;
+    for (int n = 0; n < kFrames; ++n) {
+      fw::RawFrame fa, fb;
+      ASSERT_TRUE(ra.pop(fa));
+      ASSERT_TRUE(b.ring.pop(fb));
+      EXPECT_EQ(fb.seq, fa.seq);
+      EXPECT_EQ(fb.present, fa.present);
+      EXPECT_EQ(fb.code, fa.code);
+      for (std::size_t k = 0; k < seq.count; ++k) {
+        const std::size_t c = idx(seq.slot[k]);
+        const std::int64_t due = sched(n, seq.count, static_cast<std::int64_t>(k));
+        if (tick == 50'000) {
+          EXPECT_EQ(fb.t_ns[c], fa.t_ns[c]) << "frame " << n << " slot " << k;
+          EXPECT_EQ(fb.ch_flags[c], fa.ch_flags[c]);
+        } else {
+          EXPECT_GE(fb.t_ns[c], due - lead) << "frame " << n << " slot " << k;
+          EXPECT_LT(fb.t_ns[c], due + lead) << "frame " << n << " slot " << k;
+        }
+      }
+      if (tick == 50'000) {
+        EXPECT_EQ(fb.flags, fa.flags);
+      }
+    }
+  }
+}

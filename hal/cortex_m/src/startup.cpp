@@ -97,7 +97,13 @@ __attribute__((naked)) void Watchdog_Entry() {
 /// Images without a watchdog path of their own (mwd-heap-probe) stop loudly.
 __attribute__((weak)) void Watchdog_Handler(const std::uint32_t*) { fail("FATAL: watchdog\n"); }
 
-void SysTick_Handler() { mwd::hal::cortex_m::g_systick_ticks = mwd::hal::cortex_m::g_systick_ticks + 1u; }
+/// The image's work on a tick (mcu_main.cpp: the sampler's slots); images without one do nothing.
+__attribute__((weak)) void mwd_systick_hook() {}
+
+void SysTick_Handler() {
+  mwd::hal::cortex_m::g_systick_ticks = mwd::hal::cortex_m::g_systick_ticks + 1u;
+  mwd_systick_hook();
+}
 
 }
 

@@ -146,7 +146,7 @@ inline constexpr const char* kFramesCsvHeader =
     "t_s,inc_deg,azi_deg,tf_deg,gtotal_g,btotal_nT,dip_deg,tf_type,flags,seq,flag_names\n";
 
 template <std::size_t N>
-void format_frame_row(const FrameResult& r, Line<N>& l) {
+MWD_FW_TEXT_OUT void format_frame_row(const FrameResult& r, Line<N>& l) {
   l.fixed(r.t_s(), 9).ch(',').fixed(r.inc_deg, 6).ch(',').fixed(r.azi_deg, 6).ch(',').fixed(r.tf_deg, 6).ch(',');
   l.fixed(r.gtotal_g, 7).ch(',').fixed(r.btotal_nT, 3).ch(',').fixed(r.dip_deg, 6).ch(',');
   l.str(algo::to_string(r.tf_type)).ch(',').u64(r.flags).ch(',').u64(r.seq).ch(',').flag_names(r.flags).ch('\n');
@@ -156,7 +156,7 @@ void format_frame_row(const FrameResult& r, Line<N>& l) {
 inline constexpr std::int64_t kCandumpEpochUs = 1700000000LL * 1000000LL;
 
 template <std::size_t N>
-void format_candump(std::int64_t t_ns, const char* iface, const can::Frame& f, Line<N>& l) {
+MWD_FW_TEXT_OUT void format_candump(std::int64_t t_ns, const char* iface, const can::Frame& f, Line<N>& l) {
   const std::int64_t t_us = kCandumpEpochUs + t_ns / 1000;
   l.ch('(').i64(t_us / 1000000).ch('.');
   const std::int64_t frac = t_us % 1000000;

@@ -16,7 +16,7 @@
 namespace mwd::fw {
 
 template <std::size_t N>
-void format_raw_header(Line<N>& l) {
+MWD_FW_TEXT_OUT void format_raw_header(Line<N>& l) {
   l.str("seq,flags,present");
   for (const auto& name : algo::kChannelNames) {
     l.ch(',').str(name.data()).str("_code,").str(name.data()).str("_t_ns,").str(name.data()).str("_flags");
@@ -25,7 +25,7 @@ void format_raw_header(Line<N>& l) {
 }
 
 template <std::size_t N>
-void format_raw_row(const RawFrame& r, Line<N>& l) {
+MWD_FW_TEXT_OUT void format_raw_row(const RawFrame& r, Line<N>& l) {
   l.u64(r.seq).ch(',').u64(r.flags).ch(',').u64(r.present);
   for (std::size_t i = 0; i < algo::kNumChannels; ++i)
     l.ch(',').i64(r.code[i]).ch(',').i64(r.t_ns[i]).ch(',').u64(r.ch_flags[i]);

@@ -6,10 +6,11 @@
 // settles during the rest of the slot. A conversion later than its deadline + the board's late
 // tolerance is flagged LATE (it keeps its true timestamp); a conversion that fails is a dropped
 // channel (absent from the frame); a code at either rail is SATURATED; a full ring is an overrun,
-// and the next frame that gets through carries OVERRUN. A consumer that runs in the same loop (the
-// MCU images) can also report that it missed a frame's deadline (note_deadline_miss()): counted
-// and flagged the same way, since with a sampler on its own interrupt that is where frames get
-// lost. Clock jumps: a jump forward (or a stall)
+// and the next frame that gets through carries OVERRUN. A consumer can also report that it missed
+// a frame's deadline: note_deadline_miss() counts it and flags the next frame begun (a consumer in
+// the same loop: run_frame(), the Linux and host runs), count_deadline_miss() only counts it (the
+// MCU images, whose sampler runs from a timer interrupt through poll(), frames ahead of the loop:
+// the loop flags the next frame it takes). Clock jumps: a jump forward (or a stall)
 // of more than a frame makes the late conversion LATE and restarts the schedule from now (counted
 // as a resync); a jump backwards (impossible on a monotonic clock, so a fault of the clock: a
 // timer reset, a bad 64-bit extension) is seen before the wait, which would otherwise sleep the
@@ -64,60 +65,32 @@ class Sampler {
     started_ = true;
   }
 
-  /// Polls one whole frame and pushes it to the ring.
+  /// Polls one whole frame and pushes it to the ring (waits on the clock for each slot).
   void run_frame() {
     if (!started_) start();
-    RawFrame f;
-    f.seq = next_seq_++;
-    if (overrun_pending_) f.flags |= algo::kFlagOverrun;
-    const std::int64_t frame_ns = slot_ns_ * seq_.count;
     for (std::uint8_t k = 0; k < seq_.count; ++k) {
-      const auto c = static_cast<std::size_t>(algo::index(seq_.slot[k]));
-      // On a monotonic clock the next deadline is never more than one slot ahead of now (it is the
-      // previous deadline, at most the previous conversion's instant, plus a slot).
-      const std::int64_t before = clock_.now_ns();
-      if (deadline_ns_ - before > slot_ns_) {
-        deadline_ns_ = before + slot_ns_;
-        f.flags |= algo::kFlagTimeOrder;
-        ++counters_.clock_jumps;
-      }
+      begin_frame();
+      check_jump(clock_.now_ns());
       clock_.wait_until_ns(deadline_ns_);
-      const std::int64_t t = clock_.now_ns();
-      if (t > deadline_ns_ + board_.late_tolerance_ns) {
-        f.ch_flags[c] |= algo::kFlagLate;
-        ++counters_.late;
-      }
-      std::int32_t code = 0;
-      const bool selected_ok = select_ok_;
-      if (selected_ok && adc_.convert(code) == hal::Status::kOk) {
-        f.code[c] = code;
-        f.t_ns[c] = t;
-        f.present = static_cast<std::uint8_t>(f.present | (1u << c));
-        ++counters_.conversions;
-        if (code <= 0 || code >= adc_.code_max()) {
-          f.ch_flags[c] |= algo::kFlagSaturated;
-          ++counters_.saturated;
-        }
-      } else {
-        ++counters_.dropped;
-      }
-      select_slot(static_cast<std::uint8_t>((k + 1) % seq_.count));
-      deadline_ns_ += slot_ns_;
-      // Fallen a whole frame behind (a stall): restart the schedule from now rather than
-      // converting a burst of late slots back to back.
-      const std::int64_t now = clock_.now_ns();
-      if (now > deadline_ns_ + frame_ns) {
-        deadline_ns_ = now + slot_ns_;
-        ++counters_.resyncs;
-      }
+      convert_slot();
     }
-    ++counters_.frames;
-    if (ring_.push(f)) {
-      overrun_pending_ = false;
-    } else {
-      overrun_pending_ = true;
-      ++counters_.overruns;
+  }
+
+  /// Never waits: converts the current slot if its deadline is at most `lead_ns` away (for a
+  /// sampler driven by a periodic timer interrupt: called on every tick, with lead_ns half the
+  /// tick, so that a slot falls on the tick nearest its deadline). The first call only starts the
+  /// schedule. True if a frame was completed (pushed to the ring, or lost to a full ring). The same
+  /// schedule, flags and counters as run_frame().
+  bool poll(std::int64_t lead_ns = 0) {
+    if (!started_) {
+      start();
+      return false;
     }
+    begin_frame();
+    const std::int64_t now = clock_.now_ns();
+    check_jump(now);
+    if (now + lead_ns < deadline_ns_) return false;
+    return convert_slot();
   }
 
   /// The consumer finished a frame's work past its deadline: the next frame carries OVERRUN and
@@ -127,11 +100,84 @@ class Sampler {
     ++counters_.overruns;
   }
 
+  /// A consumer that flags the next frame it takes itself (an interrupt-driven sampler is frames
+  /// ahead of it): counts the miss only.
+  void count_deadline_miss() { ++counters_.overruns; }
+
   const SamplerCounters& counters() const { return counters_; }
+  /// The deadline of the next slot, and the seq the next frame begun will have (the current
+  /// frame's, once begun).
+  std::int64_t deadline_ns() const { return deadline_ns_; }
+  std::uint32_t next_seq() const { return in_frame_ ? cur_.seq : next_seq_; }
   const PollSequence& sequence() const { return seq_; }
   std::int64_t slot_ns() const { return slot_ns_; }
 
  private:
+  /// At a frame's first slot: a new frame (its seq, OVERRUN if one is pending).
+  void begin_frame() {
+    if (slot_ != 0 || in_frame_) return;
+    cur_ = RawFrame{};
+    cur_.seq = next_seq_++;
+    if (overrun_pending_) cur_.flags |= algo::kFlagOverrun;
+    in_frame_ = true;
+  }
+
+  /// On a monotonic clock the next deadline is never more than one slot ahead of now (it is the
+  /// previous deadline, at most the previous conversion's instant, plus a slot).
+  void check_jump(std::int64_t now) {
+    if (deadline_ns_ - now > slot_ns_) {
+      deadline_ns_ = now + slot_ns_;
+      cur_.flags |= algo::kFlagTimeOrder;
+      ++counters_.clock_jumps;
+    }
+  }
+
+  /// Converts slot slot_ of the current frame now; true if that completed the frame.
+  bool convert_slot() {
+    const std::uint8_t k = slot_;
+    const auto c = static_cast<std::size_t>(algo::index(seq_.slot[k]));
+    const std::int64_t t = clock_.now_ns();
+    if (t > deadline_ns_ + board_.late_tolerance_ns) {
+      cur_.ch_flags[c] |= algo::kFlagLate;
+      ++counters_.late;
+    }
+    std::int32_t code = 0;
+    const bool selected_ok = select_ok_;
+    if (selected_ok && adc_.convert(code) == hal::Status::kOk) {
+      cur_.code[c] = code;
+      cur_.t_ns[c] = t;
+      cur_.present = static_cast<std::uint8_t>(cur_.present | (1u << c));
+      ++counters_.conversions;
+      if (code <= 0 || code >= adc_.code_max()) {
+        cur_.ch_flags[c] |= algo::kFlagSaturated;
+        ++counters_.saturated;
+      }
+    } else {
+      ++counters_.dropped;
+    }
+    select_slot(static_cast<std::uint8_t>((k + 1) % seq_.count));
+    deadline_ns_ += slot_ns_;
+    // Fallen a whole frame behind (a stall): restart the schedule from now rather than
+    // converting a burst of late slots back to back.
+    const std::int64_t now = clock_.now_ns();
+    if (now > deadline_ns_ + slot_ns_ * seq_.count) {
+      deadline_ns_ = now + slot_ns_;
+      ++counters_.resyncs;
+    }
+    slot_ = static_cast<std::uint8_t>(k + 1);
+    if (slot_ < seq_.count) return false;
+    slot_ = 0;
+    in_frame_ = false;
+    ++counters_.frames;
+    if (ring_.push(cur_)) {
+      overrun_pending_ = false;
+    } else {
+      overrun_pending_ = true;
+      ++counters_.overruns;
+    }
+    return true;
+  }
+
   void select_slot(std::uint8_t k) {
     const auto c = static_cast<std::size_t>(algo::index(seq_.slot[k]));
     select_ok_ = adc_.select(board_.mux_address[c]) == hal::Status::kOk;
@@ -149,6 +195,9 @@ class Sampler {
   bool started_ = false;
   bool select_ok_ = false;
   bool overrun_pending_ = false;
+  RawFrame cur_{};         ///< the frame being converted
+  std::uint8_t slot_ = 0;  ///< its next slot
+  bool in_frame_ = false;  ///< cur_ begun (its seq taken)
 };
 
 }  // namespace mwd::fw

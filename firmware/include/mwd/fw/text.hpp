@@ -8,6 +8,15 @@
 
 #include "mwd/algo/flags.hpp"
 
+/// Output formatting (the frames CSV, the raw log, candump lines): off every frame's measured work
+/// and not hot, so GCC optimises it for size (`cold`; at -O3 the M4F image's double formatting
+/// alone took 10 KiB of its 128).
+#if defined(__GNUC__)
+#define MWD_FW_TEXT_OUT __attribute__((cold))
+#else
+#define MWD_FW_TEXT_OUT
+#endif
+
 namespace mwd::fw {
 
 template <std::size_t N>

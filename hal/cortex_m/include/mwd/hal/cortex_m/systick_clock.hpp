@@ -31,7 +31,13 @@ class SysTickClock final : public Clock {
  public:
   /// `reload_counts`: core-clock counts per scheduling tick (≤ 2^24).
   SysTickClock(std::uint32_t reload_counts, std::uint32_t ns_num, std::uint32_t ns_den)
-      : reload_(reload_counts), ns_num_(ns_num), ns_den_(ns_den) {}
+      : reload_(reload_counts), ns_num_(ns_num), ns_den_(ns_den) {
+    // A power-of-two denominator (both boards': 125/2 ns per count on the M0, 40/1 on the M4F)
+    // divides by a shift: now_ns() is also called from the sampler's interrupt, where a 64-bit
+    // library division (~600 instructions on the M0) would take longer than the tick.
+    for (int k = 0; k < 32; ++k)
+      if (ns_den == (1u << k)) den_shift_ = k;
+  }
 
   void start() {
     SysTickRegs& s = systick();
@@ -76,7 +82,8 @@ class SysTickClock final : public Clock {
   }
 
   std::int64_t now_ns() override {
-    return static_cast<std::int64_t>(counts() * ns_num_ / ns_den_);
+    const std::uint64_t scaled = counts() * ns_num_;
+    return static_cast<std::int64_t>(den_shift_ >= 0 ? scaled >> den_shift_ : scaled / ns_den_);
   }
 
   void wait_until_ns(std::int64_t deadline_ns) override {
@@ -91,6 +98,7 @@ class SysTickClock final : public Clock {
  private:
   std::uint32_t reload_;
   std::uint32_t ns_num_, ns_den_;
+  int den_shift_ = -1;  ///< log2(ns_den_) if it is a power of two
 };
 
 }  // namespace mwd::hal::cortex_m
