@@ -231,8 +231,10 @@ extern "C" __attribute__((optimize("Os"))) void mwd_systick_hook() {
   constexpr std::int64_t kLeadNs =
       static_cast<std::int64_t>(static_cast<std::uint64_t>(bd::kTickCounts) * bd::kNsNum / bd::kNsDen / 2u);
   const std::uint32_t seq = s->next_seq();
+  const std::uint64_t lost_before = s->counters().overruns;
   if (s->poll(kLeadNs)) {
-    g_release_counts[seq & (kRing - 1u)] = g_isr_clock->counts();
+    // A frame lost to the full ring has no slot: its count would overwrite a waiting frame's.
+    if (s->counters().overruns == lost_before) g_release_counts[seq & (kRing - 1u)] = g_isr_clock->counts();
     if (--g_isr_frames_left == 0) {
       g_isr_sampler = nullptr;
       return;

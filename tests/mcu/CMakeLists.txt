@@ -42,6 +42,20 @@ add_test(NAME mcu_${MWD_MCU_CORE}_fault_words
           --elf ${_bin}/mwd-probe.elf --timeout 120 --workdir ${CMAKE_CURRENT_BINARY_DIR}/qemu_words)
 set_tests_properties(mcu_${MWD_MCU_CORE}_fault_words PROPERTIES LABELS mcu TIMEOUT 300)
 
+# Real time at 15.6 M instructions a second (-icount shift=6: the M0's 16 MHz at one instruction
+# per cycle, below the M4F's 25 MHz): the methods that fit run quiet with no late conversion, no
+# lost frame and no missed deadline. The M0's auto does not (its S6 time budget is not met; README).
+if(MWD_MCU_CORE STREQUAL "cortex-m0")
+  set(_rt_methods "none")
+else()
+  set(_rt_methods "none seed auto")
+endif()
+add_test(NAME mcu_${MWD_MCU_CORE}_realtime
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_faults.py realtime --machine ${MWD_MCU_QEMU_MACHINE}
+          --elf ${_bin}/mwd-probe.elf --core ${MWD_MCU_CORE} --shift 6 --methods "${_rt_methods}" --timeout 300
+          --workdir ${CMAKE_CURRENT_BINARY_DIR}/qemu_realtime)
+set_tests_properties(mcu_${MWD_MCU_CORE}_realtime PROPERTIES LABELS mcu TIMEOUT 600)
+
 add_test(NAME mcu_${MWD_MCU_CORE}_limits
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_image.py ${_bin}/mwd-probe.elf --core ${MWD_MCU_CORE}
           --flash-limit ${MWD_MCU_FLASH_LIMIT} --ram-limit ${MWD_MCU_DATA_BSS_LIMIT} --report ${CMAKE_CURRENT_BINARY_DIR}/size.txt)

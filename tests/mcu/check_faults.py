@@ -20,6 +20,10 @@
         check word is wrong (and whose count is 0xFFFFFFFF) is power-on RAM: `reset_cause <core>
         power_on` and ResetCount 0 on CAN; a valid record (frame 5, pc 0x1234, count 7) is read:
         `reset_cause <core> watchdog frame=5 pc=0x00001234 resets 7` and ResetCount 7.
+    check_faults.py realtime --machine M --elf ELF --workdir DIR --core C [--shift S] [--methods "none auto"]
+        The methods run with the word quiet at -icount shift=S (2^S ns an instruction; 6: 15.6 M
+        instructions a second, the M0's 16 MHz): 240 frames each, no late conversion, no lost frame,
+        no missed deadline.
     check_faults.py words --machine M --elf ELF --workdir DIR [--timeout S]
         Malformed or unknown words are refused (FATAL, exit status 1) before any frame runs;
         `none frames=20 quiet` runs clean and leaves the outputs with their headers only.
@@ -42,11 +46,11 @@ def fail(msg):
     sys.exit(1)
 
 
-def qemu(machine, elf, append, workdir, timeout, extra=()):
+def qemu(machine, elf, append, workdir, timeout, extra=(), shift=0):
     shutil.rmtree(workdir, ignore_errors=True)
     os.makedirs(workdir)
     cmd = ["qemu-system-arm", "-M", machine, "-nographic", "-monitor", "none", "-serial", "none",
-           "-semihosting-config", "enable=on,target=native", "-icount", "shift=0,sleep=off",
+           "-semihosting-config", "enable=on,target=native", "-icount", f"shift={shift},sleep=off",
            "-kernel", os.path.abspath(elf), "-append", append, *extra]
     try:
         p = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=timeout)
@@ -187,9 +191,35 @@ def check_words(a):
     print("check_faults: PASS (words)")
 
 
+def check_realtime(a):
+    """The methods run quiet at -icount shift=S (2^S ns an instruction): every frame through, no
+    late conversion, no lost frame, no missed deadline."""
+    methods = a.methods.split()
+    rc, console = qemu(a.machine, a.elf, " ".join(methods + ["quiet"]), a.workdir, a.timeout, shift=a.shift)
+    if rc != 0 or "mwd-probe: done" not in console:
+        fail(f"the run at shift={a.shift} did not end clean (exit status {rc})")
+    for meth in methods:
+        fm = re.search(rf"^frames {re.escape(a.core)} {meth} (\d+) late (\d+) dropped (\d+) overruns (\d+) lost (\d+)$",
+                       console, re.M)
+        dm = re.search(rf"^deadline {re.escape(a.core)} {meth} budget_us (\d+) worst_us (\d+) misses (\d+)$",
+                       console, re.M)
+        if not fm or not dm:
+            fail(f"{meth}: no frames/deadline line")
+        frames, late, dropped, overruns, lost = (int(x) for x in fm.groups())
+        budget, worst, misses = (int(x) for x in dm.groups())
+        if frames != 240 or late or dropped or overruns or lost or misses or worst > budget:
+            fail(f"{meth} at shift={a.shift}: frames {frames} late {late} overruns {overruns} "
+                 f"misses {misses} worst_us {worst} (budget {budget})")
+        print(f"check_faults: {meth} at {2 ** a.shift} ns an instruction: 240 frames, no late conversion, "
+              f"no miss, worst {worst} us of {budget}")
+    print(f"check_faults: PASS (realtime, {a.core})")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("mode", choices=["overrun", "watchdog", "record", "words"])
+    ap.add_argument("mode", choices=["overrun", "watchdog", "record", "words", "realtime"])
+    ap.add_argument("--shift", type=int, default=6)
+    ap.add_argument("--methods", default="none")
     ap.add_argument("--dir")
     ap.add_argument("--core")
     ap.add_argument("--frame", type=int)
@@ -198,7 +228,8 @@ def main():
     ap.add_argument("--workdir")
     ap.add_argument("--timeout", type=float, default=120)
     a = ap.parse_args()
-    {"overrun": check_overrun, "watchdog": check_watchdog, "record": check_record, "words": check_words}[a.mode](a)
+    {"overrun": check_overrun, "watchdog": check_watchdog, "record": check_record, "words": check_words,
+     "realtime": check_realtime}[a.mode](a)
 
 
 if __name__ == "__main__":
