@@ -63,6 +63,17 @@ def qemu(machine, elf, append, workdir, timeout, extra=(), shift=0):
     return p.returncode, console
 
 
+def run_counts(console, core, meth):
+    """A method's `frames` and `deadline` lines: (frames, late, dropped, overruns, lost, budget_us,
+    worst_us, misses)."""
+    fm = re.search(rf"^frames {re.escape(core)} {meth} (\d+) late (\d+) dropped (\d+) overruns (\d+) lost (\d+)$",
+                   console, re.M)
+    dm = re.search(rf"^deadline {re.escape(core)} {meth} budget_us (\d+) worst_us (\d+) misses (\d+)$", console, re.M)
+    if not fm or not dm:
+        fail(f"{meth}: no frames/deadline line")
+    return tuple(int(x) for x in fm.groups() + dm.groups())
+
+
 def check_overrun(a):
     console = open(os.path.join(a.dir, "console.txt")).read()
     m = re.search(r"^fault slow frame=(\d+) busy_us (\d+)$", console, re.M)
@@ -73,15 +84,9 @@ def check_overrun(a):
     if not methods:
         fail("no method ran")
     for meth in methods:
-        fm = re.search(rf"^frames {re.escape(a.core)} {meth} \d+ late \d+ dropped (\d+) overruns (\d+) lost (\d+)$",
-                       console, re.M)
-        dm = re.search(rf"^deadline {re.escape(a.core)} {meth} budget_us (\d+) worst_us (\d+) misses (\d+)$",
-                       console, re.M)
-        if not fm or not dm:
-            fail(f"{meth}: no frames/deadline line")
-        if int(fm.group(2)) != 1:
-            fail(f"{meth}: sampler overruns {fm.group(2)}, expected 1")
-        budget, worst, misses = int(dm.group(1)), int(dm.group(2)), int(dm.group(3))
+        _, _, _, overruns, _, budget, worst, misses = run_counts(console, a.core, meth)
+        if overruns != 1:
+            fail(f"{meth}: sampler overruns {overruns}, expected 1")
         if misses != 1 or worst < busy_us or worst <= budget:
             fail(f"{meth}: deadline misses {misses} worst_us {worst} (budget {budget}, busy {busy_us}); expected 1 miss")
         raw = [r for r in csv.DictReader(open(os.path.join(a.dir, f"raw_{meth}.csv")))]
@@ -199,14 +204,7 @@ def check_realtime(a):
     if rc != 0 or "mwd-probe: done" not in console:
         fail(f"the run at shift={a.shift} did not end clean (exit status {rc})")
     for meth in methods:
-        fm = re.search(rf"^frames {re.escape(a.core)} {meth} (\d+) late (\d+) dropped (\d+) overruns (\d+) lost (\d+)$",
-                       console, re.M)
-        dm = re.search(rf"^deadline {re.escape(a.core)} {meth} budget_us (\d+) worst_us (\d+) misses (\d+)$",
-                       console, re.M)
-        if not fm or not dm:
-            fail(f"{meth}: no frames/deadline line")
-        frames, late, dropped, overruns, lost = (int(x) for x in fm.groups())
-        budget, worst, misses = (int(x) for x in dm.groups())
+        frames, late, dropped, overruns, lost, budget, worst, misses = run_counts(console, a.core, meth)
         if frames != 240 or late or dropped or overruns or lost or misses or worst > budget:
             fail(f"{meth} at shift={a.shift}: frames {frames} late {late} overruns {overruns} "
                  f"misses {misses} worst_us {worst} (budget {budget})")
