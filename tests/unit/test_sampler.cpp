@@ -2,6 +2,7 @@
 // the poll sequences (Table 1, custom orders), and the per-channel checks of fw::FrontEnd.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -573,7 +574,6 @@ TEST(FrontEnd, UncalibratedFlagOnEveryFrameWhenNotCalibrated) {
   }
 }
 
-
 TEST(FrontEnd, Q32CodeValueIsTheProducts) {
   // The fixed-point front end's integer form of (code·gain·2^k)·2^−k + offset must give the bits of
   // the two Q31.32 products, for every board's gains (positive and negative, 16- and 24-bit
@@ -597,16 +597,27 @@ TEST(FrontEnd, Q32CodeValueIsTheProducts) {
   for (const fw::BoardConfig* b : boards) {
     const fw::FrontEnd<Q> fe(*b, algo::Calibration<Q>::identity(), true);
     for (std::size_t i = 0; i < algo::kNumChannels; ++i) {
-      std::vector<std::int32_t> codes = {0, 1, -1, 2, -2, b->code_max, -b->code_max, b->code_max + 1,
+      const std::int64_t cm = b->code_max;  // the ideal board's is INT32_MAX: no + 1 in int
+      const auto above =
+          static_cast<std::int32_t>(std::min<std::int64_t>(cm + 1, std::numeric_limits<std::int32_t>::max()));
+      std::vector<std::int32_t> codes = {0,
+                                         1,
+                                         -1,
+                                         2,
+                                         -2,
+                                         b->code_max,
+                                         -b->code_max,
+                                         above,
                                          std::numeric_limits<std::int32_t>::max(),
                                          std::numeric_limits<std::int32_t>::min(),
                                          std::numeric_limits<std::int32_t>::min() + 1};
       for (int n = 0; n < 4000; ++n) {
         const std::uint64_t r = next();
         // Mostly within the converter's range, some anywhere in int32.
-        codes.push_back(n % 4 == 0 ? static_cast<std::int32_t>(static_cast<std::uint32_t>(r))
-                                   : static_cast<std::int32_t>(r % (2u * static_cast<std::uint64_t>(b->code_max) + 1)) -
-                                         b->code_max);
+        codes.push_back(
+            n % 4 == 0 ? static_cast<std::int32_t>(static_cast<std::uint32_t>(r))
+                       : static_cast<std::int32_t>(
+                             static_cast<std::int64_t>(r % (2u * static_cast<std::uint64_t>(cm) + 1)) - cm));
       }
       for (const std::int32_t c : codes) {
         const Q want = fe.code_value_products(i, c), got = fe.code_value(i, c);
