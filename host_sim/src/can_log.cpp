@@ -15,11 +15,7 @@ CanLogWriter::CanLogWriter(std::FILE* out, std::uint8_t node, const std::string&
       sched_(node, can::Rates{}) {}
 
 void CanLogWriter::on_frame(const fw::FrameResult& r, const fw::SamplerCounters& c, bool calibrated) {
-  // An instant within ±9e18 ns (a raw log can carry any); beyond, 0 (as before: no overflow).
-  constexpr std::uint64_t kMaxNs = 9000000000000000000u;  // 9e18
-  const auto u_ns = static_cast<std::uint64_t>(r.t_ref_ns);
-  const std::uint64_t mag_ns = r.t_ref_ns < 0 ? 0 - u_ns : u_ns;
-  const std::int64_t now_ns = (mag_ns < kMaxNs ? r.t_ref_ns : 0) + frame_ns_;
+  const std::int64_t now_ns = r.t_ref_ns_bounded() + frame_ns_;
   can::Health h;
   h.state = can::ProbeState::kSampling;
   h.calibrated = calibrated;

@@ -87,6 +87,13 @@ struct FrameResult {
   std::int64_t t_ref_ns = 0;
   /// The same instant in seconds.
   double t_s() const { return 1e-9 * static_cast<double>(t_ref_ns); }
+  /// t_ref_ns where it lies within ±9e18 ns, else 0 (a raw log can carry any instant): what the CAN
+  /// timing adds a frame period to without overflowing.
+  std::int64_t t_ref_ns_bounded() const {
+    constexpr std::uint64_t kMaxNs = 9000000000000000000u;
+    const auto u = static_cast<std::uint64_t>(t_ref_ns);
+    return (t_ref_ns < 0 ? 0 - u : u) < kMaxNs ? t_ref_ns : 0;
+  }
   double inc_deg = 0, azi_deg = 0, tf_deg = 0;
   double gtotal_g = 0, btotal_nT = 0, dip_deg = 0;
   algo::ToolfaceType tf_type = algo::ToolfaceType::kGravity;

@@ -103,11 +103,7 @@ class Probe {
     out.frame(r);
     hash_.add(r);  // after the sink: the hash is the tests' check, not the probe's work
     // The frame's data is complete one frame after its reference instant.
-    // An instant within ±9e18 ns (a raw log can carry any); beyond, 0 (as before: no overflow).
-    constexpr std::uint64_t kMaxNs = 9000000000000000000u;  // 9e18
-    const auto u_ns = static_cast<std::uint64_t>(r.t_ref_ns);
-    const std::uint64_t mag_ns = r.t_ref_ns < 0 ? 0 - u_ns : u_ns;
-    const std::int64_t now_ns = (mag_ns < kMaxNs ? r.t_ref_ns : 0) + setup_.frame_ns;
+    const std::int64_t now_ns = r.t_ref_ns_bounded() + setup_.frame_ns;
     can::Health h;
     h.state = can::ProbeState::kSampling;
     h.calibrated = calibrated_;
