@@ -187,13 +187,11 @@ alignas(8) unsigned char g_probe_storage[sizeof(fw::Probe<Scalar>)];
 constexpr std::size_t kRing = 2;
 using IsrSampler = fw::Sampler<kRing>;
 fw::RingBuffer<fw::RawFrame, kRing> g_ring;  // pushed by the interrupt, popped by the loop
-/// The sampler the SysTick interrupt runs (null: none), the frames it still converts, the tick at
-/// which its next slot is due, and each ring slot's SysTick count when its frame was completed.
+/// The sampler the SysTick interrupt runs (null: none), the frames it still converts and the tick
+/// at which its next slot is due.
 IsrSampler* volatile g_isr_sampler = nullptr;
 volatile std::uint32_t g_isr_frames_left = 0;
 volatile std::uint32_t g_due_tick = 0;
-volatile std::uint64_t g_release_counts[kRing] = {};
-mwd::hal::cortex_m::SysTickClock* g_isr_clock = nullptr;
 
 /// The slot's tick: the one nearest its deadline. A deadline one slot after the last is that
 /// many ticks after it (a slot is a whole number of ticks on both boards: 1 ms = 20 ticks); any
@@ -227,14 +225,11 @@ struct IrqMask {
 /// slot when it is due (a compare on the other ticks).
 extern "C" __attribute__((optimize("Os"))) void mwd_systick_hook() {
   IsrSampler* s = g_isr_sampler;
-  if (s == nullptr || mwd::hal::cortex_m::g_systick_ticks < g_due_tick) return;
+  // Not due yet (compared across the 32-bit tick count's wrap).
+  if (s == nullptr || static_cast<std::int32_t>(mwd::hal::cortex_m::g_systick_ticks - g_due_tick) < 0) return;
   constexpr std::int64_t kLeadNs =
       static_cast<std::int64_t>(static_cast<std::uint64_t>(bd::kTickCounts) * bd::kNsNum / bd::kNsDen / 2u);
-  const std::uint32_t seq = s->next_seq();
-  const std::uint64_t lost_before = s->counters().overruns;
   if (s->poll(kLeadNs)) {
-    // A frame lost to the full ring has no slot: its count would overwrite a waiting frame's.
-    if (s->counters().overruns == lost_before) g_release_counts[seq & (kRing - 1u)] = g_isr_clock->counts();
     if (--g_isr_frames_left == 0) {
       g_isr_sampler = nullptr;
       return;
@@ -309,9 +304,9 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
   cap = Captured{};
   cap.clock = &clk;
   std::uint64_t counts = 0, tele_counts = 0, frames = 0;
-  // In SysTick counts (no 64-bit division in the loop): the budget is one frame period.
-  const std::uint64_t budget = static_cast<std::uint64_t>(setup.frame_ns) * bd::kNsDen / bd::kNsNum;
-  std::uint64_t worst = 0;
+  // The budget: one frame period from the frame's last conversion (ns on the SysTick clock).
+  const std::int64_t budget = setup.frame_ns;
+  std::int64_t worst = 0;
   std::uint32_t misses = 0, first_miss = 0, last_miss = 0;
   fw::RawFrame raw;
   // What the Probe sees of the sampler, as the host replay rebuilds it from the raw log: the
@@ -320,21 +315,18 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
   seen = fw::SamplerCounters{};
   bool overrun_next = false;  // a missed deadline: the next frame carries OVERRUN
   g_ring = {};
-  g_isr_clock = &clk;
   g_isr_frames_left = g_frames_to_run;
   g_due_tick = 0;
   g_last_deadline_ns = -1;
   g_isr_sampler = &sampler;  // from the next tick on, the interrupt converts the slots
   for (std::uint32_t n = 0; n < g_frames_to_run; ++n) {
     g_wdt_frame = n;
-    std::uint64_t released = 0;
     bool got = false, sampling = true;
     while (!got && sampling) {
       {
         const IrqMask off;
         sampling = g_isr_sampler != nullptr;  // read first: a frame it pushes last is still seen
         got = g_ring.pop(raw);
-        if (got) released = g_release_counts[raw.seq & (kRing - 1u)];
       }
       if (!got && sampling) __asm__ volatile("wfi");  // woken by the next tick
     }
@@ -359,7 +351,11 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
       g_raw.put(l.c_str(), l.size());
       cap.write_out();
     }
-    const std::uint64_t took = clk.counts() - released;
+    // From the frame's last conversion (a frame with none converted is not timed).
+    std::int64_t last = std::numeric_limits<std::int64_t>::min();
+    for (std::size_t c = 0; c < mwd::algo::kNumChannels; ++c)
+      if (((raw.present >> c) & 1u) && raw.t_ns[c] > last) last = raw.t_ns[c];
+    const std::int64_t took = last == std::numeric_limits<std::int64_t>::min() ? 0 : clk.now_ns() - last;
     if (took > worst) worst = took;
     if (took > budget) {
       const IrqMask off;
@@ -390,7 +386,7 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
   l.str(" late ").u64(sampler.counters().late).str(" dropped ").u64(sampler.counters().dropped);
   l.str(" overruns ").u64(sampler.counters().overruns).str(" lost ").u64(cap.lost).ch('\n');
   l.str("deadline ").str(bd::kCoreName).ch(' ').str(name).str(" budget_us ").u64(static_cast<std::uint64_t>(setup.frame_ns / 1000));
-  l.str(" worst_us ").u64(worst * bd::kNsNum / bd::kNsDen / 1000u).str(" misses ").u64(misses).ch('\n');
+  l.str(" worst_us ").u64(static_cast<std::uint64_t>(worst / 1000)).str(" misses ").u64(misses).ch('\n');
   if (misses > 0) {
     l.str("deadline_misses ").str(bd::kCoreName).ch(' ').str(name).str(" first_frame ").u64(first_miss);
     l.str(" last_frame ").u64(last_miss).ch('\n');

@@ -402,23 +402,22 @@ TEST(Pipeline, ABreakInTimeRestartsTheTrackAndFlagsThatFrameOnly) {
   for (const auto& r : none) EXPECT_EQ(r.flags & algo::kFlagCorrection, 0u) << "frame " << r.seq;
 }
 
-// The MCU loop's frame deadline (docs/mcu-watchdog.md): a consumer that missed it tells the
-// sampler; counted and flagged like a full ring, on the next frame only.
-TEST(Sampler, DeadlineMissIsAnOverrunAndTheNextFrameCarriesIt) {
+// The MCU loop's frame deadline (docs/mcu-watchdog.md): a consumer that missed it counts it here
+// as an overrun and flags the next frame it takes itself; the sampler flags nothing and loses
+// nothing for it (the ring's own overrun is the full ring, Sampler.FullRing…).
+TEST(Sampler, DeadlineMissCountsAsAnOverrunAndFlagsNothing) {
   Rig<2> rig(fw::kTable1[0]);
   fw::RawFrame f;
   rig.sampler.run_frame();
   ASSERT_TRUE(rig.ring.pop(f));
-  EXPECT_EQ(f.flags & algo::kFlagOverrun, 0u);
-  rig.sampler.note_deadline_miss();
+  rig.sampler.count_deadline_miss();
   EXPECT_EQ(rig.sampler.counters().overruns, 1u);
-  rig.sampler.run_frame();
-  ASSERT_TRUE(rig.ring.pop(f));
-  EXPECT_EQ(f.seq, 1u);  // nothing lost by sequence: the frame was late, not dropped
-  EXPECT_NE(f.flags & algo::kFlagOverrun, 0u);
-  rig.sampler.run_frame();
-  ASSERT_TRUE(rig.ring.pop(f));
-  EXPECT_EQ(f.flags & algo::kFlagOverrun, 0u);
+  for (std::uint32_t seq = 1; seq <= 2; ++seq) {
+    rig.sampler.run_frame();
+    ASSERT_TRUE(rig.ring.pop(f));
+    EXPECT_EQ(f.seq, seq);  // nothing lost by sequence: the frame was late, not dropped
+    EXPECT_EQ(f.flags & algo::kFlagOverrun, 0u);
+  }
   EXPECT_EQ(rig.sampler.counters().overruns, 1u);
   EXPECT_EQ(rig.ring.overruns(), 0u);
 }
@@ -675,4 +674,24 @@ TEST(Sampler, PollOnTimerTicksKeepsRunFramesScheduleFlagsAndCounters) {
       }
     }
   }
+}
+
+TEST(FrameResult, InstantBeyondNineExaNsIsZeroForTheCanTiming) {
+  // A raw log can carry any instant; the CAN timing adds a frame period to it, so an instant past
+  // ±9e18 ns counts as 0 (no signed overflow), and one inside is kept to the ns.
+  fw::FrameResult r;
+  const std::int64_t kIn[] = {0, 1, -1, 1'700'000'000'123'456'789, -8'999'999'999'999'999'999,
+                              8'999'999'999'999'999'999};
+  for (const std::int64_t t : kIn) {
+    r.t_ref_ns = t;
+    EXPECT_EQ(r.t_ref_ns_bounded(), t);
+  }
+  const std::int64_t kOut[] = {9'000'000'000'000'000'000, -9'000'000'000'000'000'000,
+                               std::numeric_limits<std::int64_t>::max(), std::numeric_limits<std::int64_t>::min()};
+  for (const std::int64_t t : kOut) {
+    r.t_ref_ns = t;
+    EXPECT_EQ(r.t_ref_ns_bounded(), 0) << t;
+  }
+  r.t_ref_ns = 1'500'000'000;
+  EXPECT_EQ(r.t_s(), 1.5);
 }

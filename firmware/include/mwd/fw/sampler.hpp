@@ -6,11 +6,11 @@
 // settles during the rest of the slot. A conversion later than its deadline + the board's late
 // tolerance is flagged LATE (it keeps its true timestamp); a conversion that fails is a dropped
 // channel (absent from the frame); a code at either rail is SATURATED; a full ring is an overrun,
-// and the next frame that gets through carries OVERRUN. A consumer can also report that it missed
-// a frame's deadline: note_deadline_miss() counts it and flags the next frame begun (a consumer in
-// the same loop: run_frame(), the Linux and host runs), count_deadline_miss() only counts it (the
-// MCU images, whose sampler runs from a timer interrupt through poll(), frames ahead of the loop:
-// the loop flags the next frame it takes). Clock jumps: a jump forward (or a stall)
+// and the next frame that gets through carries OVERRUN. run_frame() waits on the clock for each
+// slot; poll() never waits and is for a sampler driven by a timer interrupt (the MCU images). A
+// consumer that missed a frame's deadline counts it here as an overrun (count_deadline_miss()) and
+// flags the next frame it takes itself: an interrupt-driven sampler is frames ahead of it. Clock
+// jumps: a jump forward (or a stall)
 // of more than a frame makes the late conversion LATE and restarts the schedule from now (counted
 // as a resync); a jump backwards (impossible on a monotonic clock, so a fault of the clock: a
 // timer reset, a bad 64-bit extension) is seen before the wait, which would otherwise sleep the
@@ -93,29 +93,20 @@ class Sampler {
     return convert_slot();
   }
 
-  /// The consumer finished a frame's work past its deadline: the next frame carries OVERRUN and
-  /// the miss counts as an overrun.
-  void note_deadline_miss() {
-    overrun_pending_ = true;
-    ++counters_.overruns;
-  }
-
-  /// A consumer that flags the next frame it takes itself (an interrupt-driven sampler is frames
-  /// ahead of it): counts the miss only.
+  /// The consumer finished a frame's work past its deadline: counted as an overrun (the consumer
+  /// flags the next frame it takes; this sampler may be frames ahead of it).
   void count_deadline_miss() { ++counters_.overruns; }
 
   const SamplerCounters& counters() const { return counters_; }
-  /// The deadline of the next slot, and the seq the next frame begun will have (the current
-  /// frame's, once begun).
+  /// The deadline of the next slot.
   std::int64_t deadline_ns() const { return deadline_ns_; }
-  std::uint32_t next_seq() const { return in_frame_ ? cur_.seq : next_seq_; }
   const PollSequence& sequence() const { return seq_; }
   std::int64_t slot_ns() const { return slot_ns_; }
 
  private:
   /// At a frame's first slot: a new frame (its seq, OVERRUN if one is pending).
   void begin_frame() {
-    if (slot_ != 0 || in_frame_) return;
+    if (in_frame_) return;
     cur_ = RawFrame{};
     cur_.seq = next_seq_++;
     if (overrun_pending_) cur_.flags |= algo::kFlagOverrun;
