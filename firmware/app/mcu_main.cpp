@@ -138,6 +138,10 @@ std::uint32_t g_frames_to_run = mwd::app::table::kFrames;
 /// quiet: no per-frame text output (the frames CSV, CAN log and raw log keep their headers only),
 /// for timing runs at a realistic clock (-icount shift=6): a probe formats no text.
 bool g_quiet = false;
+/// tickwrap: the sampler's clock starts kTickWrapLead ticks before its 32-bit tick count wraps
+/// (as after 59.65 h of running at 50 µs ticks), so that the run crosses the wrap.
+constexpr std::uint32_t kTickWrapLead = 20000;
+std::uint64_t g_first_tick = 0;
 
 // --- deadline, watchdog, fault injection ---
 constexpr std::uint32_t kNoFrame = 0xFFFFFFFFu;
@@ -273,7 +277,7 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
   for (std::size_t k = 0; k < table::kOrderLen; ++k) mux_order[k] = bd::kBoard.mux_address[table::kOrder[k]];
   mwd::hal::sim::TableAdc adc(table::kCodes, table::kConversions, mux_order, table::kOrderLen, bd::kBoard.code_max);
   mwd::hal::cortex_m::SysTickClock clk(bd::kTickCounts, bd::kNsNum, bd::kNsDen);
-  clk.start();
+  clk.start(g_first_tick);
   IsrSampler sampler(adc, clk, bd::kBoard, seq, table::kSlotNs, g_ring);
 
   fw::ProbeSetup setup = table::probe_setup(m);
@@ -316,7 +320,7 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
   bool overrun_next = false;  // a missed deadline: the next frame carries OVERRUN
   g_ring = {};
   g_isr_frames_left = g_frames_to_run;
-  g_due_tick = 0;
+  g_due_tick = mwd::hal::cortex_m::g_systick_ticks;  // due at once (the count need not start at 0)
   g_last_deadline_ns = -1;
   g_isr_sampler = &sampler;  // from the next tick on, the interrupt converts the slots
   for (std::uint32_t n = 0; n < g_frames_to_run; ++n) {
@@ -579,6 +583,10 @@ extern "C" int mwd_firmware_main() {
         g_quiet = true;
         continue;
       }
+      if (len == 8 && __builtin_memcmp(w, "tickwrap", 8) == 0) {
+        g_first_tick = (std::uint64_t{1} << 32) - kTickWrapLead;
+        continue;
+      }
       if (word_value(w, len, "frames=", 7, v)) {
         if (v == 0 || v > mwd::app::table::kFrames) {
           say("FATAL: frames=N must be 1..the table's frames\n");
@@ -601,7 +609,7 @@ extern "C" int mwd_firmware_main() {
       if (fw::method_from_name(std::string_view(w, static_cast<std::size_t>(p - w)), m)) {
         methods[nmethods++] = m;
       } else {
-        say("FATAL: unknown word on the command line (methods: none seed resample track auto; frames=N slow=N hang=N quiet)\n");
+        say("FATAL: unknown word on the command line (methods: none seed resample track auto; frames=N slow=N hang=N quiet tickwrap)\n");
         return 1;
       }
     }
@@ -622,6 +630,13 @@ extern "C" int mwd_firmware_main() {
     say("fault words ignored after a watchdog reset\n");
   }
   if (g_quiet) say("quiet: no per-frame output (the CSVs and the CAN log keep their headers only)\n");
+  if (g_first_tick != 0) {
+    constexpr std::uint64_t kTickNs = std::uint64_t{bd::kTickCounts} * bd::kNsNum / bd::kNsDen;
+    l.clear();
+    l.str("tickwrap: the clock starts ").u64(kTickWrapLead).str(" ticks before its 32-bit tick count wraps, at ns ")
+        .u64((std::uint64_t{1} << 32) * kTickNs).ch('\n');
+    say(l.c_str());
+  }
   if (g_slow_frame != kNoFrame || g_hang_frame != kNoFrame) {
     l.clear();
     if (g_slow_frame != kNoFrame) l.str("fault slow frame=").u64(g_slow_frame).str(" busy_us ").u64(kSlowUs).ch('\n');

@@ -25,6 +25,14 @@ add_test(NAME mcu_${MWD_MCU_CORE}_overrun
           --workdir ${CMAKE_CURRENT_BINARY_DIR}/qemu_overrun --mode ${_mode} --append "slow=100"
           --expect-overrun 100)
 set_tests_properties(mcu_${MWD_MCU_CORE}_overrun PROPERTIES LABELS mcu TIMEOUT 900)
+# tickwrap: the clock starts just before its 32-bit tick count wraps (59.65 h of running at 50 µs
+# ticks); the run must cross it with every conversion instant increasing and match the host replay.
+add_test(NAME mcu_${MWD_MCU_CORE}_tick_wrap
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_image.sh --machine ${MWD_MCU_QEMU_MACHINE}
+          --elf ${_bin}/mwd-probe.elf --core ${MWD_MCU_CORE} --host-tool ${MWD_HOST_TOOLS_DIR}/mwd-probe-host
+          --workdir ${CMAKE_CURRENT_BINARY_DIR}/qemu_tick_wrap --mode ${_mode} --append "none auto tickwrap"
+          --expect-tickwrap)
+set_tests_properties(mcu_${MWD_MCU_CORE}_tick_wrap PROPERTIES LABELS mcu TIMEOUT 900)
 add_test(NAME mcu_${MWD_MCU_CORE}_watchdog
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_faults.py watchdog --machine ${MWD_MCU_QEMU_MACHINE}
           --elf ${_bin}/mwd-probe.elf --core ${MWD_MCU_CORE} --frame 37 --timeout 120

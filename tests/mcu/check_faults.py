@@ -27,6 +27,13 @@
     check_faults.py words --machine M --elf ELF --workdir DIR [--timeout S]
         Malformed or unknown words are refused (FATAL, exit status 1) before any frame runs;
         `none frames=20 quiet` runs clean and leaves the outputs with their headers only.
+    check_faults.py tickwrap --dir DIR --core C
+        After `run_image.sh --append "none auto tickwrap"` ran in DIR (so the image completed,
+        matched the host replay and flagged no frame TIME_ORDER): the image started its clock just
+        before the 32-bit tick count's wrap (the `tickwrap:` line gives the wrap's instant W, as
+        after 59.65 h of running), every method's run crossed it (first conversion before W, last
+        after) with every conversion instant later than the one before, and no raw frame carries
+        TIME_ORDER.
 Exit 1 with a message on the first failed check.
 """
 import argparse
@@ -38,6 +45,8 @@ import subprocess
 import sys
 
 OVERRUN = 1 << 26
+TIME_ORDER = 1 << 25
+CHANNELS = ("gx", "gy", "gz", "mx", "my", "mz", "vsup", "temp")
 HEALTH_ID = 0x18D00080  # MWD_Health, node 0 (firmware/can/mwd_probe.dbc); ResetCount is byte 5
 
 
@@ -102,6 +111,37 @@ def check_overrun(a):
         print(f"check_faults: {meth}: deadline missed once (worst {worst} us > budget {budget} us), "
               f"overruns 1, OVERRUN on frame {a.frame + 1} only ({len(raw)} raw frames, {len(rows)} rows)")
     print(f"check_faults: PASS (overrun, {a.core}, slow={a.frame})")
+
+
+def check_tickwrap(a):
+    console = open(os.path.join(a.dir, "console.txt")).read()
+    m = re.search(r"^tickwrap: the clock starts (\d+) ticks before its 32-bit tick count wraps, at ns (\d+)$",
+                  console, re.M)
+    if not m:
+        fail("no 'tickwrap:' line (the image did not take the word tickwrap)")
+    wrap_ns = int(m.group(2))
+    methods = re.findall(rf"^insns_per_frame {re.escape(a.core)} (\S+) ", console, re.M)
+    if not methods:
+        fail("no method ran")
+    for meth in methods:
+        raw = [r for r in csv.DictReader(open(os.path.join(a.dir, f"raw_{meth}.csv")))]
+        if not raw:
+            fail(f"{meth}: no raw frame")
+        # Frame by frame, each frame's instants in time order (the poll sequence's order).
+        t = [x for r in raw for x in sorted(int(r[f"{c}_t_ns"]) for i, c in enumerate(CHANNELS)
+                                              if int(r["present"]) >> i & 1)]
+        back = [i for i in range(1, len(t)) if t[i] <= t[i - 1]]
+        if back:
+            i = back[0]
+            fail(f"{meth}: conversion instant {t[i]} ns not after {t[i - 1]} ns ({len(back)} such)")
+        if not t[0] < wrap_ns < t[-1]:
+            fail(f"{meth}: the run ({t[0]}..{t[-1]} ns) did not cross the wrap at {wrap_ns} ns")
+        flagged = [int(r["seq"]) for r in raw if int(r["flags"]) & TIME_ORDER]
+        if flagged:
+            fail(f"{meth}: raw frames with TIME_ORDER {flagged[:10]}")
+        print(f"check_faults: {meth}: {len(raw)} frames across the tick count's wrap at {wrap_ns} ns "
+              f"({t[0]}..{t[-1]} ns), every conversion instant increasing, no TIME_ORDER")
+    print(f"check_faults: PASS (tickwrap, {a.core})")
 
 
 def hang_range(elf):
@@ -215,7 +255,7 @@ def check_realtime(a):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("mode", choices=["overrun", "watchdog", "record", "words", "realtime"])
+    ap.add_argument("mode", choices=["overrun", "watchdog", "record", "words", "realtime", "tickwrap"])
     ap.add_argument("--shift", type=int, default=6)
     ap.add_argument("--methods", default="none")
     ap.add_argument("--dir")
@@ -227,7 +267,7 @@ def main():
     ap.add_argument("--timeout", type=float, default=120)
     a = ap.parse_args()
     {"overrun": check_overrun, "watchdog": check_watchdog, "record": check_record, "words": check_words,
-     "realtime": check_realtime}[a.mode](a)
+     "realtime": check_realtime, "tickwrap": check_tickwrap}[a.mode](a)
 
 
 if __name__ == "__main__":

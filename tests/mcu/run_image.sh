@@ -3,14 +3,17 @@
 #   run_image.sh --machine mps2-an386 --elf build/cortex-m4f/bin/mwd-probe.elf --core cortex-m4f \
 #                --host-tool build/host/bin/mwd-probe-host --workdir DIR --mode float|fixed \
 #                [--stack-report FILE] [--append "none seed auto"] [--timeout S] [--expect-overrun N]
+#                [--expect-tickwrap]
 # The image writes frames_<m>.csv, can_<m>.log, raw_<m>.csv into DIR over semihosting and prints
 # insns_per_frame / result_hash / stack_used lines. For every method the host tool replays the
 # image's raw frames; the results must be bit-identical (result hash over every value's bits,
 # frames CSV, CAN log), which is stronger than the 1e-3 deg asked of float (also printed).
 # --expect-overrun N: the run was given slow=N; check_faults.py then checks the missed deadline and
 # the OVERRUN flag on frame N+1 (and nowhere else) in the same run's output.
+# --expect-tickwrap: the run was given tickwrap; check_faults.py then checks that every method's
+# conversions crossed the 32-bit tick count's wrap with their instants increasing.
 set -euo pipefail
-machine="" elf="" core="" tool="" work="" mode="" append="" timeout_s=600 stack_report="" expect_overrun=""
+machine="" elf="" core="" tool="" work="" mode="" append="" timeout_s=600 stack_report="" expect_overrun="" expect_tickwrap=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --machine) machine=$2; shift 2 ;;
@@ -23,6 +26,7 @@ while [ $# -gt 0 ]; do
     --timeout) timeout_s=$2; shift 2 ;;
     --stack-report) stack_report=$2; shift 2 ;;
     --expect-overrun) expect_overrun=$2; shift 2 ;;
+    --expect-tickwrap) expect_tickwrap=1; shift ;;
     *) echo "run_image.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -84,6 +88,9 @@ if [ -n "$stack_report" ]; then
 fi
 if [ -n "$expect_overrun" ]; then
   /usr/bin/python3 "$here/check_faults.py" overrun --dir . --core "$core" --frame "$expect_overrun" || fail=1
+fi
+if [ -n "$expect_tickwrap" ]; then
+  /usr/bin/python3 "$here/check_faults.py" tickwrap --dir . --core "$core" || fail=1
 fi
 [ $fail -eq 0 ] && echo "run_image.sh: PASS ($core)" || echo "run_image.sh: FAIL ($core)"
 exit $fail

@@ -37,6 +37,7 @@ void _fini() {}
 
 namespace mwd::hal::cortex_m {
 volatile std::uint32_t g_systick_ticks = 0;
+volatile std::uint32_t g_systick_ticks_hi = 0;
 }
 
 namespace {
@@ -101,7 +102,9 @@ __attribute__((weak)) void Watchdog_Handler(const std::uint32_t*) { fail("FATAL:
 __attribute__((weak)) void mwd_systick_hook() {}
 
 void SysTick_Handler() {
-  mwd::hal::cortex_m::g_systick_ticks = mwd::hal::cortex_m::g_systick_ticks + 1u;
+  const std::uint32_t t = mwd::hal::cortex_m::g_systick_ticks + 1u;
+  mwd::hal::cortex_m::g_systick_ticks = t;
+  if (t == 0u) mwd::hal::cortex_m::g_systick_ticks_hi = mwd::hal::cortex_m::g_systick_ticks_hi + 1u;
   mwd_systick_hook();
 }
 

@@ -24,8 +24,11 @@ inline SysTickRegs& systick() { return *reinterpret_cast<SysTickRegs*>(0xE000E01
 inline std::uint32_t icsr() { return *reinterpret_cast<volatile std::uint32_t*>(0xE000ED04u); }
 inline constexpr std::uint32_t kPendStSet = 1u << 26;
 
-/// Incremented by SysTick_Handler (startup.cpp); read only through SysTickClock.
+/// The tick count, incremented by SysTick_Handler (startup.cpp): its low word (the sampler's
+/// due-tick compare reads it alone, across its wrap) and its high word, which counts the low
+/// word's wraps (every 2^32 ticks: 59.65 h at 50 µs ticks). Read as one through SysTickClock.
 extern volatile std::uint32_t g_systick_ticks;
+extern volatile std::uint32_t g_systick_ticks_hi;
 
 class SysTickClock final : public Clock {
  public:
@@ -39,12 +42,14 @@ class SysTickClock final : public Clock {
       if (ns_den == (1u << k)) den_shift_ = k;
   }
 
-  void start() {
+  /// `first_tick`: the tick count to start from (0; a test starts near the 32-bit wrap).
+  void start(std::uint64_t first_tick = 0) {
     SysTickRegs& s = systick();
     s.csr = 0;
     s.rvr = reload_ - 1u;
     s.cvr = 0;
-    g_systick_ticks = 0;
+    g_systick_ticks = static_cast<std::uint32_t>(first_tick);
+    g_systick_ticks_hi = static_cast<std::uint32_t>(first_tick >> 32);
     s.csr = 0x7u;  // ENABLE | TICKINT | CLKSOURCE = core clock
     // The counter reads 0 until its first reload from RVR: wait for it, so that counts() starts
     // from 0 rather than from a full period.
@@ -64,21 +69,26 @@ class SysTickClock final : public Clock {
   ///     handler running, or QEMU taking interrupts only between translation blocks): the count
   ///     is p − 1, one too few.
   /// ICSR.PENDSTSET, read after the counter, tells the cases apart.
+  /// The tick count is 64-bit (both words read again until neither moved: the interrupt is the
+  /// only writer), so the clock runs on past the low word's wrap.
   std::uint64_t counts() const {
-    std::uint32_t t1, v, t2;
+    std::uint32_t h1, t1, v, t2, h2;
     bool pending;
     do {
+      h1 = g_systick_ticks_hi;
       t1 = g_systick_ticks;
       v = systick().cvr;
       pending = (icsr() & kPendStSet) != 0u;
       t2 = g_systick_ticks;
-    } while (t1 != t2);
+      h2 = g_systick_ticks_hi;
+    } while (t1 != t2 || h1 != h2);
+    std::uint64_t ticks = (static_cast<std::uint64_t>(h1) << 32) | t1;
     if (v == 0u) {
-      if (!pending) --t1;
+      if (!pending) --ticks;
     } else if (pending && v > reload_ / 2u) {
-      ++t1;
+      ++ticks;
     }
-    return static_cast<std::uint64_t>(t1) * reload_ + (reload_ - 1u - v);
+    return ticks * reload_ + (reload_ - 1u - v);
   }
 
   std::int64_t now_ns() override {
