@@ -6,7 +6,9 @@
 #   METHOD: none|seed|resample|track|auto (default auto); core default cortex-m4f
 # The trace is about 1 GB (M4F) to several GB (M0) in /tmp, deleted afterwards; minutes.
 # MWD_PROFILE_ARGS: more options for tests/mcu/profile_trace.py (e.g. "--top 200", or
-#   "--call-sites 'ConversionTracker.*correct'": that function's time by source line, callees included).
+#   "--call-sites ConversionTracker.*correct": that function's time by source line, callees included;
+#   "--callers operator.double|memcpy": those functions' time by the line that called them; the
+#   words are split at spaces, so a regular expression has none).
 set -euo pipefail
 core=cortex-m4f
 if [ "${1:-}" = --core ]; then core=${2:-}; shift 2 || shift $#; fi

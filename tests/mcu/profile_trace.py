@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Per-frame instruction profile of an MCU image from a QEMU trace (scripts/mcu_profile.sh runs it).
 
-usage: profile_trace.py TRACE ELF START_HEX END_HEX [--split N] [--top K] [--call-sites REGEX]
+usage: profile_trace.py TRACE ELF START_HEX END_HEX [--split N] [--top K] [--call-sites REGEX] [--callers REGEX]
 
 TRACE is the log of `qemu-system-arm ... -d in_asm,exec,nochain -D TRACE`: in_asm lists each
 translated block's instructions, exec logs every execution of a block (nochain: every one).
@@ -17,6 +17,8 @@ per function and per source line with addr2line (inlined code: the innermost fun
 match REGEX, callees included: each call charged to the line of its call instruction, the
 function's own code to its line (inlined code to the line of the matching function that it is
 inlined into) -- where a function's time goes, line by line.
+--callers REGEX: the time of the functions whose names match REGEX (callees included), by the
+source line of the call that entered them (inlined callers: the innermost line) -- who calls them.
 """
 import argparse
 import bisect
@@ -36,11 +38,14 @@ def main():
     ap.add_argument('--top', type=int, default=30, help='rows per listing')
     ap.add_argument('--call-sites', default=None, metavar='REGEX',
                     help='per source line of the matching functions, callees included')
+    ap.add_argument('--callers', default=None, metavar='REGEX',
+                    help='the matching functions\' time (callees included) by the source line that called them')
     a = ap.parse_args()
     try:
         sites_rx = re.compile(a.call_sites) if a.call_sites else None
+        callers_rx = re.compile(a.callers) if a.callers else None
     except re.error as e:
-        ap.error('--call-sites: not a regular expression (%s): %r' % (e, a.call_sites))
+        ap.error('--call-sites/--callers: not a regular expression (%s)' % e)
     start, end = int(a.start, 16), int(a.end, 16)
     # Function ranges (for the inclusive listing: a shadow call stack over the executed blocks).
     syms = []
@@ -69,6 +74,7 @@ def main():
     rx_tr = re.compile(r'^Trace \d+: 0x[0-9a-f]+ \[[0-9a-f]+/([0-9a-f]+)/[0-9a-f]+/([0-9a-f]+)\]')
     cur_pc = None
     sites = collections.Counter()  # address of the charged instruction -> instructions
+    callers = collections.Counter()  # address of the call into a --callers function -> instructions
     call_pc = []  # per stack entry: the address of the call instruction that entered it (0: none)
     last_pc = 0  # the last instruction executed
     with open(a.trace, errors='replace') as fh:
@@ -128,6 +134,13 @@ def main():
                             if at:
                                 sites[at] += n
                             break
+                if callers_rx:
+                    # The outermost matching function on the stack: charged to its call instruction.
+                    for i in range(len(stack)):
+                        if callers_rx.search(stack[i]):
+                            if call_pc[i]:
+                                callers[call_pc[i]] += n
+                            break
                 last_pc = tb[pc][n - 1]
     if not wins:
         sys.exit('profile_trace.py: no window found (check START/END against the ELF)')
@@ -154,6 +167,24 @@ def main():
         for ad, ch in zip(addrs, chains):
             by_site[ch[-1] if ch else '??'] += sites[ad] / len(wins)  # the outermost: the function's own line
         print('\n-- per source line of %s, callees included (instructions per frame)' % a.call_sites)
+        for k, v in sorted(by_site.items(), key=lambda kv: -kv[1])[:a.top]:
+            print('%8.0f  %s' % (v, k))
+    if callers_rx and callers:
+        addrs = sorted(callers)
+        out = subprocess.run(['arm-none-eabi-addr2line', '-a', '-i', '-f', '-C', '-e', a.elf] + ['%x' % x for x in addrs],
+                             capture_output=True, text=True, check=True).stdout.splitlines()
+        chains = []
+        for ln in out:
+            if ln.startswith('0x'):
+                chains.append([])
+            elif chains:
+                chains[-1].append(re.sub(r' \(discriminator \d+\)', '', ln))
+        by_site = collections.Counter()
+        for ad, ch in zip(addrs, chains):
+            # pairs (function, file:line), innermost first: the innermost line and its function
+            where = '%s  (%s)' % (ch[1], ch[0][:60]) if len(ch) >= 2 else '??'
+            by_site[where] += callers[ad] / len(wins)
+        print('\n-- calls of %s by the calling source line, callees included (instructions per frame)' % a.callers)
         for k, v in sorted(by_site.items(), key=lambda kv: -kv[1])[:a.top]:
             print('%8.0f  %s' % (v, k))
     for label, ws in (('at most %d' % a.split, fast), ('above %d' % a.split, slow)):
