@@ -18,7 +18,7 @@ case "$core" in
   *) echo "mcu_profile.sh: unknown core '$core' (cortex-m4f or cortex-m0)" >&2; exit 2 ;;
 esac
 case "${1:-auto}" in
-  -h | --help) sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+  -h | --help) sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
   none | seed | resample | track | auto) ;;
   *) echo "mcu_profile.sh: unknown method '$1' (none, seed, resample, track or auto; --help)" >&2; exit 2 ;;
 esac
