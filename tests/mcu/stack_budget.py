@@ -24,7 +24,6 @@ SIZE = re.compile(r"\\n(\d+) bytes \(([a-z,]+)\)")
 NAKED = {
     "detail::mul_raw_thumb1(": (36, "mwd_q32_mul_raw_c"),
     "detail::add_raw_thumb1(": (12, "mwd_q32_add_raw_c"),
-    "detail::moment_terms32_thumb1(": (36, None),  # push {r4-r7, lr} and r8-r11; calls nothing
 }
 
 

@@ -274,64 +274,6 @@ TEST(Fixed, Armv6mPrimitives) {
 #endif
 }
 
-TEST(Fixed, MomentTerms32AreTheExactSumsToTheirRounding) {
-  // The tracker's block-scaled moment sums (fixed::detail::moment_terms32; its Thumb-1 assembly is
-  // checked on the M0 image by the cortex-m0 tests' result hashes) against exact sums in
-  // long double, over windows of 24 random measurements: weights across their 32 bits, |s| ≤ 1
-  // (with ±1 and 0 exactly) and phase offsets of either sign, and the range ends. Each step of
-  // the chain q·|s| rounds by at most half a unit and an earlier error never grows (|s| ≤ 1), so
-  // after k steps q is within k/2 units: M[k] within 24·k/2, B[k] within 24·(k/2·2³¹ + 1)/2⁵ + 24.
-  constexpr int D = fixed::detail::MomentSums::kD;
-  std::mt19937_64 rng(2024);
-  double worst_m = 0, worst_b = 0;
-  for (int t = 0; t < 20000; ++t) {
-    fixed::detail::MomentSums acc{};
-    long double em[2 * D + 1] = {}, eb[D + 1] = {};
-    for (int c = 0; c < 24; ++c) {
-      std::uint32_t w = static_cast<std::uint32_t>(rng() >> (32 + rng() % 24));
-      if (rng() % 16 == 0) w = 0xFFFFFFFFu;
-      std::uint32_t us = static_cast<std::uint32_t>(rng() % ((1ull << 31) + 1));
-      if (rng() % 16 == 0) us = rng() & 1 ? 1u << 31 : 0u;
-      const bool sneg = (rng() & 1) != 0;
-      std::int32_t dd = static_cast<std::int32_t>(static_cast<std::uint32_t>(rng() >> (33 + rng() % 16)));
-      if (rng() % 16 == 0) dd = 0x7FFFFFFF;
-      if (rng() & 1) dd = -dd;
-      fixed::detail::moment_terms32(w, us, sneg, dd < 0, static_cast<std::uint32_t>(dd < 0 ? -dd : dd), acc);
-      long double q = w;
-      const long double sv = static_cast<long double>(us) / 2147483648.0L * (sneg ? -1 : 1);
-      for (int k = 0; k <= 2 * D; ++k) {
-        em[k] += q;
-        if (k <= D) eb[k] += q * static_cast<long double>(dd) / 32.0L;
-        q *= sv;
-      }
-    }
-    std::int64_t m[2 * D + 1] = {}, b[D + 1] = {};
-    for (int k = 0; k <= 2 * D; ++k) m[k] = acc.m_pos[k] - acc.m_neg[k];
-    for (int k = 0; k <= D; ++k) b[k] = acc.b_pos[k] - acc.b_neg[k];
-    for (int k = 0; k <= 2 * D; ++k) {
-      const long double e = std::fabs(static_cast<long double>(m[k]) - em[k]);
-      ASSERT_LE(e, 24.0L * k / 2 + 1e-6L) << "window " << t << " m[" << k << "]";
-      worst_m = std::max(worst_m, static_cast<double>(e));
-    }
-    for (int k = 0; k <= D; ++k) {
-      const long double e = std::fabs(static_cast<long double>(b[k]) - eb[k]);
-      ASSERT_LE(e, 24.0L * (k / 2.0L * 2147483648.0L + 1) / 32.0L + 24) << "window " << t << " b[" << k << "]";
-      worst_b = std::max(worst_b, static_cast<double>(e / 67108864.0L));  // in units of 2⁻³² of the largest |W·D|/2⁵
-    }
-  }
-  std::printf("moment_terms32: worst M error %.1f units, worst B error %.2f units of 2^-32 of max|W*D|/32\n", worst_m,
-              worst_b);
-  // The range the tracker keeps them for (else the Q32 loop).
-  const std::int64_t one = std::int64_t{1} << 32;
-  EXPECT_FALSE(fixed::detail::moment_terms_fit(0, 0, 0));
-  EXPECT_FALSE(fixed::detail::moment_terms_fit(one << 8, 0, 0));
-  EXPECT_FALSE(fixed::detail::moment_terms_fit(1, one + 1, 0));
-  EXPECT_FALSE(fixed::detail::moment_terms_fit(1, -one - 1, 0));
-  EXPECT_FALSE(fixed::detail::moment_terms_fit(1, 0, one << 12));
-  EXPECT_FALSE(fixed::detail::moment_terms_fit(1, 0, -(one << 12)));
-  EXPECT_TRUE(fixed::detail::moment_terms_fit((one << 8) - 1, -one, (one << 12) - 1));
-}
-
 TEST(Fixed, ToDoubleFromTheBitsIsTheConversion) {
   // Q32 → double from the integer (operator double on armv6-m) against the hardware conversion:
   // every bit length, the ties of the rounding to 53 bits (even and odd mantissas, and the carry

@@ -43,7 +43,13 @@
 // 4 sin/cos per frame for the new conversions instead of 24 per iteration. A full window of kept
 // measurements is fitted lean where the secondary triad's share of the information is small: the
 // primary pair's well-conditioned conversions only (kLeanSens2, kSecondaryShare; about 8 of 24;
-// docs/dynamic-correction.md). The new conversions
+// docs/dynamic-correction.md). Such a lean window of six frames whose pairs all carry weight is
+// not fitted by least squares but interpolated (fit_nodes): each frame's pair is one node, its
+// weighted mean phase at its weighted mean instant less the pair's spread times half the
+// curvature, and the degree-5 polynomial runs through the six nodes (Newton's divided
+// differences; the node differences' reciprocals are kept per pairing, 5 new ones a frame): the
+// same fit to first order in the slot between a pair's conversions, without the moment sums and
+// the 6×6 solve. The new conversions
 // lie beyond the previous window: their prediction is the previous fit's second-order Taylor
 // polynomial at its last conversion (eval_prev), not the whole polynomial extrapolated. Cold starts
 // and mispredictions (kRelinRad) take the Gauss–Newton path above. docs/dynamic-correction.md.
@@ -163,6 +169,14 @@ class ConversionTracker {
     T pm_w[4] = {};    ///< its weight: (channel weight)·hφ²
     bool pm_valid = false;
     bool pm_full = false;  ///< linearised in full (all four channels), not lean (fit_incremental)
+    // The primary pair as one node (fit_nodes): its weighted mean phase (same origin as rho), the
+    // node's instant less the px conversion's (s), the pair's weighted variance of instants (ms²),
+    // the spread's term var·φ''/2 (rad, kept once a fit covered the node: nd_corr_in), and
+    // 1/(node − the node j + 1 slots older) (1/s) for the nd_nr older ones it has been paired with.
+    T nd_p = T(0), nd_o = T(0), nd_var = T(0), nd_corr = T(0);
+    T nd_rinv[kMaxFrames - 1] = {};
+    int nd_nr = 0;
+    bool nd_ok = false, nd_corr_in = false;
     std::int64_t off_ns[4] = {};  ///< conversion instants of px py sx sy less f.t_ref_ns
     std::int32_t off32[4] = {};   ///< the same in int32, if off_narrow
     bool off_narrow = false;      ///< every |off_ns| < kNarrowNs
@@ -295,7 +309,8 @@ class ConversionTracker {
   /// (frames not measured yet are linearised now, about the previous fit). False if a new
   /// conversion disagrees with the prediction by more than kRelinRad, or the solve fails: the
   /// caller then runs the full Gauss–Newton fit.
-  bool fit_incremental(int lo, int hi, int deg, std::int64_t t0, const T (&sw)[kMaxConv], T (&x)[kMaxParams]) {
+  bool fit_incremental(int lo, int hi, int deg, std::int64_t t0, T inv_span, const T (&sw)[kMaxConv],
+                       T (&x)[kMaxParams]) {
     const T ws = use_m_ ? ws_m_ : ws_g_;  // the secondary's weight, (σp/σs)²
     // Compile-time constants (a k<T>() inside an expression may run at run time: scalar.hpp kPi).
     constexpr T relin = k<T>(kRelinRad), kWeak = k<T>(1e-4), kHalf = k<T>(0.5), kFar = k<T>(kLeanSens2);
@@ -312,10 +327,13 @@ class ConversionTracker {
     const bool full = fresh > 1 || short_window || ws * amp2_s > kShare * amp2_p;
     const int nch = full ? 4 : 2;
     const T weak_p = (full ? kWeak : kFar) * amp2_p, weak_s = kWeak * amp2_s;
+    constexpr T kMsPerS = k<T>(1e3), kSPerMs = k<T>(1e-3);
+    int dirty = hi + 1;  // the oldest slot (re)linearised below
     for (int i = lo; i <= hi; ++i) {
       Slot& sl = slot(i);
       if (sl.pm_valid && (sl.pm_full || !full)) continue;
       for (int ch = nch; ch < 4; ++ch) sl.pm_w[ch] = T(0);
+      if (i < dirty) dirty = i;
       for (int ch = 0; ch < nch; ++ch) {
         const T ph = eval_prev(tc(sl.f, ch));
         T cp, sn;  // NOLINT(cppcoreguidelines-pro-type-member-init): sincos_fast_ writes them
@@ -356,7 +374,22 @@ class ConversionTracker {
       }
       sl.pm_valid = true;
       sl.pm_full = full;
+      // The pair's node (fit_nodes): at the weighted mean instant of its two conversions.
+      const T w0 = sl.pm_w[0], w1 = sl.pm_w[1], wsum = w0 + w1;
+      sl.nd_ok = wsum > T(0);
+      sl.nd_corr_in = false;
+      if (sl.nd_ok) {
+        const T iw = recip_(wsum);
+        const T f1 = w1 * iw;                                                 // the second's share
+        const T gap_ms = seconds_of_ns<T>(tc(sl.f, 1) - tc(sl.f, 0)) * kMsPerS;  // second − first
+        sl.nd_o = f1 * gap_ms * kSPerMs;
+        sl.nd_var = f1 * (T(1) - f1) * gap_ms * gap_ms;
+        sl.nd_p = sl.pm_phi[0] + f1 * (sl.pm_phi[1] - sl.pm_phi[0]);
+      }
     }
+    // The nodes' pairings with a slot (re)linearised here are stale, and so are the newer ones'.
+    for (int i = dirty; i <= hi; ++i) slot(i).nd_nr = 0;
+    if (!full && deg == kDegree && hi - lo + 1 == kMaxFrames && fit_nodes(lo, hi, t0, inv_span, sw, x)) return true;
     // The fit is of the measurements minus the predicted phase at the target instant: the ridge
     // below then pulls towards the prediction, not towards phase 0 (a static tool stays exact).
     const T ref = eval_prev(t0);
@@ -402,15 +435,75 @@ class ConversionTracker {
     return true;
   }
 
+  /// A lean full window: each frame's primary pair as one node, its weighted mean phase at its
+  /// weighted mean instant less the pair's spread times half the curvature (the second-order term
+  /// of the pair's mean), and the degree-5 polynomial through the six nodes (Newton's divided
+  /// differences) in place of the least-squares fit to the pairs' conversions: the same to first
+  /// order in the slot between a pair's two conversions (the pair carries its phase, the spread
+  /// only O(slot²) more). False if a frame has no pair weight or the nodes are not apart.
+  bool fit_nodes(int lo, int hi, std::int64_t t0, T inv_span, const T (&sw)[kMaxConv], T (&x)[kMaxParams]) {
+    constexpr int n = kMaxFrames;
+    constexpr T kHalf = k<T>(0.5), kS2PerMs2 = k<T>(1e-6);
+    const T ref = eval_prev(t0);
+    if (hi - lo + 1 != n) return false;
+    const T span = recip_(inv_span);  // s
+    T sn[n], c[n];  // every element written in the loop below (or the function returns)
+    for (int p = 0; p < n; ++p) {
+      const int i = lo + p;
+      Slot& sl = slot(i);
+      if (!sl.nd_ok) return false;
+      sn[p] = sw[4 * p] + sl.nd_o * inv_span;
+      // 1/(node − older node), once per pairing: a pair stays in every later window with both.
+      for (int j = sl.nd_nr + 1; j <= p; ++j) {
+        const Slot& old = slot(i - j);
+        const T d = seconds_of_ns<T>(tc(sl.f, 0) - tc(old.f, 0)) + (sl.nd_o - old.nd_o);
+        if (!(d > T(0))) return false;
+        sl.nd_rinv[j - 1] = recip_(d);
+      }
+      if (p > sl.nd_nr) sl.nd_nr = p;
+      // The spread's term with φ'' from the previous fit where it covers the node (then kept),
+      // else from its Taylor extrapolation.
+      T corr = sl.nd_corr;
+      if (!sl.nd_corr_in) {
+        const T sp = prev_s(tc(sl.f, 0)) + sl.nd_o * prev_inv_scale_;
+        corr = kHalf * sl.nd_var * (eval_prev_accel_s(sp) * kS2PerMs2);
+        if (!(sp > prev_s_end_)) {
+          sl.nd_corr = corr;
+          sl.nd_corr_in = true;
+        }
+      }
+      c[p] = sl.nd_p - ref - corr;
+    }
+    for (int j = 1; j < n; ++j)
+      // cppcheck-suppress uninitvar ; false positive: the loop above wrote c[0..n-1] or returned
+      for (int i = n - 1; i >= j; --i) c[i] = (c[i] - c[i - 1]) * (slot(lo + i).nd_rinv[j - 1] * span);
+    // Newton's form to the coefficients of s^k: a(s) ← a(s)·(s − sn[kk]) + c[kk].
+    T a[n] = {};
+    // cppcheck-suppress uninitvar ; false positive, as above
+    a[0] = c[n - 1];
+    for (int kk = n - 2, m = 1; kk >= 0; --kk, ++m) {
+      for (int q = m; q >= 1; --q) a[q] = a[q - 1] - sn[kk] * a[q];
+      a[0] = c[kk] - sn[kk] * a[0];
+    }
+    for (int kk = 0; kk < n; ++kk) x[kk] = a[kk];
+    x[0] += ref;
+    return true;
+  }
+  /// The previous fit's d²φ/dt² (rad/s²) at its normalised time s.
+  T eval_prev_accel_s(T s) const {
+    const T k2 = prev_inv_scale_ * prev_inv_scale_;
+    if (s > prev_s_end_) return T(2) * prev_e_[2] * k2;
+    T v = T(0);
+    for (int j = prev_deg_; j >= 2; --j) v = v * s + static_cast<T>(j * (j - 1)) * prev_c_[j];
+    return v * k2;
+  }
+
   /// Σ w·s^m (m = 0..2D) and Σ w·(φ − ref)·s^k (k = 0..D) over the window's measurements, for a
   /// degree known at compile time (sets mom[0..2D] and bp[0..D]). Each conversion's terms come
   /// from q = w·s^k, one product per power: 2D + D + 1 products and 3D + 2 sums.
   template <int D>
   void accumulate_moments(int lo, int hi, const T (&sw)[kMaxConv], T ref, T (&mom)[2 * kDegree + 1],
                           T (&bp)[kDegree + 1]) const {
-    if constexpr (std::is_same_v<T, fixed::Q32>) {
-      if (accumulate_moments_words<D>(lo, hi, sw, ref, mom, bp)) return;
-    }
     T m[static_cast<std::size_t>(2 * D + 1)] = {}, b[static_cast<std::size_t>(D + 1)] = {};  // in registers
     for (int i = lo; i <= hi; ++i) {
       const Slot& sl = slot(i);
@@ -435,71 +528,10 @@ class ConversionTracker {
     for (int kk = 0; kk <= D; ++kk) bp[kk] = b[kk];
   }
 
-  /// Q31.32: accumulate_moments in block-scaled 32-bit words (fixed::detail::moment_terms32),
-  /// when every measurement is in its range (moment_terms_fit: the usual case, weights below 256
-  /// and phase offsets below 4096 rad); false (nothing written) if not. One pass finds the
-  /// window's largest weight and |offset|, which fix the two block shifts, and keeps each signed
-  /// offset (φ − ref) in the scratch; the second feeds the kernel; the sums then go back to Q31.32.
-  template <int D>
-  bool accumulate_moments_words(int lo, int hi, const T (&sw)[kMaxConv], T ref, T (&mom)[2 * kDegree + 1],
-                                T (&bp)[kDegree + 1]) const {
-    static_assert(kMaxConv <= 32, "moment_terms32: at most 32 terms");
-    static_assert(D == fixed::detail::MomentSums::kD, "moment_terms32 is for degree 5");
-    WordScratch& sc = moment_scratch_;
-    constexpr std::uint64_t kSignBit = 1ull << 63;
-    std::uint64_t wmax = 0, dmax = 0;
-    int n = 0;
-    for (int i = lo; i <= hi; ++i) {
-      const Slot& sl = slot(i);
-      const T* swi = &sw[4 * (i - lo)];
-      for (int ch = 0; ch < 4; ++ch) {
-        const std::int64_t w = sl.pm_w[ch].raw();
-        if (w <= 0) continue;
-        const std::int64_t s = swi[ch].raw(), d = (sl.pm_phi[ch] - ref).raw();
-        if (!fixed::detail::moment_terms_fit(w, s, d)) return false;
-        const std::uint64_t ud = T::mag(d), uw = static_cast<std::uint64_t>(w);  // < 2⁴⁴, < 2⁴⁰
-        sc.d[n] = d < 0 ? ud | kSignBit : ud;
-        sc.idx[n] = static_cast<std::uint8_t>(4 * (i - lo) + ch);
-        ++n;
-        if (uw > wmax) wmax = uw;
-        if (ud > dmax) dmax = ud;
-      }
-    }
-    // W = w·2^ew below 2³² (the largest weight's top bit at bit 31), D = d·2^ed below 2³¹.
-    const int ew = wmax == 0 ? 0 : fixed::detail::clz64_fast(wmax) - 32;  // −8..31
-    const int ed = dmax == 0 ? 0 : fixed::detail::clz64_fast(dmax) - 33;  // −13..30
-    auto scaled = [](std::uint64_t v, int sh, std::uint32_t cap) -> std::uint32_t {
-      // sh ≥ 0: v·2^sh < 2³² (v ≤ the maximum), a 32-bit shift; else rounded, capped.
-      if (sh >= 0) return static_cast<std::uint32_t>(v) << sh;
-      const std::uint64_t r = (v + (1ull << (-sh - 1))) >> -sh;
-      return r > cap ? cap : static_cast<std::uint32_t>(r);
-    };
-    fixed::detail::MomentSums& acc = sc.acc;
-    acc = fixed::detail::MomentSums{};
-    for (int j = 0; j < n; ++j) {  // the same measurements in the same order
-      const int c = sc.idx[j];
-      const std::int64_t w = slot(lo + c / 4).pm_w[c % 4].raw(), s = sw[c].raw();
-      const std::uint64_t d = sc.d[j];
-      const auto us = static_cast<std::uint32_t>((T::mag(s) + 1u) >> 1);  // |s| in Q1.31, ≤ 2³¹
-      fixed::detail::moment_terms32(scaled(static_cast<std::uint64_t>(w), ew, 0xFFFFFFFFu), us, s < 0,
-                                    (d & kSignBit) != 0, scaled(d & ~kSignBit, ed, 0x7FFFFFFFu), acc);
-    }
-    // Back to Q31.32: M·2^−ew, and B·2⁵·2^−(ew+ed+32) (B holds w·d·s^k·2^(ew+ed−5) in raw units).
-    auto unscale = [](std::int64_t v, int sh) -> std::int64_t {  // v·2^−sh, rounded; sh ≥ −8
-      if (sh <= 0) return static_cast<std::int64_t>(static_cast<std::uint64_t>(v) << -sh);
-      if (sh >= 63) return 0;
-      const std::uint64_t mg = v < 0 ? 0 - static_cast<std::uint64_t>(v) : static_cast<std::uint64_t>(v);
-      const auto r = static_cast<std::int64_t>((mg + (1ull << (sh - 1))) >> sh);
-      return v < 0 ? -r : r;
-    };
-    for (int kk = 0; kk <= 2 * D; ++kk) mom[kk] = T::from_raw(unscale(acc.m_pos[kk] - acc.m_neg[kk], ew));
-    for (int kk = 0; kk <= D; ++kk) bp[kk] = T::from_raw(unscale(acc.b_pos[kk] - acc.b_neg[kk], ew + ed + 27));
-    return true;
-  }
-
   static void rebase(Slot& sl, T by) {
     sl.rho -= by;
     for (T& p : sl.pm_phi) p -= by;
+    sl.nd_p -= by;
   }
 
   /// The previous window's normalised time of an instant, (t − t0)/T.
@@ -798,7 +830,7 @@ class ConversionTracker {
     // Incremental mode, warm: the linear fit to the stored phase measurements.
     T x[kMaxParams];  // the incremental fit writes x[0..deg]; Gauss–Newton starts from zeros
     bool have_fit = false;
-    if (cfg_.incremental && prev_valid_ && amp_n_ > 0) have_fit = fit_incremental(lo, hi, deg, t0, sw, x);
+    if (cfg_.incremental && prev_valid_ && amp_n_ > 0) have_fit = fit_incremental(lo, hi, deg, t0, inv_span, sw, x);
     if (!have_fit)
       for (T& v : x) v = T(0);
 
@@ -1143,16 +1175,6 @@ class ConversionTracker {
   int amp_n_ = 0;
   T amp_a_ = T(0), amp_r_ = T(0), amp_i_ = T(0);
   FrameQueue<T, kQueue> out_{};
-  // Q31.32: accumulate_moments_words' list of measurements and its sums (488 bytes: here, not
-  // on the M0's full stack).
-  struct WordScratch {
-    std::uint64_t d[kMaxConv];    ///< |φ − ref| in raw Q31.32, its sign in bit 63
-    std::uint8_t idx[kMaxConv];   ///< the measurement's place in the window, 4·(frame − lo) + channel
-    fixed::detail::MomentSums acc;
-  };
-  struct NoScratch {};
-  using MomentScratch = std::conditional_t<std::is_same_v<T, fixed::Q32>, WordScratch, NoScratch>;
-  mutable MomentScratch moment_scratch_{};
 };
 
 }  // namespace mwd::algo
