@@ -309,7 +309,7 @@ class ConversionTracker {
   /// (frames not measured yet are linearised now, about the previous fit). False if a new
   /// conversion disagrees with the prediction by more than kRelinRad, or the solve fails: the
   /// caller then runs the full Gauss–Newton fit.
-  bool fit_incremental(int lo, int hi, int deg, std::int64_t t0, T inv_span, const T (&sw)[kMaxConv],
+  bool fit_incremental(int lo, int hi, int deg, std::int64_t t0, T span, T inv_span, const T (&sw)[kMaxConv],
                        T (&x)[kMaxParams]) {
     const T ws = use_m_ ? ws_m_ : ws_g_;  // the secondary's weight, (σp/σs)²
     // Compile-time constants (a k<T>() inside an expression may run at run time: scalar.hpp kPi).
@@ -389,7 +389,7 @@ class ConversionTracker {
     }
     // The nodes' pairings with a slot (re)linearised here are stale, and so are the newer ones'.
     for (int i = dirty; i <= hi; ++i) slot(i).nd_nr = 0;
-    if (!full && deg == kDegree && hi - lo + 1 == kMaxFrames && fit_nodes(lo, hi, t0, inv_span, sw, x)) return true;
+    if (!full && deg == kDegree && hi - lo + 1 == kMaxFrames && fit_nodes(lo, hi, t0, span, inv_span, sw, x)) return true;
     // The fit is of the measurements minus the predicted phase at the target instant: the ridge
     // below then pulls towards the prediction, not towards phase 0 (a static tool stays exact).
     const T ref = eval_prev(t0);
@@ -440,13 +440,13 @@ class ConversionTracker {
   /// of the pair's mean), and the degree-5 polynomial through the six nodes (Newton's divided
   /// differences) in place of the least-squares fit to the pairs' conversions: the same to first
   /// order in the slot between a pair's two conversions (the pair carries its phase, the spread
-  /// only O(slot²) more). False if a frame has no pair weight or the nodes are not apart.
-  bool fit_nodes(int lo, int hi, std::int64_t t0, T inv_span, const T (&sw)[kMaxConv], T (&x)[kMaxParams]) {
+  /// only O(slot²) more). span and inv_span: the window's half span (s) and its reciprocal. False if
+  /// a frame has no pair weight or the nodes are not apart.
+  bool fit_nodes(int lo, int hi, std::int64_t t0, T span, T inv_span, const T (&sw)[kMaxConv], T (&x)[kMaxParams]) {
     constexpr int n = kMaxFrames;
     constexpr T kHalf = k<T>(0.5), kS2PerMs2 = k<T>(1e-6);
     const T ref = eval_prev(t0);
     if (hi - lo + 1 != n) return false;
-    const T span = recip_(inv_span);  // s
     T sn[n], c[n];  // every element written in the loop below (or the function returns)
     for (int p = 0; p < n; ++p) {
       const int i = lo + p;
@@ -725,7 +725,7 @@ class ConversionTracker {
     // Conversions of the window, normalised times (computed once: sw[4·(i − lo) + ch]), and the
     // half span (the largest |t − t0|).
     T sw[kMaxConv];
-    T inv_span = T(0);  // 1/s
+    T span_s = T(0), inv_span = T(0);  // the half span, s; 1/s
     IntNorm norm;       // Q31.32: s from the integers (unusable elsewhere)
     bool timed = false;
     if constexpr (!std::numeric_limits<T>::is_exact) {
@@ -765,7 +765,10 @@ class ConversionTracker {
         for (int ch = 0; ch < 4 && timed; ++ch) sw[4 * (i - lo) + ch] = static_cast<T>(b32 + sl.off32[ch]) * per_ns;
       }
       constexpr T kSecPerNs = k<T>(1e-9);
-      if (timed) inv_span = T(1) / (span * kSecPerNs);
+      if (timed) {
+        span_s = span * kSecPerNs;
+        inv_span = T(1) / span_s;
+      }
     }
     // cppcheck-suppress knownConditionTrueFalse ; always true only where the block above is discarded (fixed point)
     if (!timed) {
@@ -789,7 +792,8 @@ class ConversionTracker {
           prev_valid_ = false;
           return out;
         }
-        inv_span = recip_(seconds_of_ns<T>(span_ns));
+        span_s = seconds_of_ns<T>(span_ns);
+        inv_span = recip_(span_s);
         std::int64_t beyond = 0;  // the largest |offset| beyond span_ns (0: none)
         bool done = false;
         if constexpr (std::is_same_v<T, fixed::Q32>) {
@@ -830,7 +834,7 @@ class ConversionTracker {
     // Incremental mode, warm: the linear fit to the stored phase measurements.
     T x[kMaxParams];  // the incremental fit writes x[0..deg]; Gauss–Newton starts from zeros
     bool have_fit = false;
-    if (cfg_.incremental && prev_valid_ && amp_n_ > 0) have_fit = fit_incremental(lo, hi, deg, t0, inv_span, sw, x);
+    if (cfg_.incremental && prev_valid_ && amp_n_ > 0) have_fit = fit_incremental(lo, hi, deg, t0, span_s, inv_span, sw, x);
     if (!have_fit)
       for (T& v : x) v = T(0);
 
