@@ -389,7 +389,7 @@ class ConversionTracker {
     }
     // The nodes' pairings with a slot (re)linearised here are stale, and so are the newer ones'.
     for (int i = dirty; i <= hi; ++i) slot(i).nd_nr = 0;
-    if (!full && deg == kDegree && hi - lo + 1 == kMaxFrames && fit_nodes(lo, hi, t0, span, inv_span, sw, x)) return true;
+    if (!full && deg == kDegree && hi - lo + 1 == kMaxFrames && fit_nodes(lo, hi, span, inv_span, sw, x)) return true;
     // The fit is of the measurements minus the predicted phase at the target instant: the ridge
     // below then pulls towards the prediction, not towards phase 0 (a static tool stays exact).
     const T ref = eval_prev(t0);
@@ -442,10 +442,9 @@ class ConversionTracker {
   /// order in the slot between a pair's two conversions (the pair carries its phase, the spread
   /// only O(slot²) more). span and inv_span: the window's half span (s) and its reciprocal. False if
   /// a frame has no pair weight or the nodes are not apart.
-  bool fit_nodes(int lo, int hi, std::int64_t t0, T span, T inv_span, const T (&sw)[kMaxConv], T (&x)[kMaxParams]) {
+  bool fit_nodes(int lo, int hi, T span, T inv_span, const T (&sw)[kMaxConv], T (&x)[kMaxParams]) {
     constexpr int n = kMaxFrames;
     constexpr T kHalf = k<T>(0.5), kS2PerMs2 = k<T>(1e-6);
-    const T ref = eval_prev(t0);
     if (hi - lo + 1 != n) return false;
     T sn[n], c[n];  // every element written in the loop below (or the function returns)
     for (int p = 0; p < n; ++p) {
@@ -472,7 +471,7 @@ class ConversionTracker {
           sl.nd_corr_in = true;
         }
       }
-      c[p] = sl.nd_p - ref - corr;
+      c[p] = sl.nd_p - corr;  // absolute (rebased) phases: the differences below cancel any offset
     }
     for (int j = 1; j < n; ++j)
       // cppcheck-suppress uninitvar ; false positive: the loop above wrote c[0..n-1] or returned
@@ -486,7 +485,6 @@ class ConversionTracker {
       a[0] = c[kk] - sn[kk] * a[0];
     }
     for (int kk = 0; kk < n; ++kk) x[kk] = a[kk];
-    x[0] += ref;
     return true;
   }
   /// The previous fit's d²φ/dt² (rad/s²) at its normalised time s.
