@@ -28,6 +28,33 @@ import subprocess
 import sys
 
 
+def inline_chains(elf, addrs):
+    """Per address, its inline chain from addr2line: (function, file:line) pairs, innermost first."""
+    out = subprocess.run(['arm-none-eabi-addr2line', '-a', '-i', '-f', '-C', '-e', elf] + ['%x' % x for x in addrs],
+                         capture_output=True, text=True, check=True).stdout.splitlines()
+    chains, fn = [], None
+    for ln in out:
+        if ln.startswith('0x'):
+            chains.append([])
+        elif chains and fn is None:
+            fn = ln
+        elif chains:
+            chains[-1].append((fn, re.sub(r' \(discriminator \d+\)', '', ln)))
+            fn = None
+    return chains
+
+
+def report(a, counts, nwins, where, title):
+    """counts (address -> instructions) summed by where(inline chain), per frame, the top a.top."""
+    addrs = sorted(counts)
+    by_site = collections.Counter()
+    for ad, ch in zip(addrs, inline_chains(a.elf, addrs)):
+        by_site[where(ch) if ch else '??'] += counts[ad] / nwins
+    print('\n-- %s (instructions per frame)' % title)
+    for k, v in sorted(by_site.items(), key=lambda kv: -kv[1])[:a.top]:
+        print('%8.0f  %s' % (v, k))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('trace')
@@ -154,39 +181,13 @@ def main():
     for k, v in incl.most_common(a.top * 2):
         print('%8.0f  %s' % (v / len(wins), k))
     if sites_rx and sites:
-        addrs = sorted(sites)
-        out = subprocess.run(['arm-none-eabi-addr2line', '-a', '-i', '-e', a.elf] + ['%x' % x for x in addrs],
-                             capture_output=True, text=True, check=True).stdout.splitlines()
-        chains = []
-        for ln in out:
-            if ln.startswith('0x'):
-                chains.append([])
-            elif chains:
-                chains[-1].append(re.sub(r' \(discriminator \d+\)', '', ln))
-        by_site = collections.Counter()
-        for ad, ch in zip(addrs, chains):
-            by_site[ch[-1] if ch else '??'] += sites[ad] / len(wins)  # the outermost: the function's own line
-        print('\n-- per source line of %s, callees included (instructions per frame)' % a.call_sites)
-        for k, v in sorted(by_site.items(), key=lambda kv: -kv[1])[:a.top]:
-            print('%8.0f  %s' % (v, k))
+        # The outermost of the inline chain: the matching function's own line.
+        report(a, sites, len(wins), lambda ch: ch[-1][1],
+               'per source line of %s, callees included' % a.call_sites)
     if callers_rx and callers:
-        addrs = sorted(callers)
-        out = subprocess.run(['arm-none-eabi-addr2line', '-a', '-i', '-f', '-C', '-e', a.elf] + ['%x' % x for x in addrs],
-                             capture_output=True, text=True, check=True).stdout.splitlines()
-        chains = []
-        for ln in out:
-            if ln.startswith('0x'):
-                chains.append([])
-            elif chains:
-                chains[-1].append(re.sub(r' \(discriminator \d+\)', '', ln))
-        by_site = collections.Counter()
-        for ad, ch in zip(addrs, chains):
-            # pairs (function, file:line), innermost first: the innermost line and its function
-            where = '%s  (%s)' % (ch[1], ch[0][:60]) if len(ch) >= 2 else '??'
-            by_site[where] += callers[ad] / len(wins)
-        print('\n-- calls of %s by the calling source line, callees included (instructions per frame)' % a.callers)
-        for k, v in sorted(by_site.items(), key=lambda kv: -kv[1])[:a.top]:
-            print('%8.0f  %s' % (v, k))
+        # The innermost: the calling line, with its function.
+        report(a, callers, len(wins), lambda ch: '%s  (%s)' % (ch[0][1], ch[0][0][:60]),
+               'calls of %s by the calling source line, callees included' % a.callers)
     for label, ws in (('at most %d' % a.split, fast), ('above %d' % a.split, slow)):
         if not ws:
             continue
