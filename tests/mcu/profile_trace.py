@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Per-frame instruction profile of an MCU image from a QEMU trace (scripts/mcu_profile.sh runs it).
 
-usage: profile_trace.py TRACE ELF START_HEX END_HEX [--split N] [--top K] [--call-sites REGEX] [--callers REGEX]
+usage: profile_trace.py TRACE ELF START_HEX END_HEX [--split N] [--top K] [--call-sites REGEX] [--callers REGEX [--callers-outside REGEX]]
 
 TRACE is the log of `qemu-system-arm ... -d in_asm,exec,nochain -D TRACE`: in_asm lists each
 translated block's instructions, exec logs every execution of a block (nochain: every one).
@@ -19,6 +19,8 @@ function's own code to its line (inlined code to the line of the matching functi
 inlined into) -- where a function's time goes, line by line.
 --callers REGEX: the time of the functions whose names match REGEX (callees included), by the
 source line of the call that entered them (inlined callers: the innermost line) -- who calls them.
+--callers-outside REGEX (with --callers): the calling line is the innermost one of the inline chain
+whose file does not match REGEX ("fixed.hpp": the algorithm's line behind the inlined operator*).
 """
 import argparse
 import bisect
@@ -67,12 +69,18 @@ def main():
                     help='per source line of the matching functions, callees included')
     ap.add_argument('--callers', default=None, metavar='REGEX',
                     help='the matching functions\' time (callees included) by the source line that called them')
+    ap.add_argument('--callers-outside', default=None, metavar='REGEX',
+                    help='with --callers: the calling line is the innermost one whose file does not match REGEX '
+                         '(e.g. "fixed.hpp|scalar.hpp": past the inlined arithmetic, to the algorithm\'s line)')
     a = ap.parse_args()
     try:
         sites_rx = re.compile(a.call_sites) if a.call_sites else None
         callers_rx = re.compile(a.callers) if a.callers else None
+        outside_rx = re.compile(a.callers_outside) if a.callers_outside else None
     except re.error as e:
-        ap.error('--call-sites/--callers: not a regular expression (%s)' % e)
+        ap.error('--call-sites/--callers/--callers-outside: not a regular expression (%s)' % e)
+    if outside_rx and not callers_rx:
+        ap.error('--callers-outside needs --callers')
     start, end = int(a.start, 16), int(a.end, 16)
     # Function ranges (for the inclusive listing: a shadow call stack over the executed blocks).
     syms = []
@@ -186,7 +194,14 @@ def main():
                'per source line of %s, callees included' % a.call_sites)
     if callers_rx and callers:
         # The innermost: the calling line, with its function.
-        report(a, callers, len(wins), lambda ch: '%s  (%s)' % (ch[0][1], ch[0][0][:60]),
+        def calling(ch):
+            # ch[i] = (function, file:line); innermost first. Past the files --callers-outside names.
+            i = 0
+            while outside_rx and i < len(ch) - 1 and outside_rx.search(ch[i][1].rsplit(':', 1)[0]):
+                i += 1
+            return '%s  (%s)' % (ch[i][1], ch[i][0][:60])
+
+        report(a, callers, len(wins), calling,
                'calls of %s by the calling source line, callees included' % a.callers)
     for label, ws in (('at most %d' % a.split, fast), ('above %d' % a.split, slow)):
         if not ws:
