@@ -210,7 +210,12 @@ class ConversionTracker {
     /// x/span in Q31.32 raw units, for |x| < kMaxX (below 2⁶³: |x|·R < 2⁶³).
     MWD_FIXED_INLINE std::int64_t raw(std::int64_t x) const {
       const auto ux = static_cast<std::uint32_t>(x < 0 ? -x : x);
-      const auto m = static_cast<std::int64_t>((fixed::detail::mul32x32(ux, r32) + half) >> sh);
+      const std::uint64_t p = fixed::detail::mul32x32(ux, r32) + half;
+      // p >> sh by words (a 64-bit shift by a variable count is a library call on the M0).
+      const auto lo = static_cast<std::uint32_t>(p), hi = static_cast<std::uint32_t>(p >> 32);
+      const auto m = sh == 0 ? static_cast<std::int64_t>(p)
+                             : static_cast<std::int64_t>((static_cast<std::uint64_t>(hi >> sh) << 32) |
+                                                         ((lo >> sh) | (hi << (32 - sh))));
       return x < 0 ? -m : m;
     }
   };
@@ -309,8 +314,9 @@ class ConversionTracker {
   /// (frames not measured yet are linearised now, about the previous fit). False if a new
   /// conversion disagrees with the prediction by more than kRelinRad, or the solve fails: the
   /// caller then runs the full Gauss–Newton fit.
+  template <class FillRest>
   bool fit_incremental(int lo, int hi, int deg, std::int64_t t0, T span, T inv_span, const T (&sw)[kMaxConv],
-                       T (&x)[kMaxParams]) {
+                       const FillRest& fill_rest, T (&x)[kMaxParams]) {
     const T ws = use_m_ ? ws_m_ : ws_g_;  // the secondary's weight, (σp/σs)²
     // Compile-time constants (a k<T>() inside an expression may run at run time: scalar.hpp kPi).
     constexpr T relin = k<T>(kRelinRad), kWeak = k<T>(1e-4), kHalf = k<T>(0.5), kFar = k<T>(kLeanSens2);
@@ -390,6 +396,7 @@ class ConversionTracker {
     // The nodes' pairings with a slot (re)linearised here are stale, and so are the newer ones'.
     for (int i = dirty; i <= hi; ++i) slot(i).nd_nr = 0;
     if (!full && deg == kDegree && hi - lo + 1 == kMaxFrames && fit_nodes(lo, hi, span, inv_span, sw, x)) return true;
+    fill_rest();  // the least-squares fit reads every conversion's normalised time
     // The fit is of the measurements minus the predicted phase at the target instant: the ridge
     // below then pulls towards the prediction, not towards phase 0 (a static tool stays exact).
     const T ref = eval_prev(t0);
@@ -702,6 +709,32 @@ class ConversionTracker {
     return true;
   }
 
+  /// The normalised times (t − t0)/span of the window's conversions, sw[4·(i − lo) + ch], with
+  /// span the largest |t − t0|: rest = false the ones every fit reads (each frame's first
+  /// conversion, the lean fit's nodes; the target's, for the correction; the newest frame's, for
+  /// the fit's end), rest = true the others (the least-squares fits'; ~100 Cortex-M0
+  /// instructions each).
+  void fill_times(int lo, int hi, int target, std::int64_t t0, const IntNorm& norm, T inv_span, bool rest,
+                  T (&sw)[kMaxConv]) const {
+    for (int i = lo; i <= hi; ++i) {
+      const Slot& sl = slot(i);
+      const std::int64_t base = sl.f.t_ref_ns - t0;
+      const bool every = i == target || i == hi;
+      for (int ch = 0; ch < 4; ++ch) {
+        if ((ch == 0 || every) == rest) continue;
+        const std::int64_t d = base + sl.off_ns[ch];
+        T& v = sw[4 * (i - lo) + ch];
+        if constexpr (std::is_same_v<T, fixed::Q32>) {
+          if (norm.usable()) {  // |d| ≤ span < 2³¹ ns
+            v = T::from_raw(norm.raw(d));
+            continue;
+          }
+        }
+        v = seconds_of_ns<T>(d) * inv_span;
+      }
+    }
+  }
+
   CorrectedFrame<T> correct(int target) {
     const TimedFrame<T>& f = slot(target).f;
     CorrectedFrame<T> out = uncorrected(f);
@@ -769,76 +802,60 @@ class ConversionTracker {
       }
     }
     // cppcheck-suppress knownConditionTrueFalse ; always true only where the block above is discarded (fixed point)
+    bool sw_all = timed;  // every sw element written (floating point's int32 path above)
     if (!timed) {
       // Fixed point (1 ns is ~4 LSB of Q31.32: seconds first, then the scale) or wide offsets:
-      // the span in int64 ns, then each offset again (not kept: the M0's stack has no room). The
-      // span from the window's first and last frames, as above; the fill checks every offset
-      // against it, and if one lies beyond (instants out of order), the span is the largest
-      // |offset| and the fill runs again.
+      // the half span in int64 ns, the largest |offset| of them all (out of order instants, a raw
+      // log's timestamps as they come, can lie beyond the first and last frames'), then the
+      // normalised times the lean fit reads (fill_times; the others when a fit needs them).
       std::int64_t span_ns = 0;
-      for (const int i : {lo, hi}) {
+      std::uint32_t span32 = 0;  // the narrow frames' largest |offset| (int32: a third of the work)
+      for (int i = lo; i <= hi; ++i) {
         const Slot& sl = slot(i);
         const std::int64_t base = sl.f.t_ref_ns - t0;
+        if (sl.off_narrow && base < kNarrowNs && base > -kNarrowNs) {  // |base + off| < 2³⁰
+          const auto b32 = static_cast<std::int32_t>(base);
+          for (const std::int32_t o : sl.off32) {
+            const std::int32_t d = b32 + o;
+            const auto ad = static_cast<std::uint32_t>(d < 0 ? -d : d);
+            if (ad > span32) span32 = ad;
+          }
+          continue;
+        }
         for (int ch = 0; ch < 4; ++ch) {
           const std::int64_t d = base + sl.off_ns[ch];
           const std::int64_t ad = d < 0 ? -d : d;
           if (ad > span_ns) span_ns = ad;
         }
       }
-      for (int pass = 0; pass < 2; ++pass) {
-        if (span_ns == 0) {  // every conversion at one instant: nothing to correct
-          prev_valid_ = false;
-          return out;
-        }
-        span_s = seconds_of_ns<T>(span_ns);
-        inv_span = recip_(span_s);
-        std::int64_t beyond = 0;  // the largest |offset| beyond span_ns (0: none)
-        bool done = false;
-        if constexpr (std::is_same_v<T, fixed::Q32>) {
-          norm = IntNorm::of_span(span_ns);
-          if (norm.usable()) {
-            for (int i = lo; i <= hi; ++i) {
-              const Slot& sl = slot(i);
-              const std::int64_t base = sl.f.t_ref_ns - t0;
-              for (int ch = 0; ch < 4; ++ch) {
-                const std::int64_t d = base + sl.off_ns[ch];
-                const std::int64_t ad = d < 0 ? -d : d;
-                if (ad > span_ns) {  // raw() wants |d| ≤ span here; the pass runs again
-                  if (ad > beyond) beyond = ad;
-                  sw[4 * (i - lo) + ch] = T(0);
-                } else {
-                  sw[4 * (i - lo) + ch] = T::from_raw(norm.raw(d));
-                }
-              }
-            }
-            done = true;
-          }
-        }
-        for (int i = lo; i <= hi && !done; ++i) {
-          const Slot& sl = slot(i);
-          const std::int64_t base = sl.f.t_ref_ns - t0;
-          for (int ch = 0; ch < 4; ++ch) {
-            const std::int64_t d = base + sl.off_ns[ch];
-            const std::int64_t ad = d < 0 ? -d : d;
-            if (ad > span_ns && ad > beyond) beyond = ad;
-            sw[4 * (i - lo) + ch] = seconds_of_ns<T>(d) * inv_span;
-          }
-        }
-        if (beyond == 0) break;
-        span_ns = beyond;  // the second pass cannot find one beyond: this is the largest
+      if (static_cast<std::int64_t>(span32) > span_ns) span_ns = span32;
+      if (span_ns == 0) {  // every conversion at one instant: nothing to correct
+        prev_valid_ = false;
+        return out;
       }
+      span_s = seconds_of_ns<T>(span_ns);
+      inv_span = recip_(span_s);
+      if constexpr (std::is_same_v<T, fixed::Q32>) norm = IntNorm::of_span(span_ns);
+      fill_times(lo, hi, target, t0, norm, inv_span, false, sw);
     }
+    // The rest of sw, for the fits that read every conversion.
+    auto fill_rest = [&]() {
+      if (sw_all) return;
+      fill_times(lo, hi, target, t0, norm, inv_span, true, sw);
+      sw_all = true;
+    };
 
     // Incremental mode, warm: the linear fit to the stored phase measurements.
     T x[kMaxParams];  // the incremental fit writes x[0..deg]; Gauss–Newton starts from zeros
     bool have_fit = false;
-    if (cfg_.incremental && prev_valid_ && amp_n_ > 0) have_fit = fit_incremental(lo, hi, deg, t0, span_s, inv_span, sw, x);
+    if (cfg_.incremental && prev_valid_ && amp_n_ > 0) have_fit = fit_incremental(lo, hi, deg, t0, span_s, inv_span, sw, fill_rest, x);
     if (!have_fit)
       for (T& v : x) v = T(0);
 
     // Initial phases: the previous fit (warm) or the raw frame phases and their rates (cold).
     const bool warm = prev_valid_;
     if (!have_fit) {
+      fill_rest();
       Conv cv[kMaxConv];
       int nc = 0;
       for (int i = lo; i <= hi; ++i) {
