@@ -170,11 +170,12 @@ class ConversionTracker {
     bool pm_valid = false;
     bool pm_full = false;  ///< linearised in full (all four channels), not lean (fit_incremental)
     // The primary pair as one node (fit_nodes): its weighted mean phase (same origin as rho), the
-    // node's instant less the px conversion's (s), the pair's weighted variance of instants (ms²),
+    // pair's weighted variance of instants (ms²),
     // the spread's term var·φ''/2 (rad, kept once a fit covered the node: nd_corr_in), and
     // 1/(node − the node j + 1 slots older) (1/s) for the nd_nr older ones it has been paired with.
-    T nd_p = T(0), nd_o = T(0), nd_var = T(0), nd_corr = T(0);
+    T nd_p = T(0), nd_var = T(0), nd_corr = T(0);
     T nd_rinv[kMaxFrames - 1] = {};
+    std::int64_t nd_o_ns = 0;  ///< the node's instant less the px conversion's, rounded to 1 ns
     int nd_nr = 0;
     bool nd_ok = false, nd_corr_in = false;
     std::int64_t off_ns[4] = {};  ///< conversion instants of px py sx sy less f.t_ref_ns
@@ -315,8 +316,8 @@ class ConversionTracker {
   /// conversion disagrees with the prediction by more than kRelinRad, or the solve fails: the
   /// caller then runs the full Gauss–Newton fit.
   template <class FillRest>
-  bool fit_incremental(int lo, int hi, int deg, std::int64_t t0, T span, T inv_span, const T (&sw)[kMaxConv],
-                       const FillRest& fill_rest, T (&x)[kMaxParams]) {
+  bool fit_incremental(int lo, int hi, int deg, std::int64_t t0, T span, T inv_span, const IntNorm& norm,
+                       const T (&sw)[kMaxConv], const FillRest& fill_rest, T (&x)[kMaxParams]) {
     const T ws = use_m_ ? ws_m_ : ws_g_;  // the secondary's weight, (σp/σs)²
     // Compile-time constants (a k<T>() inside an expression may run at run time: scalar.hpp kPi).
     constexpr T relin = k<T>(kRelinRad), kWeak = k<T>(1e-4), kHalf = k<T>(0.5), kFar = k<T>(kLeanSens2);
@@ -333,7 +334,7 @@ class ConversionTracker {
     const bool full = fresh > 1 || short_window || ws * amp2_s > kShare * amp2_p;
     const int nch = full ? 4 : 2;
     const T weak_p = (full ? kWeak : kFar) * amp2_p, weak_s = kWeak * amp2_s;
-    constexpr T kMsPerS = k<T>(1e3), kSPerMs = k<T>(1e-3);
+    constexpr T kMsPerS = k<T>(1e3);
     int dirty = hi + 1;  // the oldest slot (re)linearised below
     for (int i = lo; i <= hi; ++i) {
       Slot& sl = slot(i);
@@ -388,14 +389,14 @@ class ConversionTracker {
         const T iw = recip_(wsum);
         const T f1 = w1 * iw;                                                 // the second's share
         const T gap_ms = seconds_of_ns<T>(tc(sl.f, 1) - tc(sl.f, 0)) * kMsPerS;  // second − first
-        sl.nd_o = f1 * gap_ms * kSPerMs;
+        sl.nd_o_ns = share_of_ns(f1, tc(sl.f, 1) - tc(sl.f, 0));
         sl.nd_var = f1 * (T(1) - f1) * gap_ms * gap_ms;
         sl.nd_p = sl.pm_phi[0] + f1 * (sl.pm_phi[1] - sl.pm_phi[0]);
       }
     }
     // The nodes' pairings with a slot (re)linearised here are stale, and so are the newer ones'.
     for (int i = dirty; i <= hi; ++i) slot(i).nd_nr = 0;
-    if (!full && deg == kDegree && hi - lo + 1 == kMaxFrames && fit_nodes(lo, hi, span, inv_span, sw, x)) return true;
+    if (!full && deg == kDegree && hi - lo + 1 == kMaxFrames && fit_nodes(lo, hi, t0, span, inv_span, norm, x)) return true;
     fill_rest();  // the least-squares fit reads every conversion's normalised time
     // The fit is of the measurements minus the predicted phase at the target instant: the ridge
     // below then pulls towards the prediction, not towards phase 0 (a static tool stays exact).
@@ -449,7 +450,7 @@ class ConversionTracker {
   /// order in the slot between a pair's two conversions (the pair carries its phase, the spread
   /// only O(slot²) more). span and inv_span: the window's half span (s) and its reciprocal. False if
   /// a frame has no pair weight or the nodes are not apart.
-  bool fit_nodes(int lo, int hi, T span, T inv_span, const T (&sw)[kMaxConv], T (&x)[kMaxParams]) {
+  bool fit_nodes(int lo, int hi, std::int64_t t0, T span, T inv_span, const IntNorm& norm, T (&x)[kMaxParams]) {
     constexpr int n = kMaxFrames;
     constexpr T kHalf = k<T>(0.5), kS2PerMs2 = k<T>(1e-6);
     if (hi - lo + 1 != n) return false;
@@ -458,11 +459,12 @@ class ConversionTracker {
       const int i = lo + p;
       Slot& sl = slot(i);
       if (!sl.nd_ok) return false;
-      sn[p] = sw[4 * p] + sl.nd_o * inv_span;
+      const std::int64_t t_node = tc(sl.f, 0) + sl.nd_o_ns;
+      sn[p] = norm_time(t_node - t0, norm, inv_span);
       // 1/(node − older node), once per pairing: a pair stays in every later window with both.
       for (int j = sl.nd_nr + 1; j <= p; ++j) {
         const Slot& old = slot(i - j);
-        const T d = seconds_of_ns<T>(tc(sl.f, 0) - tc(old.f, 0)) + (sl.nd_o - old.nd_o);
+        const T d = seconds_of_ns<T>(t_node - (tc(old.f, 0) + old.nd_o_ns));
         if (!(d > T(0))) return false;
         sl.nd_rinv[j - 1] = recip_(d);
       }
@@ -471,7 +473,7 @@ class ConversionTracker {
       // else from its Taylor extrapolation.
       T corr = sl.nd_corr;
       if (!sl.nd_corr_in) {
-        const T sp = prev_s(tc(sl.f, 0)) + sl.nd_o * prev_inv_scale_;
+        const T sp = prev_s(t_node);
         corr = kHalf * sl.nd_var * (eval_prev_accel_s(sp) * kS2PerMs2);
         if (!(sp > prev_s_end_)) {
           sl.nd_corr = corr;
@@ -709,29 +711,57 @@ class ConversionTracker {
     return true;
   }
 
+  /// (t − t0)/span for d = t − t0 (ns), |d| within the span or near it.
+  static T norm_time(std::int64_t d, const IntNorm& norm, T inv_span) {
+    if constexpr (std::is_same_v<T, fixed::Q32>) {
+      if (norm.usable() && d < IntNorm::kMaxX && d > -IntNorm::kMaxX) return T::from_raw(norm.raw(d));
+    } else {
+      constexpr T kSecPerNs = k<T>(1e-9);
+      if (d < kNarrowNs && d > -kNarrowNs) return static_cast<T>(static_cast<std::int32_t>(d)) * (inv_span * kSecPerNs);
+    }
+    return seconds_of_ns<T>(d) * inv_span;
+  }
+
+  /// round(f·n) (ties away from 0) for a share f ∈ [0, 1] of an instant difference n (ns).
+  static std::int64_t share_of_ns(T f, std::int64_t n) {
+    if constexpr (std::is_same_v<T, fixed::Q32>) {
+      const std::int64_t r = f.raw();  // f·2³²
+      const std::uint64_t un = n < 0 ? 0 - static_cast<std::uint64_t>(n) : static_cast<std::uint64_t>(n);
+      std::uint64_t v = 0;
+      if (r >= (std::int64_t{1} << 32)) {
+        v = un;
+      } else if (r > 0) {
+        // (un·r + 2³¹) >> 32 by words: un = hi·2³² + lo, the result ≤ un.
+        const auto r32 = static_cast<std::uint32_t>(r);
+        v = fixed::detail::mul32x32(static_cast<std::uint32_t>(un >> 32), r32) +
+            ((fixed::detail::mul32x32(static_cast<std::uint32_t>(un), r32) + 0x80000000u) >> 32);
+      }
+      return n < 0 ? -static_cast<std::int64_t>(v) : static_cast<std::int64_t>(v);
+    } else {
+      const T fc = f > T(1) ? T(1) : (f > T(0) ? f : T(0));  // NaN: 0
+      if (n < (1 << 24) && n > -(1 << 24)) {  // int32 ↔ T (an FPU instruction; int64's are calls)
+        const T v = fc * static_cast<T>(static_cast<std::int32_t>(n));
+        return static_cast<std::int32_t>(v < T(0) ? v - T(0.5) : v + T(0.5));
+      }
+      const T v = fc * static_cast<T>(n);
+      constexpr T kMax = k<T>(4.0e18);
+      if (!(v < kMax && v > -kMax)) return n / 2;  // an instant difference beyond ±4e18 ns
+      return static_cast<std::int64_t>(v < T(0) ? v - T(0.5) : v + T(0.5));
+    }
+  }
+
   /// The normalised times (t − t0)/span of the window's conversions, sw[4·(i − lo) + ch], with
-  /// span the largest |t − t0|: rest = false the ones every fit reads (each frame's first
-  /// conversion, the lean fit's nodes; the target's, for the correction; the newest frame's, for
-  /// the fit's end), rest = true the others (the least-squares fits'; ~100 Cortex-M0
-  /// instructions each).
+  /// span the largest |t − t0|: rest = false the ones every fit reads (the target's, for the
+  /// correction; the newest frame's, for the fit's end), rest = true the others (the
+  /// least-squares fits'; ~80 Cortex-M0 instructions each; the lean fit takes its nodes'
+  /// instants instead).
   void fill_times(int lo, int hi, int target, std::int64_t t0, const IntNorm& norm, T inv_span, bool rest,
                   T (&sw)[kMaxConv]) const {
     for (int i = lo; i <= hi; ++i) {
+      if ((i == target || i == hi) == rest) continue;
       const Slot& sl = slot(i);
       const std::int64_t base = sl.f.t_ref_ns - t0;
-      const bool every = i == target || i == hi;
-      for (int ch = 0; ch < 4; ++ch) {
-        if ((ch == 0 || every) == rest) continue;
-        const std::int64_t d = base + sl.off_ns[ch];
-        T& v = sw[4 * (i - lo) + ch];
-        if constexpr (std::is_same_v<T, fixed::Q32>) {
-          if (norm.usable()) {  // |d| ≤ span < 2³¹ ns
-            v = T::from_raw(norm.raw(d));
-            continue;
-          }
-        }
-        v = seconds_of_ns<T>(d) * inv_span;
-      }
+      for (int ch = 0; ch < 4; ++ch) sw[4 * (i - lo) + ch] = norm_time(base + sl.off_ns[ch], norm, inv_span);
     }
   }
 
@@ -848,7 +878,7 @@ class ConversionTracker {
     // Incremental mode, warm: the linear fit to the stored phase measurements.
     T x[kMaxParams];  // the incremental fit writes x[0..deg]; Gauss–Newton starts from zeros
     bool have_fit = false;
-    if (cfg_.incremental && prev_valid_ && amp_n_ > 0) have_fit = fit_incremental(lo, hi, deg, t0, span_s, inv_span, sw, fill_rest, x);
+    if (cfg_.incremental && prev_valid_ && amp_n_ > 0) have_fit = fit_incremental(lo, hi, deg, t0, span_s, inv_span, norm, sw, fill_rest, x);
     if (!have_fit)
       for (T& v : x) v = T(0);
 
