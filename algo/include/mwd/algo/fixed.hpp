@@ -1010,16 +1010,13 @@ __attribute__((naked)) std::int64_t add_raw_thumb1(std::int64_t /*a*/, std::int6
   __asm__(
       ".syntax unified\n\t"
       "push {r4, r5, lr}\n\t"
-      "movs r4, #1\n\t"
-      "lsls r4, r4, #31\n\t"
-      "adds r4, r4, #1\n\t"  // 0x80000001: x + it <= 1 only for a rail's high word
+      "ldr r4, 7f\n\t"  // 0x80000001: x + it <= 1 only for a rail's high word
       "adds r5, r1, r4\n\t"
       "cmp r5, #1\n\t"
       "bls 9f\n\t"
       "adds r5, r3, r4\n\t"
       "cmp r5, #1\n\t"
       "bls 9f\n\t"
-      "movs r5, r1\n\t"  // a's high word, for the way out
       "adds r0, r0, r2\n\t"
       "adcs r1, r3\n\t"
       "bvs 8f\n\t"  // signed overflow
@@ -1028,14 +1025,17 @@ __attribute__((naked)) std::int64_t add_raw_thumb1(std::int64_t /*a*/, std::int6
       "bls 8f\n\t"
       "pop {r4, r5, pc}\n"
       "8:\n\t"
-      "subs r0, r0, r2\n\t"  // a again
-      "movs r1, r5\n"
+      "subs r0, r0, r2\n\t"  // a again: the sum less b
+      "sbcs r1, r3\n"
       "9:\n\t"
       "pop {r4, r5}\n\t"
       "sub sp, #4\n\t"  // 8-byte alignment for the call
       "bl mwd_q32_add_raw_c\n\t"
       "add sp, #4\n\t"
-      "pop {pc}");
+      "pop {pc}\n\t"
+      ".p2align 2\n"
+      "7:\n\t"
+      ".word 0x80000001");
 }
 // The operands stay on the stack for the call of mul_raw_c; r7's bit 31 is the product's sign.
 // GCC reports a naked function's frame as 0 bytes: tests/mcu/stack_budget.py (NAKED) charges both
