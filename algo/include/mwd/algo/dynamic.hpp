@@ -140,18 +140,28 @@ T seconds(std::int64_t t1_ns, std::int64_t t0_ns) {
 template <class T>
 bool derotate_pair(T x, T y, T dx, T dy, T& x_ref, T& y_ref) {
   T cx, sx, cy, sy;  // NOLINT(cppcoreguidelines-pro-type-member-init): sincos_fast_ writes them
+  constexpr T kMinDet = k<T>(0.5);  // a compile-time constant (scalar.hpp kPi)
   if constexpr (std::numeric_limits<T>::is_exact) {
-    // δx is 0 where x is the reference conversion (gx, the frame's t_ref): sin 0 = 0 and
-    // cos 0 = 1 exactly, so the call is skipped (the same bits; ~300 Cortex-M0 instructions).
-    sx = T(0);
-    cx = T(1);
-    if (dx != T(0)) sincos_fast_(dx, sx, cx);
+    // δx is 0 where x is the reference conversion (gx, the frame's t_ref): then x is already at
+    // the reference instant and only y turns, y_ref = (y + sin δy·x)/cos δy (the system below with
+    // sin 0 = 0, cos 0 = 1; one sincos, one quotient and one product instead of a sincos more
+    // and four products; ~600 Cortex-M0 instructions).
+    if (dx == T(0)) {
+      sincos_fast_(dy, sy, cy);
+      x_ref = x;
+      if (abs_(cy) < kMinDet) {
+        y_ref = y;
+        return false;
+      }
+      y_ref = quot_(y + sy * x, cy);
+      return true;
+    }
+    sincos_fast_(dx, sx, cx);
   } else {
     sincos_fast_(dx, sx, cx);  // floating point: sincos_
   }
   sincos_fast_(dy, sy, cy);  // to ~1e-9 in fixed point (~1e-7°)
   const T det = cx * cy + sx * sy;  // cos(δx − δy)
-  constexpr T kMinDet = k<T>(0.5);  // a compile-time constant (scalar.hpp kPi)
   if (abs_(det) < kMinDet) {
     x_ref = x;
     y_ref = y;
