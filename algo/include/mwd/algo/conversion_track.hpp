@@ -864,8 +864,14 @@ class ConversionTracker {
         return out;
       }
       span_s = seconds_of_ns<T>(span_ns);
-      inv_span = recip_(span_s);
       if constexpr (std::is_same_v<T, fixed::Q32>) norm = IntNorm::of_span(span_ns);
+      // 1/span (1/s) = 10⁹ ns/span: Q31.32 from the normaliser (within 2⁻³¹ relative), else a
+      // reciprocal (~300 Cortex-M0 instructions).
+      if constexpr (std::is_same_v<T, fixed::Q32>) {
+        inv_span = norm.usable() ? T::from_raw(norm.raw(1000000000)) : recip_(span_s);
+      } else {
+        inv_span = recip_(span_s);
+      }
       fill_times(lo, hi, target, t0, norm, inv_span, false, sw);
     }
     // The rest of sw, for the fits that read every conversion.
