@@ -259,7 +259,12 @@ TEST(Fixed, Armv6mPrimitives) {
   // The division's reciprocal (table, two Newton steps, exact correction) against the bitwise
   // quotient: every table boundary ±2, the ends, and random normalised divisors.
   auto check_recip = [](std::uint32_t d) {
-    ASSERT_EQ(fixed::detail::reciprocal32(d), fixed::detail::reciprocal32_bitwise(d)) << d;
+    const std::uint32_t v = fixed::detail::reciprocal32_bitwise(d);
+    ASSERT_EQ(fixed::detail::reciprocal32(d), v) << d;
+    // Without the correction: never above the quotient, at most 2 below it.
+    const std::uint32_t near = fixed::detail::reciprocal32_near(d);
+    ASSERT_LE(near, v) << d;
+    ASSERT_LE(v - near, 2u) << d;
   };
   for (std::uint32_t i = 1024; i <= 2048; ++i) {
     const std::uint32_t b = i == 2048 ? 0xFFFFFFFFu : i << 21;
@@ -272,6 +277,21 @@ TEST(Fixed, Armv6mPrimitives) {
   for (std::uint32_t d = 0x80000000u; d < 0x80010000u; ++d) check_recip(d);
   for (std::uint32_t d = 0xFFFFFFFFu; d > 0xFFFF0000u; --d) check_recip(d);
 #endif
+  // reciprocal32_near on every target (the host replays the M0's bits): never above the exact
+  // reciprocal, at most 2 below it; the table's boundaries, the ends and random divisors.
+  std::mt19937_64 rng_near(7);
+  auto check_near = [](std::uint32_t d) {
+    const std::uint32_t v = fixed::detail::reciprocal32_any(d), near = fixed::detail::reciprocal32_near(d);
+    ASSERT_LE(near, v) << d;
+    ASSERT_LE(v - near, 2u) << d;
+  };
+  for (std::uint32_t i = 1024; i < 2048; ++i)
+    for (std::uint32_t dd = 0; dd < 3; ++dd) {
+      check_near((i << 21) + dd);
+      if (((i << 21) - dd) >= 0x80000000u) check_near((i << 21) - dd);
+    }
+  check_near(0xFFFFFFFFu);
+  for (int i = 0; i < 200000; ++i) check_near(static_cast<std::uint32_t>(rng_near()) | 0x80000000u);
 }
 
 TEST(Fixed, ToDoubleFromTheBitsIsTheConversion) {

@@ -464,9 +464,9 @@ class ConversionTracker {
       // 1/(node − older node), once per pairing: a pair stays in every later window with both.
       for (int j = sl.nd_nr + 1; j <= p; ++j) {
         const Slot& old = slot(i - j);
-        const T d = seconds_of_ns<T>(t_node - (tc(old.f, 0) + old.nd_o_ns));
-        if (!(d > T(0))) return false;
-        sl.nd_rinv[j - 1] = recip_(d);
+        const std::int64_t d_ns = t_node - (tc(old.f, 0) + old.nd_o_ns);
+        if (d_ns <= 0) return false;
+        sl.nd_rinv[j - 1] = inv_seconds(d_ns);
       }
       if (p > sl.nd_nr) sl.nd_nr = p;
       // The spread's term with φ'' from the previous fit where it covers the node (then kept),
@@ -709,6 +709,27 @@ class ConversionTracker {
     MWD_TRACK_UNROLL for (int i = 0; i < n; ++i)
       if (!isfinite_(x[i])) return false;
     return true;
+  }
+
+  /// 1/d (1/s) for an instant difference d > 0 (ns). Q31.32, d < 2³¹ ns: 10⁹/d from the
+  /// integers, 10⁹·(2³² + v)/2^L with d = dn/2^(32−L), dn normalised and (2³² + v)/2⁶⁴ ≈ 1/dn
+  /// (reciprocal32_near; within 2⁻³⁰ relative, as recip_, for ~half its instructions).
+  static T inv_seconds(std::int64_t d) {
+    if constexpr (std::is_same_v<T, fixed::Q32>) {
+      if (d < IntNorm::kMaxX) {
+        const auto d32 = static_cast<std::uint32_t>(d);
+        const int len = 32 - fixed::detail::clz32_soft(d32);  // 1..31
+        const std::uint32_t v = fixed::detail::reciprocal32_near(d32 << (32 - len));
+        constexpr std::uint32_t kNsPerS = 1000000000u;
+        // ≤ 10⁹·2³³ < 2⁶³; the shift by words (by a variable count, a library call on the M0).
+        const std::uint64_t p = (static_cast<std::uint64_t>(kNsPerS) << 32) + fixed::detail::mul32x32(kNsPerS, v) +
+                                (std::uint64_t{1} << (len - 1));
+        const auto lo = static_cast<std::uint32_t>(p), hi = static_cast<std::uint32_t>(p >> 32);
+        return T::from_raw(static_cast<std::int64_t>((static_cast<std::uint64_t>(hi >> len) << 32) |
+                                                     ((lo >> len) | (hi << (32 - len)))));
+      }
+    }
+    return recip_(seconds_of_ns<T>(d));
   }
 
   /// (t − t0)/span for d = t − t0 (ns), |d| within the span or near it.

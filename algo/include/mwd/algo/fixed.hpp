@@ -231,6 +231,8 @@ inline std::uint32_t reciprocal32_bitwise(std::uint32_t d) {
   return q;
 }
 
+#endif
+
 /// Table of the reciprocal's first estimate: entry i (d in [(1024 + i)·2²¹, (1025 + i)·2²¹)) is
 /// the top 16 bits of floor(2⁶⁴/((1025 + i)·2²¹)) − 2³², so that 2³² + (entry << 16) is at most
 /// 2⁶⁴/d and at least 2⁶⁴/d·(1 − 2⁻¹⁰) − 2¹⁶ (2 KiB of flash).
@@ -256,15 +258,24 @@ MWD_FIXED_INLINE std::uint32_t recip_step(std::uint32_t d, std::uint32_t v) {
   return v + hi32(e + b + hi32(a));
 }
 
+/// reciprocal32 without its exact correction: at most 2 below it (relative 2⁻³¹), for quotients
+/// that need no exact floor (~40 Cortex-M0 instructions fewer); every target computes the same
+/// (the table and the steps, not a division), so the host replays the M0's bits.
+inline std::uint32_t reciprocal32_near(std::uint32_t d) {
+  if (d == 0x80000000u) return 0xFFFFFFFFu;  // 2⁶⁴/d = 2³³ exactly: the one V that reaches 2³³
+  std::uint32_t v = static_cast<std::uint32_t>(kRecip.v[(d >> 21) - 1024u]) << 16;
+  v = recip_step(d, v);
+  return recip_step(d, v);
+}
+
+#if defined(MWD_FIXED_ARMV6M)
 /// floor((β² − 1)/d) − β for a normalised 32-bit d (d ≥ 2³¹): the table's estimate (relative
 /// error ≤ 2⁻¹⁰), two Newton steps (error then below 2 units), and the exact correction against
 /// the remainder (β² − 1) − d·(β + v). (Against the bitwise loop: M0 `none` −4 k and `auto` −16 k
 /// instructions per frame, README S6.)
 inline std::uint32_t reciprocal32(std::uint32_t d) {
   if (d == 0x80000000u) return 0xFFFFFFFFu;  // 2⁶⁴/d = 2³³ exactly: the one V that reaches 2³³
-  std::uint32_t v = static_cast<std::uint32_t>(kRecip.v[(d >> 21) - 1024u]) << 16;
-  v = recip_step(d, v);
-  v = recip_step(d, v);
+  std::uint32_t v = reciprocal32_near(d);
   // r = (2⁶⁴ − 1) − d·(2³² + v) ≥ 0 (v is at most the true value); step up while r ≥ d.
   std::uint64_t r = ~((static_cast<std::uint64_t>(d) << 32) + mul32x32(d, v));
   while (r >= d) {
