@@ -915,5 +915,7 @@ TEST(Fixed, RecipIsWithinItsBoundAndTheSameOnEveryTarget) {
     }
   }
   std::printf("recip hash: %016llx\n", static_cast<unsigned long long>(h));
-  EXPECT_EQ(h, 0x6cd01a7eb62ac226ull);  // recorded on x86-64; the armv6-m build gives the same
+  // Recorded on x86-64 (the armv6-m and portable builds give the same); re-recorded when recip
+  // took reciprocal32_near (at most 2 below the floor: worst error beyond one LSB 2.32e-10).
+  EXPECT_EQ(h, 0x88c4e047ffaabc12ull);
 }

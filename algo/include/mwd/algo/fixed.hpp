@@ -1276,9 +1276,9 @@ MWD_FIXED_INLINE std::uint32_t reciprocal32_any(std::uint32_t d) {
 
 /// 1/v to a relative error below 2⁻³⁰, for a reciprocal that is multiplied by next (recip_ in
 /// scalar.hpp). It is not the rounded quotient Q32(1)/v: it is the reciprocal of v's top 32
-/// significant bits, floor((2⁶⁴ − 1)/d1), shifted into place and rounded: about 320 instructions
-/// on a Cortex-M0 against a division's ~1 000 (measured; 17 a frame in `auto`). The same bits on
-/// every target. 1/0 gives the positive rail, 1/rail 0 (as Q32(1)/v does), and a quotient beyond
+/// significant bits, floor((2⁶⁴ − 1)/d1) or up to 2 below it (reciprocal32_near: each error below
+/// 2⁻³¹ relative), shifted into place (by words) and rounded: about 230 instructions on a Cortex-M0
+/// against a division's ~1 000. The same bits on every target. 1/0 gives the positive rail, 1/rail 0 (as Q32(1)/v does), and a quotient beyond
 /// the range (|v| = 2⁻³²) its rail.
 inline Q32 recip(Q32 v) {
   if (v.saturated()) return Q32();
@@ -1287,15 +1287,22 @@ inline Q32 recip(Q32 v) {
   const std::uint64_t u = Q32::mag(v.raw());  // 1 ≤ u < 2⁶³
   const int n = detail::clz64_fast(u);         // 1..63
   if (n >= 63) return Q32::rail(neg);           // u = 1: 2⁶⁴ is beyond the range
-  const std::uint32_t d1 = detail::hi32(u << n);  // ≥ 2³¹
+  // The shifts by words below: by a variable count a 64-bit shift is a library call on the M0.
+  const std::uint32_t uh = detail::hi32(u), ul = detail::lo32(u);
+  const std::uint32_t d1 = n >= 32 ? ul << (n - 32) : (uh << n) | (ul >> (32 - n));  // hi32(u << n) ≥ 2³¹
   // 2⁶⁴/u = 2^(64+n)/(u·2ⁿ) with u·2ⁿ ∈ [d1·2³², (d1 + 1)·2³²), so 2⁶⁴/u ≈ r·2^(n−32).
-  const std::uint64_t r = (1ull << 32) + detail::reciprocal32_any(d1);  // < 2³³
+  const std::uint64_t r = (1ull << 32) + detail::reciprocal32_near(d1);  // < 2³³; at most 2 below the floor
   std::uint64_t q = r;
   if (n < 32) {
-    const int sh = 32 - n;
-    q = (r + (1ull << (sh - 1))) >> sh;  // rounded
+    const int sh = 32 - n;                                  // 1..31
+    const std::uint64_t t = r + (1u << (sh - 1));            // rounded; < 2³⁴
+    const std::uint32_t th = detail::hi32(t), tl = detail::lo32(t);
+    q = (static_cast<std::uint64_t>(th >> sh) << 32) | ((tl >> sh) | (th << (32 - sh)));
   } else if (n > 32) {
-    q = r << (n - 32);  // n ≤ 62: below 2³³·2³⁰ = 2⁶³, and r < 2³³ − 1 when n = 62 (u ≥ 2)
+    // r << k, k = n − 32 ≤ 30: below 2³³·2³⁰ = 2⁶³, and r < 2³³ − 1 when n = 62 (u ≥ 2).
+    const int k = n - 32;
+    const std::uint32_t rh = detail::hi32(r), rl = detail::lo32(r);
+    q = (static_cast<std::uint64_t>((rh << k) | (rl >> (32 - k))) << 32) | (rl << k);
   }
   const auto m = static_cast<std::int64_t>(q);
   return Q32::from_raw(neg ? -m : m);
