@@ -723,7 +723,7 @@ class ConversionTracker {
         constexpr std::uint32_t kNsPerS = 1000000000u;
         // ≤ 10⁹·2³³ < 2⁶³; the shift by words (by a variable count, a library call on the M0).
         const std::uint64_t p = (static_cast<std::uint64_t>(kNsPerS) << 32) + fixed::detail::mul32x32(kNsPerS, v) +
-                                (std::uint64_t{1} << (len - 1));
+                                (1u << (len - 1));
         const auto lo = static_cast<std::uint32_t>(p), hi = static_cast<std::uint32_t>(p >> 32);
         return T::from_raw(static_cast<std::int64_t>((static_cast<std::uint64_t>(hi >> len) << 32) |
                                                      ((lo >> len) | (hi << (32 - len)))));

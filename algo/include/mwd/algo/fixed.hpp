@@ -1398,13 +1398,22 @@ inline Q32 atan2_fast(Q32 y, Q32 x) {
   const bool swap = ay > ax;
   const std::uint64_t num = swap ? ax : ay, den = swap ? ay : ax;
   // t·2³² ≈ nn/d1 with nn, dn = num, den normalised (dn's top bit set) and d1 = dn's top word:
-  // (nn·(2³² + v)) >> 64, v = reciprocal32(d1). Leaving dn's low word out overestimates t by at
-  // most 2⁻³¹·t; the floors take at most 2⁻³² more.
+  // (nn·(2³² + v)) >> 64, v ≈ reciprocal32(d1). Leaving dn's low word out overestimates t by at
+  // most 2⁻³¹·t, v's 2 units at most underestimate it by 2⁻³¹·t; the floors take at most 2⁻³² more.
   std::uint64_t t = 1ull << 32;
   if (num != den) {
     const int sh = detail::clz64_fast(den);
-    const std::uint64_t nn = num << sh;
-    const std::uint32_t d1 = hi32(den << sh), v = detail::reciprocal32_any(d1);
+    // The shifts by words (by a variable count a 64-bit shift is a library call on the M0).
+    std::uint64_t nn = num;
+    std::uint32_t d1 = hi32(den);
+    if (sh >= 32) {
+      nn = static_cast<std::uint64_t>(lo32(num) << (sh - 32)) << 32;
+      d1 = lo32(den) << (sh - 32);
+    } else if (sh > 0) {
+      nn = (static_cast<std::uint64_t>((hi32(num) << sh) | (lo32(num) >> (32 - sh))) << 32) | (lo32(num) << sh);
+      d1 = (hi32(den) << sh) | (lo32(den) >> (32 - sh));
+    }
+    const std::uint32_t v = detail::reciprocal32_near(d1);  // at most 2 below: −2⁻³¹·t at most
     const std::uint32_t nh = hi32(nn), nl = lo32(nn);
     const std::uint64_t inner = mul32x32(nh, v) + nl + hi32(mul32x32(nl, v));  // ≤ 2⁶⁴ − 1
     t = static_cast<std::uint64_t>(nh) + hi32(inner);
