@@ -162,13 +162,17 @@ class ConversionTracker {
 
   struct Slot {
     TimedFrame<T> f;
-    T rho = T(0);  ///< raw phase of the primary pair, unwrapped along the track
-    T raw = T(0);  ///< the same, wrapped (atan2)
+    T rho = T(0);  ///< raw phase of the primary pair, unwrapped along the track (if rho_raw)
+    T raw = T(0);  ///< the same, wrapped (atan2; if rho_raw)
     // Incremental mode: each conversion as a phase measurement (px py sx sy).
     T pm_phi[4] = {};  ///< the measured phase (linearised once), same origin as rho
     T pm_w[4] = {};    ///< its weight: (channel weight)·hφ²
     bool pm_valid = false;
     bool pm_full = false;  ///< linearised in full (all four channels), not lean (fit_incremental)
+    /// rho and raw are the frame's raw phase. A frame added while the previous fit is valid holds
+    /// that fit's prediction in rho instead (the lean path reads no raw phase) until a fit that
+    /// starts from raw phases needs it: ensure_raw (one atan2). (Beside the flags above: padding.)
+    bool rho_raw = false;
     // The primary pair as one node (fit_nodes): its weighted mean phase (same origin as rho), the
     // pair's weighted variance of instants (ms²),
     // the spread's term var·φ''/2 (rad, kept once a fit covered the node: nd_corr_in), and
@@ -250,6 +254,13 @@ class ConversionTracker {
     return ch == 0 ? px(f) : ch == 1 ? py(f) : ch == 2 ? sx(f) : sy(f);
   }
   T raw_phase(const TimedFrame<T>& f) const { return atan2_(py(f), -px(f)); }
+  /// A lazy slot's raw phase, unwrapped about the prediction its rho holds.
+  MWD_TRACK_NOINLINE void ensure_raw(Slot& sl) const {
+    if (sl.rho_raw) return;
+    sl.raw = raw_phase(sl.f);
+    sl.rho += wrap_pi(sl.raw - sl.rho);
+    sl.rho_raw = true;
+  }
 
   void queue(const CorrectedFrame<T>& c) { out_.push(c); }
 
@@ -279,27 +290,43 @@ class ConversionTracker {
         prev_c_[0] -= base;  // the previous fit shares the phase origin
       }
     }
-    const T raw = raw_phase(f);
-    T rho = raw;
-    if (count_ > 0) {
-      const Slot& p = slot(count_ - 1);
-      T pred = T(0);
-      if (prev_valid_) {
-        // The previous fit's phase at this frame's instant (extrapolated).
-        pred = eval_prev(f.t_ref_ns) - p.rho;
-      } else if (count_ >= 2) {
-        const Slot& pp = slot(count_ - 2);
-        const T dt_prev = seconds<T>(p.f.t_ref_ns, pp.f.t_ref_ns);
-        if (dt_prev > T(0)) pred = (p.rho - pp.rho) * (seconds<T>(f.t_ref_ns, p.f.t_ref_ns) / dt_prev);
-      }
-      constexpr T kMaxPred = k<T>(100.0);
-      if (!isfinite_(pred) || abs_(pred) > kMaxPred) pred = T(0);
-      rho = p.rho + pred + wrap_pi(raw - p.raw - pred);
-    }
-    Slot& s = slot(count_++);  // written in place (pm_phi and pm_w are set before they are read)
+    constexpr T kMaxPred = k<T>(100.0);
+    Slot& s = slot(count_);  // written in place (pm_phi and pm_w are set before they are read)
     s.f = f;
-    s.raw = raw;
-    s.rho = rho;
+    s.rho_raw = true;
+    bool lazy = false;
+    if (count_ > 0 && prev_valid_) {
+      // Warm: the previous fit's phase at this frame's instant (extrapolated); the raw phase is
+      // unwrapped about it when a fit needs it (ensure_raw), the same value as unwrapped now.
+      const T pr = eval_prev(f.t_ref_ns), pred = pr - slot(count_ - 1).rho;
+      if (isfinite_(pred) && !(abs_(pred) > kMaxPred)) {
+        s.rho = pr;
+        s.rho_raw = false;
+        lazy = true;
+      }
+    }
+    if (!lazy) {
+      const T raw = raw_phase(f);
+      T rho = raw;
+      if (count_ > 0) {
+        Slot& p = slot(count_ - 1);
+        ensure_raw(p);
+        T pred = T(0);
+        if (prev_valid_) {
+          pred = eval_prev(f.t_ref_ns) - p.rho;
+        } else if (count_ >= 2) {
+          Slot& pp = slot(count_ - 2);
+          ensure_raw(pp);
+          const T dt_prev = seconds<T>(p.f.t_ref_ns, pp.f.t_ref_ns);
+          if (dt_prev > T(0)) pred = (p.rho - pp.rho) * (seconds<T>(f.t_ref_ns, p.f.t_ref_ns) / dt_prev);
+        }
+        if (!isfinite_(pred) || abs_(pred) > kMaxPred) pred = T(0);
+        rho = p.rho + pred + wrap_pi(raw - p.raw - pred);
+      }
+      s.raw = raw;
+      s.rho = rho;
+    }
+    ++count_;
     s.pm_valid = false;
     s.off_narrow = true;
     for (int ch = 0; ch < 4; ++ch) {
@@ -776,7 +803,7 @@ class ConversionTracker {
   /// correction; the newest frame's, for the fit's end), rest = true the others (the
   /// least-squares fits'; ~80 Cortex-M0 instructions each; the lean fit takes its nodes'
   /// instants instead).
-  void fill_times(int lo, int hi, int target, std::int64_t t0, const IntNorm& norm, T inv_span, bool rest,
+  MWD_TRACK_NOINLINE void fill_times(int lo, int hi, int target, std::int64_t t0, const IntNorm& norm, T inv_span, bool rest,
                   T (&sw)[kMaxConv]) const {
     for (int i = lo; i <= hi; ++i) {
       if ((i == target || i == hi) == rest) continue;
@@ -913,6 +940,10 @@ class ConversionTracker {
     const bool warm = prev_valid_;
     if (!have_fit) {
       fill_rest();
+      // Cold, the fit starts from every frame's raw phase (and their rates); warm, from those the
+      // previous fit did not cover.
+      for (int i = lo; i <= hi; ++i)
+        if (!warm || slot(i).f.t_ref_ns > prev_last_ns_) ensure_raw(slot(i));
       Conv cv[kMaxConv];
       int nc = 0;
       for (int i = lo; i <= hi; ++i) {
