@@ -344,7 +344,8 @@ class ConversionTracker {
   /// caller then runs the full Gauss–Newton fit.
   template <class FillRest>
   bool fit_incremental(int lo, int hi, int deg, std::int64_t t0, T span, T inv_span, const IntNorm& norm,
-                       const T (&sw)[kMaxConv], const FillRest& fill_rest, T (&x)[kMaxParams]) {
+                       const T (&sw)[kMaxConv], const FillRest& fill_rest, T (&x)[kMaxParams], T& node_end,
+                       bool& nodes) {
     const T ws = use_m_ ? ws_m_ : ws_g_;  // the secondary's weight, (σp/σs)²
     // Compile-time constants (a k<T>() inside an expression may run at run time: scalar.hpp kPi).
     constexpr T relin = k<T>(kRelinRad), kWeak = k<T>(1e-4), kHalf = k<T>(0.5), kFar = k<T>(kLeanSens2);
@@ -423,7 +424,10 @@ class ConversionTracker {
     }
     // The nodes' pairings with a slot (re)linearised here are stale, and so are the newer ones'.
     for (int i = dirty; i <= hi; ++i) slot(i).nd_nr = 0;
-    if (!full && deg == kDegree && hi - lo + 1 == kMaxFrames && fit_nodes(lo, hi, t0, span, inv_span, norm, x)) return true;
+    if (!full && deg == kDegree && hi - lo + 1 == kMaxFrames && fit_nodes(lo, hi, t0, span, inv_span, norm, x, node_end)) {
+      nodes = true;
+      return true;
+    }
     fill_rest();  // the least-squares fit reads every conversion's normalised time
     // The fit is of the measurements minus the predicted phase at the target instant: the ridge
     // below then pulls towards the prediction, not towards phase 0 (a static tool stays exact).
@@ -475,9 +479,13 @@ class ConversionTracker {
   /// of the pair's mean), and the degree-5 polynomial through the six nodes (Newton's divided
   /// differences) in place of the least-squares fit to the pairs' conversions: the same to first
   /// order in the slot between a pair's two conversions (the pair carries its phase, the spread
-  /// only O(slot²) more). span and inv_span: the window's half span (s) and its reciprocal. False if
-  /// a frame has no pair weight or the nodes are not apart.
-  bool fit_nodes(int lo, int hi, std::int64_t t0, T span, T inv_span, const IntNorm& norm, T (&x)[kMaxParams]) {
+  /// only O(slot²) more). span and inv_span: the window's half span (s) and its reciprocal. The
+  /// fit's extrapolation beyond its newest node, the quadratic through the three newest nodes (from
+  /// the same divided differences: one product instead of the quintic's Taylor terms, eighteen),
+  /// as x[6..8] = φ(s_end) − φ(0), φ'(s_end), φ''(s_end)/2 with s_end = the newest node's s. False
+  /// if a frame has no pair weight or the nodes are not apart.
+  bool fit_nodes(int lo, int hi, std::int64_t t0, T span, T inv_span, const IntNorm& norm, T (&x)[kMaxParams],
+                 T& s_end) {
     constexpr int n = kMaxFrames;
     constexpr T kHalf = k<T>(0.5), kS2PerMs2 = k<T>(1e-6);
     if (hi - lo + 1 != n) return false;
@@ -509,9 +517,14 @@ class ConversionTracker {
       }
       c[p] = sl.nd_p - corr;  // absolute (rebased) phases: the differences below cancel any offset
     }
-    for (int j = 1; j < n; ++j)
-      // cppcheck-suppress uninitvar ; false positive: the loop above wrote c[0..n-1] or returned
+    // cppcheck-suppress uninitvar ; false positive: the loop above wrote c[0..n-1] or returned
+    const T c_newest = c[n - 1];
+    T d1 = T(0), d2 = T(0);  // the newest node's first and second divided differences
+    for (int j = 1; j < n; ++j) {
       for (int i = n - 1; i >= j; --i) c[i] = (c[i] - c[i - 1]) * (slot(lo + i).nd_rinv[j - 1] * span);
+      if (j == 1) d1 = c[n - 1];
+      if (j == 2) d2 = c[n - 1];
+    }
     // Newton's form to the coefficients of s^k: a(s) ← a(s)·(s − sn[kk]) + c[kk].
     T a[n] = {};
     // cppcheck-suppress uninitvar ; false positive, as above
@@ -521,6 +534,10 @@ class ConversionTracker {
       a[0] = c[kk] - sn[kk] * a[0];
     }
     for (int kk = 0; kk < n; ++kk) x[kk] = a[kk];
+    x[n] = c_newest - a[0];
+    x[n + 1] = d1 + (sn[n - 1] - sn[n - 2]) * d2;
+    x[n + 2] = d2;
+    s_end = sn[n - 1];
     return true;
   }
   /// The previous fit's d²φ/dt² (rad/s²) at its normalised time s.
@@ -931,8 +948,9 @@ class ConversionTracker {
 
     // Incremental mode, warm: the linear fit to the stored phase measurements.
     T x[kMaxParams];  // the incremental fit writes x[0..deg]; Gauss–Newton starts from zeros
-    bool have_fit = false;
-    if (cfg_.incremental && prev_valid_ && amp_n_ > 0) have_fit = fit_incremental(lo, hi, deg, t0, span_s, inv_span, norm, sw, fill_rest, x);
+    bool have_fit = false, nodes = false;  // nodes: fit_nodes' fit, with its extrapolation in x[6..8]
+    T node_end = T(0);
+    if (cfg_.incremental && prev_valid_ && amp_n_ > 0) have_fit = fit_incremental(lo, hi, deg, t0, span_s, inv_span, norm, sw, fill_rest, x, node_end, nodes);
     if (!have_fit)
       for (T& v : x) v = T(0);
 
@@ -1194,7 +1212,11 @@ class ConversionTracker {
       for (int i = 0; i < count_; ++i) rebase(slot(i), shift);
     }
     prev_deg_ = deg;
-    {
+    static_assert(kMaxParams == kDegree + 4, "fit_nodes' extrapolation in x[kDegree + 1 .. kDegree + 3]");
+    if (nodes) {
+      prev_s_end_ = node_end;
+      for (int kk = 0; kk < 3; ++kk) prev_e_[kk] = x[kDegree + 1 + kk];
+    } else {
       // Beyond the window's last conversion the fit is extrapolated by its second-order Taylor
       // polynomial there, not by the whole polynomial (whose high terms grow fast outside).
       T se = T(0);  // the latest instant is one of the newest frame's conversions
