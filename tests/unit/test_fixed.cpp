@@ -280,10 +280,15 @@ TEST(Fixed, Armv6mPrimitives) {
   // reciprocal32_near on every target (the host replays the M0's bits): never above the exact
   // reciprocal, at most 2 below it; the table's boundaries, the ends and random divisors.
   std::mt19937_64 rng_near(7);
+  // reciprocal32_coarse (one Newton step): never above it either, (2³² + v)·d/2⁶⁴ within 2⁻¹⁹ of 1.
   auto check_near = [](std::uint32_t d) {
     const std::uint32_t v = fixed::detail::reciprocal32_any(d), near = fixed::detail::reciprocal32_near(d);
     ASSERT_LE(near, v) << d;
     ASSERT_LE(v - near, 2u) << d;
+    const std::uint32_t coarse = fixed::detail::reciprocal32_coarse(d);
+    ASSERT_LE(coarse, v) << d;
+    const long double rel = (4294967296.0L + coarse) * d / 18446744073709551616.0L;
+    ASSERT_GT(rel, 1.0L - 1.0L / 524288.0L) << d;
   };
   for (std::uint32_t i = 1024; i < 2048; ++i)
     for (std::uint32_t dd = 0; dd < 3; ++dd) {

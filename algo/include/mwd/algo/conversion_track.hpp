@@ -487,7 +487,7 @@ class ConversionTracker {
   bool fit_nodes(int lo, int hi, std::int64_t t0, T span, T inv_span, const IntNorm& norm, T (&x)[kMaxParams],
                  T& s_end) {
     constexpr int n = kMaxFrames;
-    constexpr T kHalf = k<T>(0.5), kS2PerMs2 = k<T>(1e-6);
+    constexpr T kHalfS2PerMs2 = k<T>(0.5e-6);  // ½ and ms² → s²
     if (hi - lo + 1 != n) return false;
     T sn[n], c[n];  // every element written in the loop below (or the function returns)
     for (int p = 0; p < n; ++p) {
@@ -508,9 +508,13 @@ class ConversionTracker {
       // else from its Taylor extrapolation.
       T corr = sl.nd_corr;
       if (!sl.nd_corr_in) {
-        const T sp = prev_s(t_node);
-        corr = kHalf * sl.nd_var * (eval_prev_accel_s(sp) * kS2PerMs2);
-        if (!(sp > prev_s_end_)) {
+        // Covered: the frame was in the previous window (by its instant, not by s: the newest
+        // node of that window is where its extrapolation starts, and s there may round either way).
+        const bool covered = sl.f.t_ref_ns <= prev_last_ns_;
+        T sp = prev_s(t_node);
+        if (covered && sp > prev_s_end_) sp = prev_s_end_;
+        corr = sl.nd_var * (eval_prev_accel_s(sp) * kHalfS2PerMs2);
+        if (covered) {
           sl.nd_corr = corr;
           sl.nd_corr_in = true;
         }
@@ -543,10 +547,29 @@ class ConversionTracker {
   /// The previous fit's d²φ/dt² (rad/s²) at its normalised time s.
   T eval_prev_accel_s(T s) const {
     const T k2 = prev_inv_scale_ * prev_inv_scale_;
-    if (s > prev_s_end_) return T(2) * prev_e_[2] * k2;
+    if (s > prev_s_end_) return (prev_e_[2] + prev_e_[2]) * k2;
     T v = T(0);
-    for (int j = prev_deg_; j >= 2; --j) v = v * s + static_cast<T>(j * (j - 1)) * prev_c_[j];
+    for (int j = prev_deg_; j >= 2; --j) v = v * s + times_small(prev_c_[j], j * (j - 1));
     return v * k2;
+  }
+  /// x·m for the second derivative's factors m = j(j − 1): Q31.32 by shifts and sums where
+  /// |x| < 2⁵⁸ (the product's bits; a word product is ~50 Cortex-M0 instructions), else a product.
+  static T times_small(T x, int m) {
+    if constexpr (std::is_same_v<T, fixed::Q32>) {
+      const std::int64_t r = x.raw();
+      constexpr std::int64_t kLim = std::int64_t{1} << 58;
+      if (r < kLim && r > -kLim) {
+        const auto u = static_cast<std::uint64_t>(r);
+        switch (m) {  // j(j − 1), j = 2..5; constant shifts (a variable one is a call on the M0)
+          case 2: return T::from_raw(static_cast<std::int64_t>(u << 1));
+          case 6: return T::from_raw(static_cast<std::int64_t>((u << 2) + (u << 1)));
+          case 12: return T::from_raw(static_cast<std::int64_t>((u << 3) + (u << 2)));
+          case 20: return T::from_raw(static_cast<std::int64_t>((u << 4) + (u << 2)));
+          default: break;
+        }
+      }
+    }
+    return static_cast<T>(m) * x;
   }
 
   /// Σ w·s^m (m = 0..2D) and Σ w·(φ − ref)·s^k (k = 0..D) over the window's measurements, for a
@@ -755,15 +778,17 @@ class ConversionTracker {
     return true;
   }
 
-  /// 1/d (1/s) for an instant difference d > 0 (ns). Q31.32, d < 2³¹ ns: 10⁹/d from the
-  /// integers, 10⁹·(2³² + v)/2^L with d = dn/2^(32−L), dn normalised and (2³² + v)/2⁶⁴ ≈ 1/dn
-  /// (reciprocal32_near; within 2⁻³⁰ relative, as recip_, for ~half its instructions).
+  /// 1/d (1/s) for an instant difference d > 0 (ns), for the nodes' divided differences. Q31.32,
+  /// d < 2³¹ ns: 10⁹/d from the integers, 10⁹·(2³² + v)/2^L with d = dn/2^(32−L), dn normalised
+  /// and (2³² + v)/2⁶⁴ ≈ 1/dn (reciprocal32_coarse: within 2⁻¹⁹ relative, as if a node's instant
+  /// were off by 2⁻¹⁹ of its distance to the other, below 0.1 µs across a 40 ms window: 2e-6 rad at
+  /// 25 rad/s, far below a conversion's noise; a third of recip_'s instructions).
   static T inv_seconds(std::int64_t d) {
     if constexpr (std::is_same_v<T, fixed::Q32>) {
       if (d < IntNorm::kMaxX) {
         const auto d32 = static_cast<std::uint32_t>(d);
         const int len = 32 - fixed::detail::clz32_soft(d32);  // 1..31
-        const std::uint32_t v = fixed::detail::reciprocal32_near(d32 << (32 - len));
+        const std::uint32_t v = fixed::detail::reciprocal32_coarse(d32 << (32 - len));
         constexpr std::uint32_t kNsPerS = 1000000000u;
         // ≤ 10⁹·2³³ < 2⁶³; the shift by words (by a variable count, a library call on the M0).
         const std::uint64_t p = (static_cast<std::uint64_t>(kNsPerS) << 32) + fixed::detail::mul32x32(kNsPerS, v) +

@@ -268,6 +268,14 @@ inline std::uint32_t reciprocal32_near(std::uint32_t d) {
   return recip_step(d, v);
 }
 
+/// The table's estimate and one Newton step: relative error below 2⁻¹⁹ (from the table's 2⁻¹⁰,
+/// squared, and the step's floors), never above the true value; for weights and node spacings
+/// that need no more (~60 Cortex-M0 instructions fewer than reciprocal32_near).
+inline std::uint32_t reciprocal32_coarse(std::uint32_t d) {
+  if (d == 0x80000000u) return 0xFFFFFFFFu;
+  return recip_step(d, static_cast<std::uint32_t>(kRecip.v[(d >> 21) - 1024u]) << 16);
+}
+
 #if defined(MWD_FIXED_ARMV6M)
 /// floor((β² − 1)/d) − β for a normalised 32-bit d (d ≥ 2³¹): the table's estimate (relative
 /// error ≤ 2⁻¹⁰), two Newton steps (error then below 2 units), and the exact correction against
