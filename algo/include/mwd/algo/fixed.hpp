@@ -1149,10 +1149,34 @@ __attribute__((naked)) std::int64_t mul_raw_thumb1(std::int64_t /*a*/, std::int6
       "6:\n\t"
       "add sp, #16\n\t"
       "pop {r4, r5, r6, r7, pc}\n"
-      "7:\n\t"
-      "movs r5, #0\n\t"  // no high-word partial products
-      "movs r6, #0\n\t"
-      "b 4b\n"
+      "7:\n\t"  // both below 1: the rounded high word of a0*b0 alone (at most 2^32 - 1)
+      "uxth r1, r0\n\t"
+      "lsrs r0, r0, #16\n\t"
+      "uxth r3, r2\n\t"
+      "lsrs r2, r2, #16\n\t"
+      "movs r4, r1\n\t"
+      "muls r4, r3\n\t"  // p00
+      "muls r1, r2\n\t"  // p01
+      "muls r2, r0\n\t"  // p11
+      "muls r0, r3\n\t"  // p10
+      "adds r1, r1, r0\n\t"
+      "bcc 8f\n\t"
+      "movs r0, #1\n\t"
+      "lsls r0, r0, #16\n\t"
+      "adds r2, r2, r0\n"
+      "8:\n\t"
+      "lsrs r0, r1, #16\n\t"
+      "lsls r1, r1, #16\n\t"
+      "adds r4, r4, r1\n\t"
+      "adcs r0, r2\n\t"
+      "lsrs r4, r4, #31\n\t"
+      "adds r0, r0, r4\n\t"
+      "movs r1, #0\n\t"
+      "cmp r7, #0\n\t"
+      "bge 6b\n\t"
+      "rsbs r0, r0, #0\n\t"  // -(0:r0): the high word -1 unless r0 was 0
+      "sbcs r1, r1\n\t"
+      "b 6b\n"
       "9:\n\t"
       "pop {r0, r1, r2, r3, r4, r5, r6, r7}\n\t"
       "sub sp, #4\n\t"  // 8-byte alignment for the call
