@@ -215,13 +215,20 @@ class ConversionTracker {
     /// x/span in Q31.32 raw units, for |x| < kMaxX (below 2⁶³: |x|·R < 2⁶³).
     MWD_FIXED_INLINE std::int64_t raw(std::int64_t x) const {
       const auto ux = static_cast<std::uint32_t>(x < 0 ? -x : x);
+      const auto m = static_cast<std::int64_t>(mag_raw(ux));
+      return x < 0 ? -m : m;
+    }
+    /// The same for an int32 x (a narrow frame's offsets: 32-bit sign handling).
+    MWD_FIXED_INLINE std::int64_t raw32(std::int32_t x) const {
+      const std::uint32_t ux = x < 0 ? 0u - static_cast<std::uint32_t>(x) : static_cast<std::uint32_t>(x);
+      const auto m = static_cast<std::int64_t>(mag_raw(ux));
+      return x < 0 ? -m : m;
+    }
+    MWD_FIXED_INLINE std::uint64_t mag_raw(std::uint32_t ux) const {
       const std::uint64_t p = fixed::detail::mul32x32(ux, r32) + half;
       // p >> sh by words (a 64-bit shift by a variable count is a library call on the M0).
       const auto lo = static_cast<std::uint32_t>(p), hi = static_cast<std::uint32_t>(p >> 32);
-      const auto m = sh == 0 ? static_cast<std::int64_t>(p)
-                             : static_cast<std::int64_t>((static_cast<std::uint64_t>(hi >> sh) << 32) |
-                                                         ((lo >> sh) | (hi << (32 - sh))));
-      return x < 0 ? -m : m;
+      return sh == 0 ? p : (static_cast<std::uint64_t>(hi >> sh) << 32) | ((lo >> sh) | (hi << (32 - sh)));
     }
   };
 
@@ -495,7 +502,13 @@ class ConversionTracker {
       Slot& sl = slot(i);
       if (!sl.nd_ok) return false;
       const std::int64_t t_node = tc(sl.f, 0) + sl.nd_o_ns;
-      sn[p] = norm_time(t_node - t0, norm, inv_span);
+      const std::int64_t dn = t_node - t0;
+      bool narrow = false;
+      if constexpr (std::is_same_v<T, fixed::Q32>) {
+        narrow = norm.usable() && dn < kNarrowNs && dn > -kNarrowNs;
+        if (narrow) sn[p] = T::from_raw(norm.raw32(static_cast<std::int32_t>(dn)));  // |dn| < 2³⁰: int32
+      }
+      if (!narrow) sn[p] = norm_time(dn, norm, inv_span);
       // 1/(node − older node), once per pairing: a pair stays in every later window with both.
       for (int j = sl.nd_nr + 1; j <= p; ++j) {
         const Slot& old = slot(i - j);
@@ -851,6 +864,13 @@ class ConversionTracker {
       if ((i == target || i == hi) == rest) continue;
       const Slot& sl = slot(i);
       const std::int64_t base = sl.f.t_ref_ns - t0;
+      if constexpr (std::is_same_v<T, fixed::Q32>) {
+        if (norm.usable() && sl.off_narrow && base < kNarrowNs && base > -kNarrowNs) {  // |d| < 2³⁰
+          const auto b32 = static_cast<std::int32_t>(base);
+          for (int ch = 0; ch < 4; ++ch) sw[4 * (i - lo) + ch] = T::from_raw(norm.raw32(b32 + sl.off32[ch]));
+          continue;
+        }
+      }
       for (int ch = 0; ch < 4; ++ch) sw[4 * (i - lo) + ch] = norm_time(base + sl.off_ns[ch], norm, inv_span);
     }
   }
