@@ -857,8 +857,9 @@ TEST(Fixed, OutputHash) {
   // Recorded on x86-64 with the __int128 fast paths; the portable-only build and any other target
   // must give the same bits. (Changed with sin/cos' 32-bit series tails: 18 of the 1 001 angles'
   // sin or cos moved by one LSB; and with atan2's ratio rounded to 2⁻³² instead of 2⁻⁶²: its
-  // largest error in Fixed.Atan2Accuracy went from 1.6e-10 to 2.5e-10 rad.)
-  EXPECT_EQ(h, 0x971aba7d02b0e0adull);
+  // largest error in Fixed.Atan2Accuracy went from 1.6e-10 to 2.5e-10 rad; and with atan's
+  // table coefficients a1..a3 rounded to Q1.31: that largest error unchanged at 2.530e-10 rad.)
+  EXPECT_EQ(h, 0x8344dff34cf14d21ull);
 }
 
 TEST(Fixed, RecipIsWithinItsBoundAndTheSameOnEveryTarget) {

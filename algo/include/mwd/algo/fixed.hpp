@@ -704,18 +704,23 @@ constexpr int kAtanSegBits = 7;  ///< 128 segments on [0, 1]
 constexpr int kAtanSegs = 1 << kAtanSegBits;
 
 /// Per segment (centre c = (i + ½)/128): atan(c), atan'(c), atan''(c)/2, atan'''(c)/6, in Q2.62.
+/// Per segment: atan at the centre in Q2.62 (c0) and the cubic's other coefficients rounded to
+/// Q1.31 (c31[k − 1] = a_k): with |d| ≤ 2⁻⁸ their 2⁻³² moves the value by 2⁻⁴⁰ at most, and
+/// 32-bit words halve the table (2.5 KiB instead of 4).
 struct AtanTable {
-  std::int64_t c[kAtanSegs][4]{};
+  std::int64_t c0[kAtanSegs]{};
+  std::int32_t c31[kAtanSegs][3]{};
 };
 constexpr AtanTable make_atan_table() {
   AtanTable t{};
+  auto q31 = [](std::int64_t q62) { return static_cast<std::int32_t>((q62 + (std::int64_t{1} << 30)) >> 31); };
   for (int i = 0; i < kAtanSegs; ++i) {
     const double c = (static_cast<double>(i) + 0.5) / kAtanSegs;
     const double u = 1.0 / (1.0 + c * c);
-    t.c[i][0] = to_q(atan_ct(c), 62);
-    t.c[i][1] = to_q(u, 62);
-    t.c[i][2] = to_q(-c * u * u, 62);
-    t.c[i][3] = to_q((3.0 * c * c - 1.0) / 3.0 * u * u * u, 62);
+    t.c0[i] = to_q(atan_ct(c), 62);
+    t.c31[i][0] = q31(to_q(u, 62));
+    t.c31[i][1] = q31(to_q(-c * u * u, 62));
+    t.c31[i][2] = q31(to_q((3.0 * c * c - 1.0) / 3.0 * u * u * u, 62));
   }
   return t;
 }
@@ -1397,12 +1402,13 @@ inline Q32 atan2(Q32 y, Q32 x) {
   if (seg >= static_cast<std::uint64_t>(detail::kAtanSegs)) seg = detail::kAtanSegs - 1;
   const std::int64_t centre = static_cast<std::int64_t>((seg << kShift) + (1ull << (kShift - 1)));
   const std::int64_t d = static_cast<std::int64_t>(t) - centre;  // |d| ≤ 2⁵⁵
-  const std::int64_t* c = detail::kAtan.c[seg];
+  const std::int32_t* c = detail::kAtan.c31[seg];
+  auto q62 = [](std::int32_t q31) { return static_cast<std::int64_t>(static_cast<std::uint64_t>(std::int64_t{q31}) << 31); };
   // Every factor within ±1 (|d| ≤ 2⁵⁵, the coefficients and partial sums of atan on [0, 1]).
-  std::int64_t p = c[3];
-  p = detail::mul_q62_short(p, d) + c[2];
-  p = detail::mul_q62_short(p, d) + c[1];
-  p = detail::mul_q62_short(p, d) + c[0];  // atan(t) in Q2.62, within [0, π/4]
+  std::int64_t p = q62(c[2]);
+  p = detail::mul_q62_short(p, d) + q62(c[1]);
+  p = detail::mul_q62_short(p, d) + q62(c[0]);
+  p = detail::mul_q62_short(p, d) + detail::kAtan.c0[seg];  // atan(t) in Q2.62, within [0, π/4]
   if (p < 0) p = 0;
   std::int64_t a = (p + 1) >> 1;               // Q2.61
   if (swap) a = detail::kPiO2Q61 - a;
@@ -1457,19 +1463,18 @@ inline Q32 atan2_fast(Q32 y, Q32 x) {
   const auto d32 = static_cast<std::int32_t>(static_cast<std::int64_t>(t) - static_cast<std::int64_t>((seg << 25) + (1u << 24)));
   const bool dneg = d32 < 0;
   const std::uint32_t ud = static_cast<std::uint32_t>(dneg ? -d32 : d32) << 6;  // |d|·2³⁸ ≤ 2³⁰
-  const std::int64_t* c = detail::kAtan.c[seg];
+  const std::int32_t* c = detail::kAtan.c31[seg];
   // Signed word × |d|: (|a|·ud) >> 38 with the sign of a·d, a in Q1.31.
   auto times_d = [&](std::int64_t a31) -> std::int64_t {  // a·d·2³¹
     const bool an = a31 < 0;
     const std::uint64_t m = (mul32x32(static_cast<std::uint32_t>(an ? -a31 : a31), ud) + (1ull << 37)) >> 38;
     return an != dneg ? -static_cast<std::int64_t>(m) : static_cast<std::int64_t>(m);
   };
-  auto q31 = [](std::int64_t q62) { return (q62 + (std::int64_t{1} << 30)) >> 31; };  // Q2.62 → Q1.31
-  const std::int64_t u1 = q31(c[2]) + times_d(q31(c[3]));  // (a2 + a3·d)·2³¹
-  const std::int64_t u2 = q31(c[1]) + times_d(u1);         // (a1 + (a2 + a3·d)·d)·2³¹, in [2³⁰, 2³¹]
+  const std::int64_t u1 = c[1] + times_d(c[2]);  // (a2 + a3·d)·2³¹
+  const std::int64_t u2 = c[0] + times_d(u1);    // (a1 + (a2 + a3·d)·d)·2³¹, in [2³⁰, 2³¹]
   // a0 + u2·d in Q2.61: u2·|d|·2⁶⁹ >> 8.
   const std::uint64_t pm = (mul32x32(static_cast<std::uint32_t>(u2), ud) + 128u) >> 8;
-  std::int64_t a = (c[0] >> 1) + (dneg ? -static_cast<std::int64_t>(pm) : static_cast<std::int64_t>(pm));
+  std::int64_t a = (detail::kAtan.c0[seg] >> 1) + (dneg ? -static_cast<std::int64_t>(pm) : static_cast<std::int64_t>(pm));
   if (a < 0) a = 0;
   if (swap) a = detail::kPiO2Q61 - a;
   if (x.raw() < 0) a = detail::kPiQ61 - a;
