@@ -188,10 +188,10 @@ class ConversionTracker {
   };
   static constexpr std::int64_t kNarrowNs = std::int64_t{1} << 29;  ///< ≈ 0.54 s
 
-  /// Q31.32: s = x/span from the integers, (|x|·R) >> k with R = ⌊2^(31+L)/span⌋ ∈ [2³¹, 2³²]
-  /// (L the span's bit length, k = L − 1): one 32×32 product per conversion instead of a
-  /// seconds_of_ns and a Q32 product; within 2 LSB of the exact quotient for |x| ≤ span (and
-  /// 2 LSB·|x|/span beyond it). For spans below 2³¹ ns and |x| below kMaxX.
+  /// Q31.32: s = x/span from the integers, (|x|·R) >> k with R = ⌊2^(31+L)/span⌋ (or 1 below it:
+  /// reciprocal32_near) ∈ [2³¹, 2³²] (L the span's bit length, k = L − 1): one 32×32 product per
+  /// conversion instead of a seconds_of_ns and a Q32 product; within 4 LSB of the exact quotient
+  /// for |x| ≤ span (and 4 LSB·|x|/span beyond it). For spans below 2³¹ ns and |x| below kMaxX.
   struct IntNorm {
     static constexpr std::int64_t kMaxX = std::int64_t{1} << 31;
     std::uint32_t r32 = 0;
@@ -206,10 +206,10 @@ class ConversionTracker {
       // ⌊(2⁶⁴ − 1)/d⌋ = 2³² + v, halved (the quotient's floor; not a 64-bit division, which is a
       // ~500-instruction library call on the M0). Only d = 2³¹ divides 2⁶⁴: there R = 2³², capped.
       const auto d = static_cast<std::uint32_t>(span_ns) << (32 - len);
-      const std::uint64_t r = ((1ull << 32) + fixed::detail::reciprocal32_any(d)) >> 1;
+      const std::uint64_t r = ((1ull << 32) + fixed::detail::reciprocal32_near(d)) >> 1;  // ≤ 2 below
       n.r32 = static_cast<std::uint32_t>(r > 0xFFFFFFFFu ? 0xFFFFFFFFu : r);
       n.sh = len - 1;
-      n.half = n.sh > 0 ? 1ull << (n.sh - 1) : 0;
+      n.half = n.sh > 0 ? 1u << (n.sh - 1) : 0;  // sh ≤ 30
       return n;
     }
     /// x/span in Q31.32 raw units, for |x| < kMaxX (below 2⁶³: |x|·R < 2⁶³).

@@ -85,7 +85,12 @@ class FrontEnd {
         std::uint64_t p = algo::fixed::detail::mul32x32(c, static_cast<std::uint32_t>(ug)) +
                           (static_cast<std::uint64_t>(c * static_cast<std::uint32_t>(ug >> 32)) << 32);
         const int k = shift_[i];
-        if (k > 0) p = (p + (1ull << (k - 1))) >> k;
+        if (k > 0) {  // p >> k rounded, by 32-bit words (k ≤ 32; a 64-bit shift by a variable count
+                      // is a library call on the M0)
+          p += 1u << (k - 1);
+          const auto hi = static_cast<std::uint32_t>(p >> 32), lo = static_cast<std::uint32_t>(p);
+          p = k >= 32 ? hi : (static_cast<std::uint64_t>(hi >> k) << 32) | ((lo >> k) | (hi << (32 - k)));
+        }
         const auto v = static_cast<std::int64_t>(p);
         return T::from_raw((code < 0) != (g < 0) ? -v : v) + offset_[i];
       }
