@@ -377,7 +377,10 @@ class ConversionTracker {
       for (int ch = nch; ch < 4; ++ch) sl.pm_w[ch] = T(0);
       if (i < dirty) dirty = i;
       for (int ch = 0; ch < nch; ++ch) {
-        const T ph = eval_prev(tc(sl.f, ch));
+        // The newest frame's reference conversion: the prediction add() kept (the same fit, the
+        // same instant) while the slot is lazy; else the previous fit at the conversion.
+        const std::int64_t t_ch = tc(sl.f, ch);
+        const T ph = i == hi && !sl.rho_raw && t_ch == sl.f.t_ref_ns ? sl.rho : eval_prev(t_ch);
         T cp, sn;  // NOLINT(cppcoreguidelines-pro-type-member-init): sincos_fast_ writes them
         sincos_fast_(ph, sn, cp);  // to ~1e-9 (fixed point), far below a conversion's noise
         T model, hphi, w;  // NOLINT(cppcoreguidelines-pro-type-member-init): every case writes them
