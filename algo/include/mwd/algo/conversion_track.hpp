@@ -555,6 +555,7 @@ class ConversionTracker {
     }
     for (int kk = 0; kk < n; ++kk) x[kk] = a[kk];
     x[n] = c_newest - a[0];
+    // cppcheck-suppress uninitvar ; false positive: the nodes' loop wrote sn[0..n-1] or returned
     x[n + 1] = d1 + (sn[n - 1] - sn[n - 2]) * d2;
     x[n + 2] = d2;
     s_end = sn[n - 1];
@@ -944,8 +945,8 @@ class ConversionTracker {
         inv_span = T(1) / span_s;
       }
     }
-    // cppcheck-suppress knownConditionTrueFalse ; always true only where the block above is discarded (fixed point)
     bool sw_all = timed;  // every sw element written (floating point's int32 path above)
+    // cppcheck-suppress knownConditionTrueFalse ; always true only where the block above is discarded (fixed point)
     if (!timed) {
       // Fixed point (1 ns is ~4 LSB of Q31.32: seconds first, then the scale) or wide offsets:
       // the half span in int64 ns, the largest |offset| of them all (out of order instants, a raw
@@ -977,10 +978,10 @@ class ConversionTracker {
         return out;
       }
       span_s = seconds_of_ns<T>(span_ns);
-      if constexpr (std::is_same_v<T, fixed::Q32>) norm = IntNorm::of_span(span_ns);
-      // 1/span (1/s) = 10⁹ ns/span: Q31.32 from the normaliser (within 2⁻³¹ relative), else a
-      // reciprocal (~300 Cortex-M0 instructions).
+      // 1/span (1/s) = 10⁹ ns/span: Q31.32 from the window's normaliser (within 2⁻³¹ relative),
+      // else a reciprocal (~300 Cortex-M0 instructions).
       if constexpr (std::is_same_v<T, fixed::Q32>) {
+        norm = IntNorm::of_span(span_ns);
         inv_span = norm.usable() ? T::from_raw(norm.raw(1000000000)) : recip_(span_s);
       } else {
         inv_span = recip_(span_s);
