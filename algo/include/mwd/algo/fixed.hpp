@@ -1324,6 +1324,7 @@ inline Q32 recip(Q32 v) {
   const std::uint64_t u = Q32::mag(v.raw());  // 1 ≤ u < 2⁶³
   const int n = detail::clz64_fast(u);         // 1..63
   if (n >= 63) return Q32::rail(neg);           // u = 1: 2⁶⁴ is beyond the range
+  if (n < 1) return Q32::from_raw(neg ? -1 : 1);  // u ≥ 2⁶³: not a Q32 magnitude (for the analyser)
   // The shifts by words below: by a variable count a 64-bit shift is a library call on the M0.
   const std::uint32_t uh = detail::hi32(u), ul = detail::lo32(u);
   const std::uint32_t d1 = n >= 32 ? ul << (n - 32) : (uh << n) | (ul >> (32 - n));  // hi32(u << n) ≥ 2³¹
