@@ -304,7 +304,9 @@ class ConversionTracker {
     bool lazy = false;
     if (count_ > 0 && prev_valid_) {
       // Warm: the previous fit's phase at this frame's instant (extrapolated); the raw phase is
-      // unwrapped about it when a fit needs it (ensure_raw), the same value as unwrapped now.
+      // unwrapped about it when a fit needs it (ensure_raw): the value the chain below would give
+      // (in Q31.32 exactly, both differ from the raw phase by multiples of the same 2π; in floating
+      // point to rounding).
       const T pr = eval_prev(f.t_ref_ns), pred = pr - slot(count_ - 1).rho;
       if (isfinite_(pred) && !(abs_(pred) > kMaxPred)) {
         s.rho = pr;
