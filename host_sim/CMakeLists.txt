@@ -1,5 +1,6 @@
 add_library(mwd_hostsim STATIC src/sample_log.cpp src/replay.cpp src/calib_json.cpp src/scenario.cpp
-  src/probe_model.cpp src/run.cpp src/cli.cpp src/sweep.cpp src/can_log.cpp src/calib_cli.cpp)
+  src/probe_model.cpp src/run.cpp src/cli.cpp src/sweep.cpp src/can_log.cpp src/calib_cli.cpp
+  src/directional_out.cpp)
 target_include_directories(mwd_hostsim PUBLIC include ${MWD_BOARD_INCLUDE})
 find_package(Threads REQUIRED)
 target_link_libraries(mwd_hostsim PUBLIC mwd_firmware mwd_hal_sim CLI11::CLI11 Threads::Threads PRIVATE mwd_warnings

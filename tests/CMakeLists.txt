@@ -64,6 +64,11 @@ target_link_libraries(mwd_can_tests PRIVATE mwd_surface GTest::gtest_main mwd_wa
 target_compile_definitions(mwd_can_tests PRIVATE MWD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(mwd_can_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
+# The decoder's survey and dynamics records (S9): assembled from packed frames, their output formats.
+add_executable(mwd_survey_decode_tests unit/test_survey_decode.cpp)
+target_link_libraries(mwd_survey_decode_tests PRIVATE mwd_surface GTest::gtest_main mwd_warnings)
+gtest_discover_tests(mwd_survey_decode_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
 add_executable(mwd_decode_tests system/test_decode.cpp)
 target_link_libraries(mwd_decode_tests PRIVATE mwd_surface nlohmann_json::nlohmann_json GTest::gtest_main mwd_warnings)
 target_compile_definitions(mwd_decode_tests PRIVATE MWD_SIM_EXE="$<TARGET_FILE:mwd-sim>"

@@ -88,6 +88,9 @@ struct Captured {
     if (nframes < kMaxFrames) frames[nframes++] = r;
     else ++lost;
   }
+  // Surveys and dynamics leave through their CAN frames (the CAN log).
+  void survey(const fw::SurveyRecord&) {}
+  void dynamics(const fw::DynamicsRecord&) {}
   void can(std::int64_t t_ns, const mwd::fw::can::Frame& f) {
     if (ncan < kMaxCan) {
       can_t_ns[ncan] = t_ns;

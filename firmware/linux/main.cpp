@@ -272,7 +272,7 @@ struct Counters {
   std::uint64_t frames_out = 0, lost_by_seq = 0, tx_sent = 0, tx_busy = 0, tx_down = 0, tx_invalid = 0;
   std::uint64_t tx_dropped_app = 0, bus_off_events = 0, down_events = 0, error_passive_events = 0;
   std::uint64_t rx_frames = 0, commands = 0, acks = 0, applied = 0, rejected = 0, idle_frames = 0;
-  std::uint64_t max_queue = 0;
+  std::uint64_t max_queue = 0, surveys = 0;
 };
 
 std::atomic<bool> g_stop{false};
@@ -333,6 +333,9 @@ struct App {
     }
   }
   void can(std::int64_t, const can::Frame& f) { queue(f); }
+  // Surveys and dynamics leave through their CAN frames.
+  void survey(const fw::SurveyRecord&) { ++n.surveys; }
+  void dynamics(const fw::DynamicsRecord&) {}
 
   void queue(const can::Frame& f) {
     std::uint8_t node = 0;
@@ -424,7 +427,7 @@ struct App {
     can::Frame f;
     for (int i = 0; i < 16 && bus.receive(f, 0) == hal::Status::kOk; ++i) {
       ++n.rx_frames;
-      const can::CommandOutcome out = cmd.process(f, state, cfg);
+      const can::CommandOutcome out = cmd.process(f, state, cfg, probe ? probe->survey_range() : can::SurveyRange{});
       if (!out.for_us) continue;
       ++n.commands;
       queue(out.ack);
@@ -445,7 +448,7 @@ struct App {
       if (reprobe) build_probe();
       // Rates (SET_RATES, SET_RAW_DIAG) apply in any state; a rebuilt Probe gets them too.
       if (reprobe || !(probe->rates() == cfg.rates)) probe->set_rates(cfg.rates);
-      if (out.survey_requested) probe->request_survey();
+      if (out.survey_requested) static_cast<void>(probe->request_survey(out.survey_number));
     }
   }
 

@@ -25,6 +25,17 @@ void CanLogWriter::on_frame(const fw::FrameResult& r, const fw::SamplerCounters&
   h.dropped_conversions = c.dropped;
   sched_.tick(now_ns, &r, h, nullptr, q_);
   drain(now_ns);
+  now_ns_ = now_ns;
+}
+
+void CanLogWriter::on_survey(const fw::SurveyRecord& s) {
+  sched_.send_survey(s, q_);
+  drain(now_ns_);
+}
+
+void CanLogWriter::on_dynamics(const fw::DynamicsRecord& d) {
+  sched_.send_dynamics(d, q_);
+  drain(now_ns_);
 }
 
 void CanLogWriter::drain(std::int64_t now_ns) {

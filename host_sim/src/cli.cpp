@@ -1,4 +1,5 @@
 #include "mwd/sim/cli.hpp"
+#include "mwd/sim/directional_out.hpp"
 
 #include <sys/stat.h>
 
@@ -11,6 +12,7 @@
 #include <cmath>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -160,6 +162,69 @@ void print_summary(std::FILE* out, const RunCli& rc, const RunResult& r) {
                static_cast<unsigned long long>(c.overruns));
 }
 
+/// The keys a timeline segment takes besides duration_s, profile and flow: numbers.
+struct SegField {
+  const char* key;
+  std::optional<double> Segment::*field;
+  bool non_negative;
+};
+const SegField kSegFields[] = {
+    {"phi0_deg", &Segment::phi0_deg, false}, {"amp_deg", &Segment::amp_deg, false},
+    {"freq_hz", &Segment::freq_hz, false},   {"amp2_deg", &Segment::amp2_deg, false},
+    {"freq2_hz", &Segment::freq2_hz, false}, {"rps", &Segment::rps, false},
+    {"vib_lat_g", &Segment::vib_lat_g, true}, {"vib_ax_g", &Segment::vib_ax_g, true},
+    {"shock_g", &Segment::shock_g, true},     {"shock_rate_hz", &Segment::shock_rate_hz, true},
+};
+
+/// The "timeline" of a scenario file (docs/timeline.md) into `out`. "" or the error, which names
+/// the segment (counted from 0) and the key.
+std::string parse_timeline(const nlohmann::json& tl, const std::string& path, std::vector<Segment>& out) {
+  if (!tl.is_array() || tl.empty()) return path + ": timeline: expected a non-empty list of segments (objects)";
+  out.clear();
+  for (std::size_t i = 0; i < tl.size(); ++i) {
+    const nlohmann::json& sj = tl[i];
+    const std::string where = path + ": timeline segment " + std::to_string(i) + " (counted from 0): ";
+    if (!sj.is_object()) return where + "expected an object, got " + sj.dump();
+    Segment seg;
+    bool have_duration = false;
+    for (auto it = sj.begin(); it != sj.end(); ++it) {
+      const std::string& key = it.key();
+      const std::string at = where + "'" + key + "': ";
+      if (key == "duration_s") {
+        if (!it->is_number()) return at + "expected a number of seconds, got " + it->dump();
+        seg.duration_s = it->get<double>();
+        if (!(seg.duration_s > 0) || !std::isfinite(seg.duration_s)) return at + "must be > 0 s, got " + it->dump();
+        have_duration = true;
+      } else if (key == "profile") {
+        Profile pr = Profile::kStatic;
+        if (!it->is_string()) return at + "expected a profile name, got " + it->dump();
+        if (!profile_from_name(it->get<std::string>(), pr))
+          return at + "unknown profile " + it->dump() + " (static, sine, two_sine, rotate, stick_slip)";
+        seg.profile = pr;
+      } else if (key == "flow") {
+        if (!it->is_boolean()) return at + "expected true or false, got " + it->dump();
+        seg.flow = it->get<bool>();
+      } else {
+        const SegField* f = nullptr;
+        for (const SegField& sf : kSegFields)
+          if (key == sf.key) f = &sf;
+        if (!f)
+          return where + "unknown key '" + key +
+                 "' (a segment takes duration_s, profile, rps, amp_deg, freq_hz, amp2_deg, freq2_hz, phi0_deg, "
+                 "vib_lat_g, vib_ax_g, shock_g, shock_rate_hz, flow)";
+        if (!it->is_number()) return at + "expected a number, got " + it->dump();
+        const double v = it->get<double>();
+        if (!std::isfinite(v)) return at + "must be finite";
+        if (f->non_negative && v < 0) return at + "must be >= 0, got " + it->dump();
+        seg.*(f->field) = v;
+      }
+    }
+    if (!have_duration) return where + "'duration_s' is missing (every segment needs one, > 0 s)";
+    out.push_back(seg);
+  }
+  return "";
+}
+
 }  // namespace
 
 std::string apply_scenario_json(const std::string& text, const std::string& path, RunCli& rc) {
@@ -192,6 +257,12 @@ std::string apply_scenario_json(const std::string& text, const std::string& path
       rc.cfg.sc.ideal = it->get<bool>();
     } else if (key == "method" && it->is_string()) {
       rc.method = it->get<std::string>();
+    } else if (key == "timeline") {
+      if (j.contains("frames"))
+        return path + ": \"frames\" and \"timeline\" together: a timeline run lasts the sum of its segments' "
+                      "durations (drop \"frames\")";
+      const std::string err = parse_timeline(*it, path, rc.cfg.sc.timeline);
+      if (!err.empty()) return err;
     } else if (key == "faults" && it->is_array()) {
       for (const auto& fj : *it) {
         if (!fj.is_string()) return path + ": faults: expected strings like \"stuck:gy:0.5:1\"";
@@ -237,6 +308,9 @@ CLI::App* add_run_subcommand(CLI::App& app, RunCli& rc) {
   run->add_option("--can-log", rc.can_log, "Write the probe's CAN bus as a candump -l log here (- = stdout)");
   run->add_option("--can-node", rc.can_node, "Probe node id on the CAN bus")->check(CLI::Range(0, 15))->capture_default_str();
   run->add_option("--can-iface", rc.can_iface, "Interface name written in the CAN log")->capture_default_str();
+  run->add_option("--surveys-out", rc.surveys_out, "Write the surveys CSV (one row per survey taken at rest) here (- = stdout)");
+  run->add_option("--dynamics-out", rc.dynamics_out, "Write the dynamics CSV (one row per dynamics period) here (- = stdout)");
+  add_directional_options(run, rc.cfg.dir);
   run->add_option("--plot", rc.plot, "Draw the angle errors against time into this PNG (needs gnuplot)");
   run->add_option("--format", rc.format, "What to print on stdout: summary|table|none")
       ->check(CLI::IsMember({"summary", "table", "none"}))
@@ -271,6 +345,11 @@ int run_main(RunCli& rc) {
     if (explicit_flag("--order")) rc.order = given.order;
     if (explicit_flag("--slot-s")) rc.cfg.slot_s = given.cfg.slot_s;
     if (explicit_flag("--frames")) rc.cfg.frames = given.cfg.frames;
+    if (rc.cfg.sc.has_timeline() && explicit_flag("--frames")) {
+      std::fprintf(stderr, "%s: --frames and a timeline (%s) together: a timeline run lasts the sum of its segments' durations\n",
+                   me, rc.scenario_file.c_str());
+      return 2;
+    }
     if (explicit_flag("--seed")) rc.cfg.sc.seed = given.cfg.sc.seed;
     if (explicit_flag("--method")) rc.method = given.method;
     if (explicit_flag("--ideal")) rc.cfg.sc.ideal = given.cfg.sc.ideal;
@@ -305,6 +384,7 @@ int run_main(RunCli& rc) {
     }
     rc.cfg.sc.faults.push_back(f);
   }
+  if (rc.cfg.sc.has_timeline()) rc.cfg.frames = rc.cfg.sc.timeline_frames(rc.cfg.slot_s * rc.cfg.seq.count);
   if (rc.cfg.frames > 100000000ull) {
     std::fprintf(stderr, "%s: --frames must be at most 1e8\n", me);
     return 2;
@@ -320,7 +400,22 @@ int run_main(RunCli& rc) {
     std::fprintf(stderr, "%s: %s\n", me, why);
     return 2;
   }
-  FileHandle samples, frames, truth, raw;
+  if (const char* why = fw::validate(rc.cfg.dir, 60)) {
+    std::fprintf(stderr, "%s: %s (--survey-settle-s, --survey-average-s, --dynamics-period-s, --ss-window-s)\n", me,
+                 why);
+    return 2;
+  }
+  FileHandle samples, frames, truth, raw, surveys, dynamics;
+  if (!rc.surveys_out.empty() && !surveys.open_out(rc.surveys_out)) {
+    std::fprintf(stderr, "%s: cannot create --surveys-out '%s'\n", me, rc.surveys_out.c_str());
+    return 2;
+  }
+  if (!rc.dynamics_out.empty() && !dynamics.open_out(rc.dynamics_out)) {
+    std::fprintf(stderr, "%s: cannot create --dynamics-out '%s'\n", me, rc.dynamics_out.c_str());
+    return 2;
+  }
+  rc.cfg.surveys_out = surveys.f;
+  rc.cfg.dynamics_out = dynamics.f;
   if (!rc.raw_out.empty() && !raw.open_out(rc.raw_out)) {
     std::fprintf(stderr, "%s: cannot create --raw-out '%s'\n", me, rc.raw_out.c_str());
     return 2;
@@ -375,6 +470,8 @@ int run_main(RunCli& rc) {
     rc.cfg.live_counters = &live;
     can_log = std::make_unique<CanLogWriter>(can_file.f, static_cast<std::uint8_t>(rc.can_node), rc.can_iface, rc.cfg.sc,
                                              rc.cfg.slot_s * rc.cfg.seq.count);
+    rc.cfg.on_survey = [&](const fw::SurveyRecord& s) { can_log->on_survey(s); };
+    rc.cfg.on_dynamics = [&](const fw::DynamicsRecord& d) { can_log->on_dynamics(d); };
   }
   const char* why = run_scenario(rc.cfg, result, [&](const fw::FrameResult& r, const Truth& tr) {
     if (can_log) can_log->on_frame(r, live, !(r.flags & algo::kFlagUncalibrated));
@@ -423,7 +520,8 @@ int run_main(RunCli& rc) {
     }
   }
   // The outputs' last buffered data is written here: a full disk must not pass for success.
-  if (!samples.close() || !frames.close() || !truth.close() || !raw.close() || !can_file.close()) {
+  if (!samples.close() || !frames.close() || !truth.close() || !raw.close() || !can_file.close() || !surveys.close() ||
+      !dynamics.close()) {
     std::fprintf(stderr, "%s: cannot write an output file\n", me);
     return 2;
   }

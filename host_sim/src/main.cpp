@@ -11,6 +11,7 @@
 
 #include "mwd/sim/calib_cli.hpp"
 #include "mwd/sim/cli.hpp"
+#include "mwd/sim/directional_out.hpp"
 #include "mwd/sim/replay.hpp"
 
 static int tool_main(int argc, char** argv) {
@@ -33,6 +34,10 @@ static int tool_main(int argc, char** argv) {
   mwd::sim::add_reference_options(replay, ro.pipeline);
   replay->add_option("--vsup-min-V", ro.pipeline.vsup_min_v, "Supply below this is a brown-out (V)")
       ->capture_default_str();
+  std::string surveys_name, dynamics_name;
+  replay->add_option("--surveys-out", surveys_name, "Write the surveys CSV here (- = stdout)");
+  replay->add_option("--dynamics-out", dynamics_name, "Write the dynamics CSV here (- = stdout)");
+  mwd::sim::add_directional_options(replay, ro.dir);
   replay->footer(
       "Exit status: 0 all rows good; 3 done but some rows were bad (their frames flagged, warnings on stderr);\n"
       "2 usage error or input that is not a sample log.");
@@ -60,7 +65,16 @@ static int tool_main(int argc, char** argv) {
                 : scalar == "fixed" ? mwd::sim::ScalarType::kFixed
                                     : mwd::sim::ScalarType::kDouble;
     ro.input_name = in_name;
-    mwd::sim::FileHandle in, out;
+    if (const char* why = mwd::fw::validate(ro.dir, 60)) {
+      std::fprintf(stderr, "mwd-sim replay: %s (--survey-settle-s, --survey-average-s, --dynamics-period-s, --ss-window-s)\n",
+                   why);
+      return 2;
+    }
+    if (const char* why = mwd::fw::validate(ro.pipeline)) {
+      std::fprintf(stderr, "mwd-sim replay: %s\n", why);
+      return 2;
+    }
+    mwd::sim::FileHandle in, out, surveys, dynamics;
     if (!in.open_in(in_name)) {
       std::fprintf(stderr, "mwd-sim replay: cannot open input '%s': %s\n", in_name.c_str(), std::strerror(errno));
       return 2;
@@ -69,8 +83,18 @@ static int tool_main(int argc, char** argv) {
       std::fprintf(stderr, "mwd-sim replay: cannot create output '%s'\n", out_name.c_str());
       return 2;
     }
+    if (!surveys_name.empty() && !surveys.open_out(surveys_name)) {
+      std::fprintf(stderr, "mwd-sim replay: cannot create --surveys-out '%s'\n", surveys_name.c_str());
+      return 2;
+    }
+    if (!dynamics_name.empty() && !dynamics.open_out(dynamics_name)) {
+      std::fprintf(stderr, "mwd-sim replay: cannot create --dynamics-out '%s'\n", dynamics_name.c_str());
+      return 2;
+    }
+    ro.surveys_out = surveys.f;
+    ro.dynamics_out = dynamics.f;
     const int rc = mwd::sim::run_replay(ro, in.f, out.f, stderr);
-    if (!out.close()) {  // the last buffered frames are written here
+    if (!out.close() || !surveys.close() || !dynamics.close()) {  // the last buffered frames are written here
       std::fprintf(stderr, "mwd-sim replay: cannot write output '%s'\n", out_name.c_str());
       return 2;
     }

@@ -38,6 +38,9 @@ struct FileOut {
     fw::format_candump(t_ns, "can0", f, l);
     if (std::fputs(l.c_str(), can_file) < 0) write_failed = true;
   }
+  // Surveys and dynamics reach the files through their CAN frames.
+  void survey(const fw::SurveyRecord&) {}
+  void dynamics(const fw::DynamicsRecord&) {}
 };
 
 /// Sets `why` and returns false (a refused row).

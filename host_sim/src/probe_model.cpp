@@ -1,5 +1,6 @@
 #include "mwd/sim/probe_model.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "mwd/algo/static_solution.hpp"
@@ -79,6 +80,107 @@ ProbeModel::ProbeModel(const Scenario& sc, const fw::BoardConfig& board, const S
   // the inverse misalignment computed once here.
   if (!algo::inverse3(sensors_.actual.accel.misalignment, accel_minv_)) accel_minv_.setIdentity();
   if (!algo::inverse3(sensors_.actual.mag.misalignment, mag_minv_)) mag_minv_.setIdentity();
+  if (sc.has_timeline()) {
+    segs_ = sc.segments();
+    has_flow_ = sc.has_flow();
+    // Vibration and shocks have engines of their own: the noise stream (rng_) stays the one of a
+    // run without a timeline.
+    std::mt19937_64 vib_rng(sc.seed * 0xD1B54A32D192ED03ull + 0x7AB1E);
+    for (auto& axis : vib_c_) {
+      for (std::size_t l = 0; l < static_cast<std::size_t>(kVibLines); ++l) {
+        const double ph = 6.283185307179586 * (static_cast<double>(vib_rng() >> 11) * 0x1.0p-53);
+        axis[2 * l] = std::cos(ph);
+        axis[2 * l + 1] = std::sin(ph);
+      }
+    }
+    // Shocks: a Poisson process per segment (exponential gaps), each segment from its own engine.
+    for (const SegmentState& g : segs_) {
+      if (!(g.shock_g > 0 && g.shock_rate_hz > 0)) continue;
+      std::mt19937_64 shock_rng(sc.seed * 0x9E3779B97F4A7C15ull + 0x5B0C + 0x632BE59BD9B4E019ull * g.index);
+      double t = g.start_s;
+      while (true) {
+        const double u = (static_cast<double>(shock_rng() >> 11) + 0.5) * 0x1.0p-53;  // (0, 1)
+        t += -std::log(u) / g.shock_rate_hz;
+        if (!(t < g.end_s)) break;
+        shock_t_.push_back(t);
+        shock_g_.push_back(g.shock_g);
+      }
+    }
+  }
+}
+
+double ProbeModel::phi_rad(double t_s) const {
+  return segs_.empty() ? sc_.phi_rad(t_s) : segs_[segment_index_at(segs_, t_s)].phi_rad(t_s);
+}
+
+algo::Vec3<double> ProbeModel::vibration_g(double t_s) const {
+  if (segs_.empty()) return algo::Vec3<double>::Zero();
+  const SegmentState& g = segs_[segment_index_at(segs_, t_s)];
+  if (!(g.vib_lat_g > 0 || g.vib_ax_g > 0)) return algo::Vec3<double>::Zero();
+  // Σ_l sin(2π(f0 + l)t + φ_l) = Im(e^{i2πf0 t} · Σ_l e^{iφ_l} w^l), w = e^{i2πt} (Horner); each
+  // exponent from the fraction of its number of turns (accuracy for long runs).
+  const double tw = t_s - std::floor(t_s), f0t = kVibF0Hz * t_s, te = f0t - std::floor(f0t);
+  const double wr = std::cos(6.283185307179586 * tw), wi = std::sin(6.283185307179586 * tw);
+  const double er = std::cos(6.283185307179586 * te), ei = std::sin(6.283185307179586 * te);
+  const double per_line = 1.0 / std::sqrt(0.5 * kVibLines);  // the line amplitude of a unit RMS
+  const double rms[3] = {g.vib_lat_g * 0.70710678118654752, g.vib_lat_g * 0.70710678118654752, g.vib_ax_g};
+  algo::Vec3<double> a = algo::Vec3<double>::Zero();
+  for (int ax = 0; ax < 3; ++ax) {
+    if (!(rms[ax] > 0)) continue;
+    const std::array<double, 2 * kVibLines>& c = vib_c_[static_cast<std::size_t>(ax)];
+    constexpr auto kLines = static_cast<std::size_t>(kVibLines);
+    double pr = c[2 * kLines - 2], pi = c[2 * kLines - 1];
+    for (std::size_t l = kLines - 1; l-- > 0;) {
+      const double nr = pr * wr - pi * wi + c[2 * l], ni = pr * wi + pi * wr + c[2 * l + 1];
+      pr = nr;
+      pi = ni;
+    }
+    a(ax) = rms[ax] * per_line * (er * pi + ei * pr);
+  }
+  return a;
+}
+
+double ProbeModel::shock_pulse_s() const {
+  return static_cast<double>(frame_ns_ > 0 ? frame_ns_ : 8 * board_.slot_ns()) * 1e-9;
+}
+
+std::size_t ProbeModel::active_shock(double t_s) const {
+  const auto it = std::upper_bound(shock_t_.begin(), shock_t_.end(), t_s);
+  if (it == shock_t_.begin() || !(t_s < *(it - 1) + shock_pulse_s())) return shock_t_.size();
+  return static_cast<std::size_t>(it - shock_t_.begin()) - 1;
+}
+
+void ProbeModel::apply_dynamics(int axis, std::int64_t t_ns, algo::Vec3<double>& v) {
+  const double t = static_cast<double>(t_ns) * 1e-9;
+  const algo::Vec3<double> a = vibration_g(t);
+  v -= a;  // the accelerometer reads g − a
+  // The accounting, per dynamics period [k·P, (k+1)·P) of conversion instants.
+  const auto period_ns = static_cast<std::int64_t>(std::llround(dyn_period_s_ * 1e9));
+  if (t_ns >= 0 && period_ns >= 1'000'000) {
+    const auto n = static_cast<std::size_t>(t_ns / period_ns);
+    while (periods_.size() <= n) {
+      VibPeriod p;
+      const double t0 = static_cast<double>(periods_.size()) * dyn_period_s_;
+      p.t_end_s = static_cast<double>(periods_.size() + 1) * dyn_period_s_;
+      p.shocks = static_cast<std::uint32_t>(std::lower_bound(shock_t_.begin(), shock_t_.end(), p.t_end_s) -
+                                            std::lower_bound(shock_t_.begin(), shock_t_.end(), t0));
+      periods_.push_back(p);
+    }
+    VibPeriod& p = periods_[n];
+    const double ai = a(axis);
+    if (axis == 0) {
+      p.sum_ax += ai, p.sum_ax2 += ai * ai, ++p.n_gx;
+    } else if (axis == 1) {
+      p.sum_ay += ai, p.sum_ay2 += ai * ai, ++p.n_gy;
+    } else {
+      p.sum_az += ai, p.sum_az2 += ai * ai, ++p.n_gz;
+    }
+  }
+  // A shock: every axis' reading pushed shock_g further from zero (a flat pulse of one frame
+  // period), so that a shock beyond the accelerometer's range saturates each conversion in it.
+  const std::size_t k = active_shock(t);
+  if (k < shock_t_.size())
+    for (int i = 0; i < 3; ++i) v(i) += v(i) < 0 ? -shock_g_[k] : shock_g_[k];
 }
 
 double ProbeModel::gauss() {
@@ -105,9 +207,9 @@ Truth ProbeModel::truth(double t_s) const {
   Truth tr{};
   tr.inc_rad = sc_.inc_rad(t_s);
   tr.azi_rad = sc_.azi_rad(t_s);
-  tr.gtf_rad = algo::wrap_2pi(std::fmod(sc_.phi_rad(t_s), 6.283185307179586));
+  tr.gtf_rad = algo::wrap_2pi(std::fmod(phi_rad(t_s), 6.283185307179586));
   algo::Vec3<double> g, m;
-  algo::forward_model<double>(tr.inc_rad, tr.azi_rad, sc_.phi_rad(t_s), sc_.dip_deg * kD2R, g, m);
+  algo::forward_model<double>(tr.inc_rad, tr.azi_rad, phi_rad(t_s), sc_.dip_deg * kD2R, g, m);
   tr.mtf_rad = algo::wrap_2pi(std::atan2(-m.y(), m.x()));
   return tr;
 }
@@ -116,7 +218,7 @@ double ProbeModel::true_value(algo::Channel c, double t_s) const {
   const int i = algo::index(c);
   if (i < 6) {
     algo::Vec3<double> g, m;
-    algo::forward_model<double>(sc_.inc_rad(t_s), sc_.azi_rad(t_s), sc_.phi_rad(t_s), sc_.dip_deg * kD2R, g, m);
+    algo::forward_model<double>(sc_.inc_rad(t_s), sc_.azi_rad(t_s), phi_rad(t_s), sc_.dip_deg * kD2R, g, m);
     return i < 3 ? g(i) * sc_.gtotal_g : m(i - 3) * sc_.btotal_nT;
   }
   return c == algo::Channel::vsup ? supply_v(t_s) : sc_.temp_at(t_s);
@@ -133,7 +235,7 @@ void ProbeModel::pose_vectors(double t, algo::Vec3<double>& g, algo::Vec3<double
     sa_ = std::sin(azi);
     ca_ = std::cos(azi);
   }
-  const double phi = sc_.phi_rad(t);
+  const double phi = phi_rad(t);
   const double sp = std::sin(phi), cp = std::cos(phi);
   g = algo::Vec3<double>(-cp * st_, sp * st_, ct_);
   m = algo::Vec3<double>(-sd_ * cp * st_ + cd_ * (ca_ * ct_ * cp - sp * sa_), sd_ * sp * st_ - cd_ * (ca_ * ct_ * sp + cp * sa_),
@@ -151,13 +253,14 @@ double ProbeModel::volts(std::uint8_t mux, std::int64_t t_ns) {
     algo::Vec3<double> g, m;
     pose_vectors(t, g, m);
     const bool accel = ci < 3;
-    const algo::Vec3<double> truth_vec = accel ? algo::Vec3<double>(g * sc_.gtotal_g) : algo::Vec3<double>(m * sc_.btotal_nT);
+    algo::Vec3<double> truth_vec = accel ? algo::Vec3<double>(g * sc_.gtotal_g) : algo::Vec3<double>(m * sc_.btotal_nT);
+    const int axis = static_cast<int>(accel ? ci : ci - 3);
+    if (accel && !segs_.empty()) apply_dynamics(axis, t_ns, truth_vec);  // vibration, shocks: before the sensor errors
     const algo::Calibration<double>& a = sensors_.actual;
     const algo::TriadCal<double>& tc = accel ? a.accel : a.mag;
     const double dt = sc_.temp_at(t) - a.temp_ref_c;
     // The sensor's raw reading: the exact inverse of the calibration model (raw_from_true), one
     // component, with the inverse misalignment computed once.
-    const int axis = static_cast<int>(accel ? ci : ci - 3);
     const algo::Mat3<double>& minv = accel ? accel_minv_ : mag_minv_;
     const double u = minv.row(axis).dot(truth_vec);
     const auto ax = static_cast<std::size_t>(axis);

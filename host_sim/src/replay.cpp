@@ -52,6 +52,14 @@ int replay_typed(const ReplayOptions& opt, std::FILE* in, std::FILE* out, std::F
   pc.expected_mask = 0;
   for (auto c : fa.poll_order()) pc.expected_mask = static_cast<std::uint8_t>(pc.expected_mask | algo::bit(c));
   fw::Pipeline<T> pipe(pc);
+  if (const char* why = fw::validate(opt.dir, 60)) {
+    std::fprintf(err, "mwd-sim replay: %s\n", why);
+    return 2;
+  }
+  fw::Directional<T> dir(opt.dir, pc);
+  DirectionalSink sink{opt.surveys_out, opt.dynamics_out, opt.dir_result};
+  if (opt.surveys_out) std::fputs(kSurveysCsvHeader, opt.surveys_out);
+  if (opt.dynamics_out) std::fputs(kDynamicsCsvHeader, opt.dynamics_out);
   if (opt.table) {
     write_table_header(out);
   } else {
@@ -67,6 +75,7 @@ int replay_typed(const ReplayOptions& opt, std::FILE* in, std::FILE* out, std::F
       write_frame_row(out, r);
     }
     ++frames;
+    dir.on_result(r, pipe.last_solution(), sink);
   };
   while (fa.next(f)) {
     for (const auto& is : fa.issues()) {
@@ -75,9 +84,12 @@ int replay_typed(const ReplayOptions& opt, std::FILE* in, std::FILE* out, std::F
                      is.what.c_str(), static_cast<unsigned>(f.seq));
     }
     fa.issues().clear();
-    pipe.push(to_scalar<T>(f), emit);
+    const algo::FrameSamples<T> fs = to_scalar<T>(f);
+    dir.push_samples(fs, fw::Flow::kNoInput, fa.accel_saturated(), fa.accel_saturated_t_ns());
+    pipe.push(fs, emit);
   }
   pipe.finish(emit);
+  if (opt.dir_result) opt.dir_result->counters = dir.counters();
   if (std::ferror(in)) {
     std::fflush(out);
     std::fprintf(err, "mwd-sim replay: %s: read error after %zu frames\n", opt.input_name.c_str(), frames);

@@ -1,5 +1,6 @@
 #include "mwd/sim/run.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <nlohmann/json.hpp>
@@ -35,6 +36,8 @@ const char* run_typed(const RunConfig& cfg, RunResult& out, const FrameObserver&
   if (slot_ns < board.conversion_ns) return "--slot-s must be at least the ADC conversion time (20 us)";
   const std::int64_t frame_ns = slot_ns * cfg.seq.count;
   if (cfg.simultaneous) probe.set_simultaneous(frame_ns);
+  probe.set_frame_period(frame_ns);  // a timeline's shocks last one frame period
+  probe.set_dynamics_period(cfg.dynamics_period_s);
 
   // Boot: the calibration from flash.
   algo::Calibration<T> cal = algo::Calibration<T>::identity();
@@ -75,6 +78,22 @@ const char* run_typed(const RunConfig& cfg, RunResult& out, const FrameObserver&
   pc.expected_mask = cfg.seq.mask();
   if (const char* why = fw::validate(pc)) return why;
   fw::Pipeline<T> pipe(pc);
+  if (const char* why = fw::validate(cfg.dir, 60)) return why;
+  fw::Directional<T> dir(cfg.dir, pc);
+  struct Sink {
+    DirectionalSink files;
+    const RunConfig& cfg;
+    void survey(const fw::SurveyRecord& s) {
+      files.survey(s);
+      if (cfg.on_survey) cfg.on_survey(s);
+    }
+    void dynamics(const fw::DynamicsRecord& d) {
+      files.dynamics(d);
+      if (cfg.on_dynamics) cfg.on_dynamics(d);
+    }
+  } sink{DirectionalSink{cfg.surveys_out, cfg.dynamics_out, &out.dir}, cfg};
+  if (cfg.surveys_out) std::fputs(kSurveysCsvHeader, cfg.surveys_out);
+  if (cfg.dynamics_out) std::fputs(kDynamicsCsvHeader, cfg.dynamics_out);
 
   if (cfg.samples_out) write_samples_header(cfg.samples_out);
   if (cfg.frames_out) write_frames_header(cfg.frames_out);
@@ -99,6 +118,7 @@ const char* run_typed(const RunConfig& cfg, RunResult& out, const FrameObserver&
     }
     if (cfg.frames_out) write_frame_row(cfg.frames_out, r);
     if (observe) observe(r, tr);
+    dir.on_result(r, pipe.last_solution(), sink);
   };
 
   fw::RawFrame raw;
@@ -113,6 +133,17 @@ const char* run_typed(const RunConfig& cfg, RunResult& out, const FrameObserver&
         for (auto& t : raw.t_ns) t = t0;
       }
       front.process(raw, cf);
+      {
+        bool sat = false;
+        std::int64_t t_sat = 0;
+        for (std::size_t i = 0; i < 3; ++i) {
+          if (((cf.s.present >> i) & 1u) && (cf.ch_flags[i] & algo::kFlagSaturated) && (!sat || cf.s.t_ns[i] < t_sat)) {
+            t_sat = cf.s.t_ns[i];
+            sat = true;
+          }
+        }
+        dir.push_samples(cf.s, fw::Flow::kNoInput, sat, t_sat);
+      }
       if (cfg.raw_out) {
         raw_line.clear();
         fw::format_raw_row(raw, raw_line);
@@ -131,6 +162,7 @@ const char* run_typed(const RunConfig& cfg, RunResult& out, const FrameObserver&
   }
   pipe.finish(emit);
   out.counters = sampler.counters();
+  out.dir.counters = dir.counters();
   return nullptr;
 }
 
@@ -163,6 +195,7 @@ const char* run_scenario(const RunConfig& cfg, RunResult& out, const FrameObserv
   if (!(cfg.slot_s > 0) || cfg.slot_s > 1.0) return "--slot-s must be within 0..1 s";
   if (cfg.frames == 0) return "--frames must be > 0";
   RunConfig c = cfg;
+  c.dynamics_period_s = cfg.dir.dynamics_period_s;
   c.pipe.ref.btotal_nT = cfg.sc.btotal_nT + cfg.ref_btotal_error_nT;
   c.pipe.ref.dip_deg = cfg.sc.dip_deg;
   c.pipe.ref.gtotal_g = cfg.sc.gtotal_g;
@@ -181,8 +214,8 @@ void write_truth_json(std::FILE* out, const RunConfig& cfg, const SensorModel& s
   j["format"] = "mwd-truth";
   j["version"] = 1;
   j["profile"] = to_string(s.profile);
-  j["phi_formula"] = [&] {
-    switch (s.profile) {
+  const auto phi_formula = [](Profile profile) -> const char* {
+    switch (profile) {
       case Profile::kStatic: return "phi0";
       case Profile::kSine: return "phi0 + amp*sin(2*pi*freq*t)";
       case Profile::kTwoSine: return "phi0 + amp*sin(2*pi*freq*t) + amp2*sin(2*pi*freq2*t)";
@@ -191,7 +224,8 @@ void write_truth_json(std::FILE* out, const RunConfig& cfg, const SensorModel& s
         return "phi0 + w*t - (4/3)*(w/W)*sin(W*t) + (1/6)*(w/W)*sin(2*W*t), w = 360*rps deg/s, W = 2*pi*freq rad/s";
     }
     return "";
-  }();
+  };
+  j["phi_formula"] = phi_formula(s.profile);
   j["phi0_deg"] = s.phi0_deg;
   j["amp_deg"] = s.amp_deg;
   j["freq_hz"] = s.freq_hz;
@@ -232,6 +266,68 @@ void write_truth_json(std::FILE* out, const RunConfig& cfg, const SensorModel& s
   j["faults"] = faults;
   j["sensor_lab_calibration"] = nlohmann::json::parse(calibration_to_json(sensors.lab));
   j["sensor_actual"] = nlohmann::json::parse(calibration_to_json(sensors.actual));
+  if (s.has_timeline()) {
+    // The timeline (docs/timeline.md): what each segment did, and what the model applied.
+    const fw::BoardConfig& board = s.ideal ? board::kHostBoardIdeal : board::kHostBoard;
+    ProbeModel probe(s, board, sensors);
+    const auto slot_ns = static_cast<std::int64_t>(std::llround(cfg.slot_s * 1e9));
+    const std::int64_t frame_ns = slot_ns * cfg.seq.count;
+    if (cfg.simultaneous) probe.set_simultaneous(frame_ns);
+    probe.set_frame_period(frame_ns);
+    probe.set_dynamics_period(cfg.dynamics_period_s);
+    const std::vector<double>& shocks = probe.shock_starts();
+    j["phi_formula"] = "timeline: in each segment phi_start_deg + f(t - start_s), f its profile's phi_formula with phi0 = 0";
+    j["timeline_duration_s"] = s.duration_s();
+    j["has_flow"] = s.has_flow();
+    j["vibration_model"] = "per axis a multisine of equal lines at 5, 6, ..., 50 Hz, random phases from the seed; "
+                           "the accelerometers read g - a (a: the tool's acceleration, g, tool frame)";
+    j["shock_model"] = "flat pulses of one frame period (frame_period_s) at Poisson instants; each pushes every "
+                       "accelerometer axis' reading shock_g further from zero";
+    nlohmann::json segs = nlohmann::json::array();
+    for (const SegmentState& g : probe.segments()) {
+      nlohmann::json e = {{"segment", g.index},
+                          {"start_s", g.start_s},
+                          {"end_s", g.end_s},
+                          {"profile", to_string(g.profile)},
+                          {"phi_formula", phi_formula(g.profile)},
+                          {"phi_start_deg", g.phi_start_rad * kR2D},
+                          {"amp_deg", g.amp_deg},
+                          {"freq_hz", g.freq_hz},
+                          {"amp2_deg", g.amp2_deg},
+                          {"freq2_hz", g.freq2_hz},
+                          {"rps", g.rps},
+                          {"vib_lat_g", g.vib_lat_g},
+                          {"vib_ax_g", g.vib_ax_g},
+                          {"shock_g", g.shock_g},
+                          {"shock_rate_hz", g.shock_rate_hz},
+                          {"shocks", std::lower_bound(shocks.begin(), shocks.end(), g.end_s) -
+                                         std::lower_bound(shocks.begin(), shocks.end(), g.start_s)}};
+      if (g.index == 0) e["phi0_deg"] = g.phi0_deg;
+      if (s.has_flow()) e["flow"] = g.flow;
+      segs.push_back(e);
+    }
+    j["timeline"] = segs;
+    // The vibration the model applied, per dynamics period: the run's sampler replayed on a model
+    // of the same scenario (deterministic: the same conversions at the same instants as the run).
+    if (slot_ns >= board.conversion_ns && cfg.seq.count > 0) {
+      hal::sim::SimClock clock(-slot_ns);
+      hal::sim::SimAdc adc(clock, probe, board.vref_v, board.code_max, board.conversion_ns);
+      fw::RingBuffer<fw::RawFrame, 16> ring;
+      fw::Sampler<16> sampler(adc, clock, board, cfg.seq, slot_ns, ring);
+      fw::RawFrame raw;
+      for (std::uint64_t n = 0; n < cfg.frames; ++n) {
+        sampler.run_frame();
+        while (ring.pop(raw)) {
+        }
+      }
+    }
+    j["dynamics_period_s"] = cfg.dynamics_period_s;
+    nlohmann::json periods = nlohmann::json::array();
+    for (const VibPeriod& p : probe.vibration_periods())
+      periods.push_back(
+          {{"t_end_s", p.t_end_s}, {"lat_vib_g", p.lat_vib_g()}, {"ax_vib_g", p.ax_vib_g()}, {"shocks", p.shocks}});
+    j["dynamics_periods"] = periods;
+  }
   const std::string text = j.dump(2);
   std::fputs(text.c_str(), out);
   std::fputc('\n', out);

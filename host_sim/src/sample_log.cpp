@@ -235,11 +235,18 @@ void FrameAssembler::add(algo::FrameSamples<double>& f, const Row& r) {
   f.flags |= r.flags;
   f[r.ch] = r.value;
   f.t(r.ch) = std::llround(r.t_s * 1e9);
+  const int ci = algo::index(r.ch);
+  if ((r.flags & algo::kFlagSaturated) && ci < 3 && (!accel_sat_ || f.t(r.ch) < t_sat_ns_)) {
+    accel_sat_ = true;
+    t_sat_ns_ = f.t(r.ch);
+  }
   f.present = static_cast<std::uint8_t>(f.present | algo::bit(r.ch));
 }
 
 bool FrameAssembler::next(algo::FrameSamples<double>& out) {
   out = algo::FrameSamples<double>{};
+  accel_sat_ = false;
+  t_sat_ns_ = 0;
   bool any = false;
   std::size_t pi = 0;
   Row r;

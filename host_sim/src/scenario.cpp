@@ -1,7 +1,9 @@
 #include "mwd/sim/scenario.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <string>
 
 namespace mwd::sim {
 
@@ -78,8 +80,12 @@ const char* parse_fault(const std::string& s, Fault& out) {
   return nullptr;
 }
 
-double Scenario::phi_rad(double t) const {
-  const double phi0 = phi0_deg * kD2R;
+namespace {
+
+/// φ(t) of a profile from φ0 = phi0 (rad) at t = 0: the one formula of each profile, used for a run
+/// without a timeline and for every segment of one (at t − start_s).
+double profile_phi_rad(Profile profile, double phi0, double amp_deg, double freq_hz, double amp2_deg, double freq2_hz,
+                       double rps, double t) {
   switch (profile) {
     case Profile::kStatic: return phi0;
     case Profile::kSine: return phi0 + amp_deg * kD2R * std::sin(2 * kPi * freq_hz * t);
@@ -95,6 +101,95 @@ double Scenario::phi_rad(double t) const {
     }
   }
   return phi0;
+}
+
+}  // namespace
+
+double Scenario::phi_rad(double t) const {
+  if (!timeline.empty()) {
+    const std::vector<SegmentState> segs = segments();
+    return segs[segment_index_at(segs, t)].phi_rad(t);
+  }
+  return profile_phi_rad(profile, phi0_deg * kD2R, amp_deg, freq_hz, amp2_deg, freq2_hz, rps, t);
+}
+
+double SegmentState::phi_rad(double t) const {
+  return profile_phi_rad(profile, phi_start_rad, amp_deg, freq_hz, amp2_deg, freq2_hz, rps, t - start_s);
+}
+
+double Scenario::duration_s() const {
+  double d = 0;
+  for (const Segment& g : timeline) d += g.duration_s;
+  return d;
+}
+
+std::uint64_t Scenario::timeline_frames(double frame_period_s) const {
+  if (timeline.empty() || !(frame_period_s > 0) || !std::isfinite(frame_period_s)) return 0;
+  const double q = duration_s() / frame_period_s;
+  if (!(q > 0)) return 0;
+  if (q > 1e18) return 1000000000000000000ull;  // far beyond any run the CLI accepts (1e8 frames)
+  const double whole = std::round(q);
+  const double n = std::fabs(q - whole) <= 1e-9 * std::max(1.0, whole) ? whole : std::ceil(q);
+  return static_cast<std::uint64_t>(n);
+}
+
+std::vector<SegmentState> Scenario::segments() const {
+  std::vector<SegmentState> out;
+  out.reserve(timeline.size());
+  // Flow before the first segment that sets it: that first value.
+  bool flow = false;
+  for (const Segment& g : timeline)
+    if (g.flow) {
+      flow = *g.flow;
+      break;
+    }
+  double start = 0;
+  for (std::size_t i = 0; i < timeline.size(); ++i) {
+    const Segment& g = timeline[i];
+    SegmentState st;
+    st.index = i;
+    st.start_s = start;
+    st.end_s = start + g.duration_s;
+    st.profile = g.profile.value_or(profile);
+    st.phi0_deg = g.phi0_deg.value_or(phi0_deg);
+    st.amp_deg = g.amp_deg.value_or(amp_deg);
+    st.freq_hz = g.freq_hz.value_or(freq_hz);
+    st.amp2_deg = g.amp2_deg.value_or(amp2_deg);
+    st.freq2_hz = g.freq2_hz.value_or(freq2_hz);
+    st.rps = g.rps.value_or(rps);
+    st.vib_lat_g = g.vib_lat_g.value_or(0.0);
+    st.vib_ax_g = g.vib_ax_g.value_or(0.0);
+    st.shock_g = g.shock_g.value_or(0.0);
+    st.shock_rate_hz = g.shock_rate_hz.value_or(0.0);
+    if (g.flow) flow = *g.flow;
+    st.flow = flow;
+    // Continuity: the first segment starts at phi0, every later one where the previous one ends
+    // (every profile's formula is exactly φ0 at its own t = 0).
+    st.phi_start_rad = i == 0 ? st.phi0_deg * kD2R : out.back().phi_rad(st.start_s);
+    out.push_back(st);
+    start = st.end_s;
+  }
+  return out;
+}
+
+bool Scenario::has_flow() const {
+  for (const Segment& g : timeline)
+    if (g.flow) return true;
+  return false;
+}
+
+bool Scenario::flow_at(double t) const {
+  if (!has_flow()) return false;
+  const std::vector<SegmentState> segs = segments();
+  return segs[segment_index_at(segs, t)].flow;
+}
+
+std::size_t segment_index_at(const std::vector<SegmentState>& segs, double t) {
+  if (segs.empty()) return 0;
+  // The last segment whose start is <= t (the first one for t before 0).
+  const auto it = std::upper_bound(segs.begin(), segs.end(), t,
+                                   [](double v, const SegmentState& g) { return v < g.start_s; });
+  return it == segs.begin() ? 0 : static_cast<std::size_t>(it - segs.begin()) - 1;
 }
 
 double Scenario::inc_rad(double t) const { return (inc_deg + inc_rate_deg_s * t) * kD2R; }
@@ -117,6 +212,45 @@ const char* validate(const Scenario& s) {
   if (s.vsup_v <= 0 || s.vsup_v > 60) return "supply must be within 0..60 V";
   if (s.temp_c < -60 || s.temp_c > 250) return "temperature must be within -60..250 C";
   if (s.late_s < 0 || s.late_s > 1) return "late delay must be within 0..1 s";
+  // The timeline: each segment's effective values (the top-level ones may come from flags).
+  const auto check = [](const SegmentState& g, double d, const char*& key) -> const char* {
+    for (double v : {d, g.phi0_deg, g.amp_deg, g.freq_hz, g.amp2_deg, g.freq2_hz, g.rps, g.vib_lat_g, g.vib_ax_g,
+                     g.shock_g, g.shock_rate_hz})
+      if (!finite(v)) return "every number must be finite";
+    key = "duration_s";
+    if (!(d > 0)) return "must be > 0 s";
+    key = "freq_hz";
+    if (g.freq_hz < 0 || g.freq_hz > 100) return "must be within 0..100 Hz";
+    if (g.profile == Profile::kStickSlip && g.freq_hz <= 0) return "stick_slip needs freq_hz > 0";
+    key = "freq2_hz";
+    if (g.freq2_hz < 0 || g.freq2_hz > 100) return "must be within 0..100 Hz";
+    key = "rps";
+    if (std::fabs(g.rps) > 20) return "must be within -20..20";
+    key = "amp_deg";
+    if (std::fabs(g.amp_deg) > 360) return "must be within -360..360";
+    key = "amp2_deg";
+    if (std::fabs(g.amp2_deg) > 360) return "must be within -360..360";
+    key = "vib_lat_g";
+    if (g.vib_lat_g < 0 || g.vib_lat_g > 50) return "must be within 0..50 g";
+    key = "vib_ax_g";
+    if (g.vib_ax_g < 0 || g.vib_ax_g > 50) return "must be within 0..50 g";
+    key = "shock_g";
+    if (g.shock_g < 0 || g.shock_g > 1000) return "must be within 0..1000 g";
+    key = "shock_rate_hz";
+    if (g.shock_rate_hz < 0 || g.shock_rate_hz > 100) return "must be within 0..100 Hz";
+    if (g.shock_rate_hz * d > 1e7) return "times duration_s must be at most 1e7 shocks";
+    return nullptr;
+  };
+  thread_local std::string msg;  // the message names the segment: kept here for the const char* return
+  const std::vector<SegmentState> segs = s.segments();
+  for (std::size_t i = 0; i < segs.size(); ++i) {
+    const char* key = nullptr;
+    if (const char* why = check(segs[i], s.timeline[i].duration_s, key)) {
+      msg = "timeline segment " + std::to_string(i) + " (counted from 0): " + (key ? std::string(key) + ": " : "") + why;
+      return msg.c_str();
+    }
+  }
+  if (!segs.empty() && !(segs.back().end_s < 1e9)) return "the timeline must last less than 1e9 s";
   return nullptr;
 }
 

@@ -1,5 +1,6 @@
 // mwd-decode: the surface decoder of the probe's CAN bus.
 //   mwd-decode --candump FILE|-  [--format jsonl|csv|wits|table|none] [--stats] [--wits-tcp PORT]
+//                                [--surveys-out FILE] [--dynamics-out FILE]
 //   mwd-decode --can IFACE       [...]
 //   mwd-decode --write-dbc FILE  (the DBC from the protocol table)
 // Exit status: 0 done (bad frames and lines are reported, not fatal), 2 usage or I/O error.
@@ -31,6 +32,7 @@
 #include "mwd/surface/decode.hpp"
 #include "mwd/surface/output.hpp"
 #include "mwd/surface/reader.hpp"
+#include "mwd/surface/survey.hpp"
 
 namespace {
 
@@ -96,17 +98,68 @@ class WitsServer {
 
 enum class Fmt { kNone, kJsonl, kCsv, kWits, kTable };
 
+/// A --surveys-out / --dynamics-out CSV file. Created only when the run has started (options
+/// checked, input and WITS server open), so a refused run writes no file.
+class RecordFile {
+ public:
+  RecordFile() = default;
+  RecordFile(const RecordFile&) = delete;
+  RecordFile& operator=(const RecordFile&) = delete;
+  RecordFile(RecordFile&&) = delete;
+  RecordFile& operator=(RecordFile&&) = delete;
+  ~RecordFile() {
+    if (f_) static_cast<void>(std::fclose(f_));  // only on an early error return: close() reports
+  }
+  bool wanted() const { return !path_.empty(); }
+  void set_path(const std::string& p) { path_ = p; }
+  const std::string& path() const { return path_; }
+  /// Creates the file with its header; false (reported) if it cannot be.
+  bool open(const char* header) {
+    f_ = std::fopen(path_.c_str(), "wb");
+    if (!f_ || std::fputs(header, f_) < 0) {
+      std::fprintf(stderr, "%s: cannot write '%s': %s\n", kMe, path_.c_str(), std::strerror(errno));
+      return false;
+    }
+    return true;
+  }
+  void write(const std::string& row) {
+    if (f_ && std::fwrite(row.data(), 1, row.size(), f_) != row.size()) failed_ = true;
+  }
+  void flush() {
+    if (f_ && std::fflush(f_) != 0) failed_ = true;
+  }
+  /// Closes the file; false (reported) if a write failed.
+  bool close() {
+    if (!f_) return true;
+    const bool ok = std::fclose(f_) == 0 && !failed_;
+    f_ = nullptr;
+    if (!ok) std::fprintf(stderr, "%s: cannot write '%s'\n", kMe, path_.c_str());
+    return ok;
+  }
+
+ private:
+  std::string path_;
+  std::FILE* f_ = nullptr;
+  bool failed_ = false;
+};
+
 struct Session {
   Fmt fmt = Fmt::kNone;
   Decoder dec;
-  WitsBuilder wits;
+  SurveyAssembler surveys;
+  DynamicsAssembler dynamics;
   LiveTable table;
   WitsServer* wits_server = nullptr;
-  std::string out, rec;
+  RecordFile surveys_out, dynamics_out;
+  std::string out, rec, row;
   std::uint64_t diagnostics = 0, max_diagnostics = 20;
   std::chrono::steady_clock::time_point last_render{};
 
   bool write_failed = false;  ///< a write to stdout failed (reported once, at the end)
+
+  RecordStats record_stats() const {
+    return {surveys.complete(), surveys.dropped(), dynamics.complete(), dynamics.dropped()};
+  }
 
   void flush() {
     if (!out.empty()) {
@@ -114,6 +167,8 @@ struct Session {
       out.clear();
     }
     if (std::fflush(stdout) != 0) write_failed = true;
+    surveys_out.flush();
+    dynamics_out.flush();
   }
 
   void frame(const CandumpRecord& r) {
@@ -125,29 +180,86 @@ struct Session {
       case Fmt::kCsv:
         append_csv(out, r, d);
         break;
-      case Fmt::kWits:
-        if (wits.feed(r, d, rec)) {
-          if (wits_server) {
-            wits_server->send(rec);
-          } else {
-            out += rec;
-          }
-        }
-        break;
-      case Fmt::kTable: {
+      case Fmt::kTable:
         table.feed(r, d);
-        const auto now = std::chrono::steady_clock::now();
-        if (now - last_render > std::chrono::milliseconds(200)) {
-          last_render = now;
-          table.render(out, dec.stats());
-          flush();
-        }
         break;
-      }
+      case Fmt::kWits:
       case Fmt::kNone:
         break;
     }
+    SurveyRecord sv;
+    if (surveys.feed(r, d, sv)) survey(r, sv);
+    DynamicsRecord dy;
+    if (dynamics.feed(r, d, dy)) dynamic(r, dy);
+    if (fmt == Fmt::kTable) {
+      const auto now = std::chrono::steady_clock::now();
+      if (now - last_render > std::chrono::milliseconds(200)) {
+        last_render = now;
+        table.render(out, dec.stats(), record_stats());
+        flush();
+      }
+    }
     if (out.size() > (1u << 16)) flush();
+  }
+
+  /// A complete survey record, closed by frame r.
+  void survey(const CandumpRecord& r, const SurveyRecord& sv) {
+    switch (fmt) {
+      case Fmt::kJsonl:
+        append_survey_jsonl(out, r, sv);
+        break;
+      case Fmt::kCsv:
+        append_survey_csv(out, r, sv);
+        break;
+      case Fmt::kWits:
+        rec.clear();
+        append_wits07(rec, sv);
+        if (wits_server) {
+          wits_server->send(rec);
+        } else {
+          out += rec;
+        }
+        break;
+      case Fmt::kTable:
+        table.feed(sv);
+        break;
+      case Fmt::kNone:
+        break;
+    }
+    if (surveys_out.wanted()) {
+      row.clear();
+      append_survey_row(row, sv);
+      surveys_out.write(row);
+    }
+  }
+
+  /// A complete dynamics record, closed by frame r.
+  void dynamic(const CandumpRecord& r, const DynamicsRecord& dy) {
+    switch (fmt) {
+      case Fmt::kJsonl:
+        append_dynamics_jsonl(out, r, dy);
+        break;
+      case Fmt::kCsv:
+        append_dynamics_csv(out, r, dy);
+        break;
+      case Fmt::kTable:
+        table.feed(dy);
+        break;
+      case Fmt::kWits:
+      case Fmt::kNone:
+        break;
+    }
+    if (dynamics_out.wanted()) {
+      row.clear();
+      append_dynamics_row(row, dy);
+      dynamics_out.write(row);
+    }
+  }
+
+  /// The run has started: create the record files. False (reported) if one cannot be.
+  bool start() {
+    return (!surveys_out.wanted() || surveys_out.open(kSurveysCsvHeader)) &&
+           (!dynamics_out.wanted() || dynamics_out.open(kDynamicsCsvHeader));
   }
 
   void malformed(std::uint64_t line_no, const char* why) {
@@ -160,18 +272,23 @@ struct Session {
   }
 };
 
-int run_candump(Session& s, const std::string& path) {
+/// Opens the --candump input (stdin for "-"); nullptr (reported) if it cannot be read.
+std::FILE* open_candump(const std::string& path) {
   std::FILE* f = path == "-" ? stdin : std::fopen(path.c_str(), "rb");
   if (!f) {
     std::fprintf(stderr, "%s: cannot open --candump '%s': %s\n", kMe, path.c_str(), std::strerror(errno));
-    return 2;
+    return nullptr;
   }
   struct stat st {};
   if (::fstat(::fileno(f), &st) == 0 && S_ISDIR(st.st_mode)) {  // fopen takes a directory
     std::fprintf(stderr, "%s: cannot open --candump '%s': %s\n", kMe, path.c_str(), std::strerror(EISDIR));
     static_cast<void>(std::fclose(f));  // read only
-    return 2;
+    return nullptr;
   }
+  return f;
+}
+
+int run_candump(Session& s, std::FILE* f, const std::string& path) {
   LineReader reader(f);
   std::string_view line;
   bool too_long = false;
@@ -202,19 +319,20 @@ int run_candump(Session& s, const std::string& path) {
   return 0;
 }
 
-int run_socketcan(Session& s, const std::string& iface) {
+/// Opens and binds a CAN_RAW socket on iface; -1 (reported) if it cannot be.
+int open_socketcan(const std::string& iface) {
   if (iface.empty() || iface.size() >= IFNAMSIZ || ::if_nametoindex(iface.c_str()) == 0) {
     std::fprintf(
         stderr,
         "%s: no such CAN interface %s (create it with: ip link add dev %s type vcan && ip link set up %s)\n",
         kMe, iface.c_str(), iface.c_str(), iface.c_str());
-    return 2;
+    return -1;
   }
   const int fd = ::socket(PF_CAN, SOCK_RAW, CAN_RAW);
   if (fd < 0) {
     std::fprintf(stderr, "%s: cannot open a CAN socket: %s (kernel without SocketCAN? modprobe can_raw)\n",
                  kMe, std::strerror(errno));
-    return 2;
+    return -1;
   }
   ifreq ifr{};
   std::memcpy(ifr.ifr_name, iface.c_str(), iface.size() + 1);
@@ -224,7 +342,7 @@ int run_socketcan(Session& s, const std::string& iface) {
         "%s: no such CAN interface %s (create it with: ip link add dev %s type vcan && ip link set up %s)\n",
         kMe, iface.c_str(), iface.c_str(), iface.c_str());
     ::close(fd);
-    return 2;
+    return -1;
   }
   sockaddr_can addr{};
   addr.can_family = AF_CAN;
@@ -232,9 +350,13 @@ int run_socketcan(Session& s, const std::string& iface) {
   if (::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
     std::fprintf(stderr, "%s: cannot bind to %s: %s\n", kMe, iface.c_str(), std::strerror(errno));
     ::close(fd);
-    return 2;
+    return -1;
   }
   ::fcntl(fd, F_SETFL, O_NONBLOCK);
+  return fd;
+}
+
+int run_socketcan(Session& s, int fd, const std::string& iface) {
   CandumpRecord r;
   // Cannot truncate: iface is shorter than IFNAMSIZ (checked above); r.iface holds IFNAMSIZ + 1.
   static_cast<void>(std::snprintf(r.iface, sizeof r.iface, "%s", iface.c_str()));
@@ -265,23 +387,25 @@ int run_socketcan(Session& s, const std::string& iface) {
   return 0;
 }
 
-void print_stats(const DecodeStats& st) {
+void print_stats(const DecodeStats& st, const RecordStats& rs) {
   auto u = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
   const auto& b = st.by_status;
   std::fprintf(
       stderr,
       "%s stats: lines %llu, frames %llu, malformed lines %llu\n"
       "  ok %llu, crc %llu, length %llu, counter gap %llu, repeat %llu, stale %llu, unknown id %llu\n"
-      "  lost (by counter) %llu, duplicated %llu, corrupt %llu, unknown %llu\n",
+      "  lost (by counter) %llu, duplicated %llu, corrupt %llu, unknown %llu\n"
+      "  survey records %llu, incomplete dropped %llu; dynamics records %llu, incomplete dropped %llu\n",
       kMe, u(st.lines), u(st.frames), u(st.malformed), u(b[0]), u(b[1]), u(b[4]), u(b[2]), u(b[3]), u(b[6]),
-      u(b[5]), u(st.lost), u(b[3]), u(b[1] + b[4]), u(b[5]));
+      u(b[5]), u(st.lost), u(b[3]), u(b[1] + b[4]), u(b[5]), u(rs.surveys), u(rs.surveys_dropped),
+      u(rs.dynamics), u(rs.dynamics_dropped));
 }
 
 }  // namespace
 
 static int tool_main(int argc, char** argv) {
   CLI::App app{"mwd-decode: decode the MWD probe's CAN bus (docs/can-protocol.md)"};
-  std::string candump, iface, format, write_dbc_path;
+  std::string candump, iface, format, write_dbc_path, surveys_path, dynamics_path;
   int wits_port = 0;
   bool stats = false;
   unsigned max_diag = 20;
@@ -297,6 +421,10 @@ static int tool_main(int argc, char** argv) {
                "Print a summary of ok/lost/duplicated/corrupt/unknown frames to stderr at the end");
   app.add_option("--max-diagnostics", max_diag, "Malformed lines reported one by one (then only counted)")
       ->capture_default_str();
+  app.add_option("--surveys-out", surveys_path,
+                 "Write the survey records as CSV here (the columns of mwd-sim run --surveys-out)");
+  app.add_option("--dynamics-out", dynamics_path,
+                 "Write the dynamics records as CSV here (the columns of mwd-sim run --dynamics-out)");
   app.add_option("--write-dbc", write_dbc_path, "Write the protocol's DBC file here and exit");
   app.footer("Exit status: 0 done (bad frames are reported with their status), 2 usage or I/O error.");
   try {
@@ -322,7 +450,18 @@ static int tool_main(int argc, char** argv) {
     std::fprintf(stderr, "%s: give --candump FILE|- or --can IFACE (see --help)\n", kMe);
     return 2;
   }
+  if (!surveys_path.empty() && (surveys_path == dynamics_path || surveys_path == candump)) {
+    std::fprintf(stderr, "%s: --surveys-out '%s' is also the %s\n", kMe, surveys_path.c_str(),
+                 surveys_path == candump ? "--candump input" : "--dynamics-out file");
+    return 2;
+  }
+  if (!dynamics_path.empty() && dynamics_path == candump) {
+    std::fprintf(stderr, "%s: --dynamics-out '%s' is also the --candump input\n", kMe, dynamics_path.c_str());
+    return 2;
+  }
   Session s;
+  s.surveys_out.set_path(surveys_path);
+  s.dynamics_out.set_path(dynamics_path);
   s.max_diagnostics = max_diag;
   if (format.empty()) format = (wits_port ? "wits" : (::isatty(1) ? "table" : "jsonl"));
   s.fmt = format == "jsonl"   ? Fmt::kJsonl
@@ -338,24 +477,49 @@ static int tool_main(int argc, char** argv) {
     std::fprintf(stderr, "%s: cannot install the SIGINT/SIGTERM handlers\n", kMe);
     return 2;
   }
+  // The input first, then the WITS client, then the record files: a run refused on any of them
+  // has written nothing.
+  std::FILE* in = nullptr;
+  int fd = -1;
+  if (!candump.empty()) {
+    in = open_candump(candump);
+    if (!in) return 2;
+  } else {
+    fd = open_socketcan(iface);
+    if (fd < 0) return 2;
+  }
+  auto close_input = [&] {
+    if (in && in != stdin) static_cast<void>(std::fclose(in));  // read only: nothing is lost if it fails
+    if (fd >= 0) ::close(fd);
+  };
   WitsServer server;
   if (wits_port) {
     if (!server.open(wits_port)) {
       std::fprintf(stderr, "%s: cannot serve WITS on 127.0.0.1:%d: %s\n", kMe, wits_port,
                    std::strerror(errno));
+      close_input();
       return 2;
     }
     s.wits_server = &server;
   }
+  if (!s.start()) {
+    close_input();
+    return 2;
+  }
   if (s.fmt == Fmt::kCsv) append_csv_header(s.out);
-  const int rc = !candump.empty() ? run_candump(s, candump) : run_socketcan(s, iface);
-  if (s.fmt == Fmt::kTable) s.table.render(s.out, s.dec.stats());
+  const int rc = in ? run_candump(s, in, candump) : run_socketcan(s, fd, iface);
+  s.surveys.finish();  // a record still open at the end is incomplete
+  s.dynamics.finish();
+  if (s.fmt == Fmt::kTable) s.table.render(s.out, s.dec.stats(), s.record_stats());
   s.flush();
-  if (stats) print_stats(s.dec.stats());
+  const bool surveys_ok = s.surveys_out.close();  // each reports its own error
+  const bool dynamics_ok = s.dynamics_out.close();
+  if (stats) print_stats(s.dec.stats(), s.record_stats());
   if (s.write_failed) {
     std::fprintf(stderr, "%s: cannot write the output (stdout)\n", kMe);
     return rc != 0 ? rc : 2;
   }
+  if (!surveys_ok || !dynamics_ok) return rc != 0 ? rc : 2;
   return rc;
 }
 

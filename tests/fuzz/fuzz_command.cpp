@@ -11,7 +11,7 @@ namespace {
 bool same(const mwd::fw::can::ProbeConfig& a, const mwd::fw::can::ProbeConfig& b) {
   return a.poll_variant == b.poll_variant && a.method == b.method && a.ref.btotal_nT == b.ref.btotal_nT &&
          a.ref.dip_deg == b.ref.dip_deg && a.ref.gtotal_g == b.ref.gtotal_g &&
-         a.rates.fast_tf_ms == b.rates.fast_tf_ms && a.rates.survey_ms == b.rates.survey_ms &&
+         a.rates.fast_tf_ms == b.rates.fast_tf_ms && a.rates.stream_ms == b.rates.stream_ms &&
          a.rates.health_s == b.rates.health_s && a.rates.raw_ms == b.rates.raw_ms && a.mode == b.mode;
 }
 bool same_pipeline(const mwd::fw::can::ProbeConfig& a, const mwd::fw::can::ProbeConfig& b) {

@@ -11,7 +11,7 @@ mkdir -p "$out/corpus/$target" "$out/artifacts"
 bin="$out/fuzz_$target"
 sources=("$src/tests/fuzz/fuzz_$target.cpp")
 case $target in
-  candump|frame_decode) sources+=("$src/surface/src/candump.cpp" "$src/surface/src/decode.cpp" "$src/surface/src/output.cpp") ;;
+  candump|frame_decode) sources+=("$src/surface/src/candump.cpp" "$src/surface/src/decode.cpp" "$src/surface/src/output.cpp" "$src/surface/src/survey.cpp") ;;
   command|calib_blob) ;;
   dbc) sources+=("$src/surface/src/dbc.cpp") ;;
   sample_log) sources+=("$src/host_sim/src/sample_log.cpp") ;;

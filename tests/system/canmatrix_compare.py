@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Third-party check of the CAN protocol: canmatrix (Debian's python3-canmatrix) loads the DBC
 (which must log no warning) and decodes every frame of a candump log; its physical values must
-equal mwd-decode's jsonl output signal by signal, within one LSB (the signal's factor).
+equal mwd-decode's jsonl output signal by signal, within one LSB (the signal's factor). The jsonl's
+record lines (survey / dynamics records assembled from several frames) are skipped.
 
 usage: canmatrix_compare.py DBC CANDUMP_LOG MWD_DECODE_JSONL
 Prints a summary; exit 0 if everything matches, 1 on a mismatch, 2 on a load problem."""
@@ -32,7 +33,8 @@ def main():
         return 2
     by_id = {f.arbitration_id.id: f for f in db.frames}
 
-    ours = [json.loads(line) for line in open(jsonl_path) if line.strip()]
+    # One object per frame; the survey / dynamics record lines ("record" key) are not frames.
+    ours = [o for o in (json.loads(line) for line in open(jsonl_path) if line.strip()) if "record" not in o]
     frames = []
     for line in open(log_path):
         line = line.strip()

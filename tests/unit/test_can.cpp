@@ -116,7 +116,7 @@ TEST(CanMessages, RoundTripAtTheExtremesOfEverySignal) {
 }
 
 TEST(CanMessages, PackingClampsAndNeverWritesOutsideTheSignal) {
-  const can::MessageDef& m = can::def(can::Msg::kSurveyField);
+  const can::MessageDef& m = can::def(can::Msg::kStreamField);
   const double v[] = {0, 0, 1e9, -5, NAN};
   const can::Frame f = can::pack(m.msg, 0, 0, v, 5);
   EXPECT_NEAR(can::unpack(m, 2, f), m.sig[2].max, 1e-9);
@@ -126,7 +126,7 @@ TEST(CanMessages, PackingClampsAndNeverWritesOutsideTheSignal) {
 }
 
 TEST(CanMessages, QcSignalsAreTheFlagVocabulary) {
-  const can::MessageDef& m = can::def(can::Msg::kSurveyQc);
+  const can::MessageDef& m = can::def(can::Msg::kStreamQc);
   std::size_t qc = 0;
   for (std::uint8_t i = 0; i < m.nsig; ++i) {
     const std::string name = m.sig[i].name;
@@ -144,7 +144,7 @@ TEST(CanMessages, QcSignalsAreTheFlagVocabulary) {
   EXPECT_EQ(qc, std::size(algo::kFlagNames));
   fw::FrameResult r;
   r.flags = algo::kFlagBTotal | algo::kFlagOverrun | algo::kFlagWarmup;
-  const can::Frame f = can::pack_survey_qc(0, 0, r, 7, 85.0);
+  const can::Frame f = can::pack_stream_qc(0, 0, r, 7, 85.0);
   for (std::uint8_t i = 4; i < m.nsig; ++i)
     EXPECT_EQ(can::unpack(m, i, f) > 0.5, ((r.flags >> can::qc_flag_bit(m.sig[i].start)) & 1u) != 0)
         << m.sig[i].name;
@@ -155,7 +155,7 @@ TEST(CanMessages, QcSignalsAreTheFlagVocabulary) {
 TEST(CanMessages, E2eCrcCoversTheIdAndEveryByte) {
   fw::FrameResult r;
   r.inc_deg = 45;
-  const can::Frame f = can::pack_survey_angles(0, 3, r);
+  const can::Frame f = can::pack_stream_angles(0, 3, r);
   for (std::size_t b = 1; b < 8; ++b)
     for (int bit = 0; bit < 8; ++bit) {
       can::Frame g = f;
@@ -163,7 +163,7 @@ TEST(CanMessages, E2eCrcCoversTheIdAndEveryByte) {
       EXPECT_FALSE(can::e2e_crc_ok(g)) << b << ":" << bit;
     }
   can::Frame other_node = f;
-  other_node.id = can::make_id(can::Msg::kSurveyAngles, 1);
+  other_node.id = can::make_id(can::Msg::kStreamAngles, 1);
   EXPECT_FALSE(can::e2e_crc_ok(other_node));
   can::Frame other_msg = f;
   other_msg.id = can::make_id(can::Msg::kFastToolface, 0);
@@ -288,7 +288,7 @@ TEST(CanSchedule, BusLoadAtDefaultsWithinBudget) {
   EXPECT_LE(can::bus_load(with_raw), 0.30);
   can::Rates too_fast;
   too_fast.fast_tf_ms = 2;
-  too_fast.survey_ms = 20;
+  too_fast.stream_ms = 20;
   too_fast.raw_ms = 20;
   EXPECT_GT(can::bus_load(too_fast), 0.30);
 }
@@ -313,30 +313,30 @@ TEST(CanSchedule, TicksProduceTheDocumentedRatesAndBits) {
     }
   }
   EXPECT_EQ(count[static_cast<std::size_t>(can::Msg::kFastToolface)], 1000);
-  EXPECT_EQ(count[static_cast<std::size_t>(can::Msg::kSurveyAngles)], 100);
-  EXPECT_EQ(count[static_cast<std::size_t>(can::Msg::kSurveyQc)], 100);
+  EXPECT_EQ(count[static_cast<std::size_t>(can::Msg::kStreamAngles)], 100);
+  EXPECT_EQ(count[static_cast<std::size_t>(can::Msg::kStreamQc)], 100);
   EXPECT_EQ(count[static_cast<std::size_t>(can::Msg::kHealth)], 10);
   EXPECT_EQ(count[static_cast<std::size_t>(can::Msg::kRawG)], 0);
   EXPECT_EQ(q.dropped(), 0u);
   EXPECT_LE(static_cast<double>(bits) / 10.0 / 250000.0, can::bus_load(can::Rates{}));
-  EXPECT_EQ(s.survey_number(), 100);
+  EXPECT_EQ(s.stream_count(), 100);
 }
 
 TEST(CanSchedule, RequestSurveySendsOneNow) {
   can::TxQueue<16> q;
   can::Rates r;
-  r.survey_ms = 0;
+  r.stream_ms = 0;
   can::Scheduler<16> s(0, r);
   fw::FrameResult fr;
   can::Health h;
   s.tick(0, &fr, h, nullptr, q);
   can::Frame f;
   int surveys = 0;
-  while (q.pop(f)) surveys += f.id == can::make_id(can::Msg::kSurveyAngles, 0);
+  while (q.pop(f)) surveys += f.id == can::make_id(can::Msg::kStreamAngles, 0);
   EXPECT_EQ(surveys, 0);
   s.request_survey();
   s.tick(1'000'000, &fr, h, nullptr, q);
-  while (q.pop(f)) surveys += f.id == can::make_id(can::Msg::kSurveyAngles, 0);
+  while (q.pop(f)) surveys += f.id == can::make_id(can::Msg::kStreamAngles, 0);
   EXPECT_EQ(surveys, 1);
 }
 
@@ -405,7 +405,7 @@ TEST(CanCommand, ConfigurationWhileSamplingIsRefused) {
                             can::ProbeState::kSampling, cfg);
   EXPECT_EQ(ack_result(o2), can::AckResult::kAccepted);
   EXPECT_EQ(o2.config.rates.fast_tf_ms, 20);
-  EXPECT_EQ(o2.config.rates.survey_ms, 200);
+  EXPECT_EQ(o2.config.rates.stream_ms, 200);
   EXPECT_EQ(o2.config.rates.health_s, 2);
 }
 

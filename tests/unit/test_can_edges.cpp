@@ -168,11 +168,11 @@ TEST(CanCommandEdges, RawDiagnosticsPeriodIsCheckedAgainstTheBusLoad) {
   EXPECT_EQ(ack(o).result, can::AckResult::kAccepted);
   EXPECT_EQ(o.config.rates.raw_ms, 1000);
   EXPECT_EQ(o.config.rates.fast_tf_ms, cfg.rates.fast_tf_ms);
-  EXPECT_EQ(o.config.rates.survey_ms, cfg.rates.survey_ms);
+  EXPECT_EQ(o.config.rates.stream_ms, cfg.rates.stream_ms);
   // The fastest raw period on top of a fast schedule: refused if over the budget, like SET_RATES.
   can::ProbeConfig fast = cfg;
   fast.rates.fast_tf_ms = 2;
-  fast.rates.survey_ms = 20;
+  fast.rates.stream_ms = 20;
   can::Rates want = fast.rates;
   want.raw_ms = 20;
   ASSERT_GT(can::bus_load(want), can::kBusLoadBudget);

@@ -47,7 +47,7 @@ check "acks = SET_MODE ok, SET_METHOD ok, SET_MODE ok, UNSAFE_STATE, BAD_CRC, BA
     [ "$(awk -F: '{ printf "%s ", $2 }' /tmp/acks.txt)" = "0 0 0 3 4 5 1 0 7 0 " ]
 check "no ack for the command to node 5 (10 acks in all)" [ "$(wc -l < /tmp/acks.txt)" = 10 ]
 mwd-decode --candump /tmp/after_rates.log --format jsonl > /tmp/after_rates.jsonl
-n_fast=$(grep -c MWD_FastToolface /tmp/after_rates.jsonl); n_survey=$(grep -c MWD_SurveyAngles /tmp/after_rates.jsonl)
+n_fast=$(grep -c MWD_FastToolface /tmp/after_rates.jsonl); n_survey=$(grep -c MWD_StreamAngles /tmp/after_rates.jsonl)
 echo "after SET_RATES: $n_fast fast toolface, $n_survey survey frames"
 check "SET_RATES applied: no fast toolface after it, surveys go on" [ "$n_fast" = 0 -a "$n_survey" -gt 5 ]
 check "telemetry stopped while IDLE (no frame in 1 s)" [ "$lines_idle0" = "$lines_idle1" ]

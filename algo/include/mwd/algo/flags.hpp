@@ -19,6 +19,7 @@ enum Flag : std::uint32_t {
   kFlagAziUndefined = 1u << 6,  ///< azimuth undefined (vertical axis, or invalid vectors)
   kFlagCorrection = 1u << 7,    ///< dynamic correction could not be applied (singular, not converged)
   kFlagWarmup = 1u << 8,        ///< estimator still converging (first frames after start/reset)
+  kFlagStability = 1u << 9,     ///< survey: the averaged vectors' spread shows that the tool moved
   // --- raised by the firmware / input side ---
   kFlagSaturated = 1u << 16,    ///< a channel's ADC code at the rails
   kFlagMissing = 1u << 17,      ///< a channel of the poll sequence is missing (dropped conversion)
@@ -43,7 +44,8 @@ inline constexpr FlagName kFlagNames[] = {
     {kFlagDip, "DIP"},                {kFlagGInvalid, "G_INVALID"},
     {kFlagMInvalid, "M_INVALID"},     {kFlagTfUndefined, "TF_UNDEFINED"},
     {kFlagAziUndefined, "AZI_UNDEFINED"}, {kFlagCorrection, "CORRECTION"},
-    {kFlagWarmup, "WARMUP"},          {kFlagSaturated, "SATURATED"},
+    {kFlagWarmup, "WARMUP"},          {kFlagStability, "STABILITY"},
+    {kFlagSaturated, "SATURATED"},
     {kFlagMissing, "MISSING"},        {kFlagLate, "LATE"},
     {kFlagStuck, "STUCK"},            {kFlagSpike, "SPIKE"},
     {kFlagBrownout, "BROWNOUT"},      {kFlagTempRange, "TEMP_RANGE"},

@@ -186,6 +186,10 @@ class Pipeline {
     while (tracker_.pop(c)) emit(solve(c));
   }
 
+  /// The solution of the frame last emitted (valid inside the emit callback): what the
+  /// directional module works on, in T.
+  const algo::Solution<T>& last_solution() const { return last_sol_; }
+
   /// The static solution of one frame on its raw samples (method `none`), whatever the method.
   FrameResult process(const algo::FrameSamples<T>& f) { return solve(algo::uncorrected(timed(f))); }
 
@@ -236,6 +240,7 @@ class Pipeline {
 
   FrameResult solve(const algo::CorrectedFrame<T>& c) const {
     const algo::Solution<T> s = algo::solve_static<T>(c.g, c.m, solver_, c.flags);
+    last_sol_ = s;
     FrameResult r = to_result(s);
     r.t_ref_ns = c.t_ref_ns;
     r.seq = c.seq;
@@ -295,6 +300,7 @@ class Pipeline {
   algo::SeedConfig<T> seed_{};
   algo::PhaseResampler<T> resampler_{};
   algo::ConversionTracker<T> tracker_{};
+  mutable algo::Solution<T> last_sol_{};
   std::int64_t prev_t_ref_ns_ = 0;
   std::int64_t prev_dt_ns_ = 0;  ///< spacing of the last two frames; 0 = not known (start, after a break)
   bool have_prev_t_ = false;

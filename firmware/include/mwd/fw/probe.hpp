@@ -6,6 +6,9 @@
 // results go to an output object with
 //     void frame(const FrameResult&);                     // every frame, in order
 //     void can(std::int64_t t_ns, const can::Frame&);     // each CAN frame at its bus end time
+//     void survey(const SurveyRecord&);                   // a survey taken (fw/directional.hpp)
+//     void dynamics(const DynamicsRecord&);               // a dynamics period's end
+// The directional module (motion state, surveys, dynamics) runs on every frame result.
 // CAN frames are put on a simulated bus of the default bitrate (each taking its worst-case
 // length), at the instant the frame's data is complete (its reference instant + one frame).
 #pragma once
@@ -15,7 +18,9 @@
 #include "mwd/algo/calibration.hpp"
 #include "mwd/fw/board.hpp"
 #include "mwd/fw/can/schedule.hpp"
+#include "mwd/fw/can/command.hpp"
 #include "mwd/fw/can/telemetry.hpp"
+#include "mwd/fw/directional.hpp"
 #include "mwd/fw/front_end.hpp"
 #include "mwd/fw/pipeline.hpp"
 #include "mwd/fw/sampler.hpp"
@@ -26,6 +31,7 @@ namespace mwd::fw {
 struct ProbeSetup {
   PipelineConfig pipe{};
   FrontEndConfig front{};
+  DirectionalConfig dir{};
   std::uint8_t node = 0;
   std::int64_t frame_ns = 8'000'000;  ///< frame period, for the CAN timing
   std::uint32_t resets = 0;  ///< watchdog resets since power-on (MWD_Health ResetCount)
@@ -56,20 +62,46 @@ class ResultHash {
   std::uint64_t h_ = 0xCBF29CE484222325ull;
 };
 
-template <class T>
+/// NSurveys: survey records kept for REQUEST_SURVEY; NWindow: the longest stick-slip window in
+/// dynamics periods (fw/directional.hpp). Neither changes a result.
+template <class T, std::size_t NSurveys = 16, std::size_t NWindow = 60>
 class Probe {
  public:
+  using DirectionalT = Directional<T, NSurveys, NWindow>;
+
   Probe(const BoardConfig& board, const algo::Calibration<T>& cal, bool calibrated, const ProbeSetup& setup)
       : setup_(setup),
         calibrated_(calibrated),
         front_(board, cal, calibrated, setup.front),
         pipe_(setup.pipe),
+        dir_(setup.dir, setup.pipe),
         sched_(setup.node, can::Rates{}) {}
+
+  /// nullptr if `s` is usable on this probe, else what is wrong.
+  static const char* validate_setup(const ProbeSetup& s) {
+    if (const char* why = validate(s.pipe)) return why;
+    return validate(s.dir, NWindow);
+  }
+
+  /// The flow input's state for the frames that follow (Flow::kNoInput where there is none).
+  void set_flow(Flow f) { flow_ = f; }
 
   /// One raw frame in; its results (and those it releases, for a method with a lag) out.
   template <class Out>
   void process(const RawFrame& raw, const SamplerCounters& counters, Out& out) {
     front_.process(raw, cf_);
+    {
+      bool sat = false;
+      std::int64_t t_sat = 0;
+      for (std::size_t i = 0; i < 3; ++i) {
+        if ((cf_.s.present >> i) & 1u && (cf_.ch_flags[i] & algo::kFlagSaturated) &&
+            (!sat || cf_.s.t_ns[i] < t_sat)) {
+          t_sat = cf_.s.t_ns[i];
+          sat = true;
+        }
+      }
+      dir_.push_samples(cf_.s, flow_, sat, t_sat);
+    }
     raw_codes_.code = raw.code;  // for the raw diagnostics messages (off unless raw_ms is set)
     raw_codes_.seq = raw.seq;
     using algo::Channel;
@@ -88,8 +120,20 @@ class Probe {
   /// Telemetry rates (a SET_RATES / SET_RAW_DIAG command); the phases restart at the next frame.
   void set_rates(const can::Rates& r) { sched_.set_rates(r); }
   const can::Rates& rates() const { return sched_.rates(); }
-  /// A REQUEST_SURVEY command: the survey messages go out with the next frame.
-  void request_survey() { sched_.request_survey(); }
+  /// A REQUEST_SURVEY command: survey `number` (0 = the latest) goes out with the next frame.
+  /// False if it is not kept (the command's ack says OUT_OF_RANGE: can::SurveyRange).
+  bool request_survey(std::uint16_t number) {
+    const SurveyRecord* s = dir_.survey(number);
+    if (!s) return false;
+    sched_.send_survey(*s, q_);
+    return true;
+  }
+  /// The survey numbers kept, for the command processor.
+  can::SurveyRange survey_range() const {
+    const SurveyRecord* s = dir_.survey(0);
+    return s ? can::SurveyRange{s->number, static_cast<std::uint16_t>(dir_.surveys_kept())} : can::SurveyRange{};
+  }
+  const DirectionalT& directional() const { return dir_; }
 
   const CalibratedFrame<T>& last_calibrated() const { return cf_; }
   std::uint64_t frames_out() const { return frames_out_; }
@@ -113,6 +157,19 @@ class Probe {
     h.overruns = counters_.overruns;
     h.dropped_conversions = counters_.dropped;
     sched_.tick(now_ns, &r, h, &raw_codes_, q_);
+    struct Sink {
+      Probe& p;
+      Out& o;
+      void survey(const SurveyRecord& s) {
+        p.sched_.send_survey(s, p.q_);
+        o.survey(s);
+      }
+      void dynamics(const DynamicsRecord& d) {
+        p.sched_.send_dynamics(d, p.q_);
+        o.dynamics(d);
+      }
+    } sink{*this, out};
+    dir_.on_result(r, pipe_.last_solution(), sink);
     constexpr std::int64_t kBitNs = 1000000000LL / can::kDefaultBitrate;
     can::Frame f;
     while (q_.pop(f)) {
@@ -126,6 +183,8 @@ class Probe {
   bool calibrated_;
   FrontEnd<T> front_;
   Pipeline<T> pipe_;
+  DirectionalT dir_;
+  Flow flow_ = Flow::kNoInput;
   can::TxQueue<32> q_;
   can::Scheduler<32> sched_;
   CalibratedFrame<T> cf_{};

@@ -14,6 +14,7 @@
 #include <string>
 
 #include "mwd/fw/can/schedule.hpp"
+#include "mwd/fw/directional.hpp"
 #include "mwd/fw/pipeline.hpp"
 #include "mwd/fw/sampler.hpp"
 #include "mwd/sim/scenario.hpp"
@@ -28,6 +29,10 @@ class CanLogWriter {
                double frame_period_s);
 
   void on_frame(const fw::FrameResult& r, const fw::SamplerCounters& c, bool calibrated);
+  /// A survey taken / a dynamics period closed while the frame last given to on_frame was out:
+  /// their frames go on the bus at that frame's instant.
+  void on_survey(const fw::SurveyRecord& s);
+  void on_dynamics(const fw::DynamicsRecord& d);
   std::uint64_t frames_written() const { return written_; }
   std::uint64_t tx_dropped() const { return q_.dropped(); }
 
@@ -41,6 +46,7 @@ class CanLogWriter {
   fw::can::TxQueue<32> q_;
   fw::can::Scheduler<32> sched_;
   std::int64_t bus_free_ns_ = 0;
+  std::int64_t now_ns_ = 0;
   std::uint64_t written_ = 0;
 };
 

@@ -52,6 +52,7 @@ struct RunCli {
   std::vector<std::string> faults;
   std::string can_log, can_iface = "can0";  ///< --can-log: the CAN bus as a candump -l log
   int can_node = 0;
+  std::string surveys_out, dynamics_out;  ///< --surveys-out, --dynamics-out
   CLI::App* app = nullptr;
 };
 CLI::App* add_run_subcommand(CLI::App& app, RunCli& rc);

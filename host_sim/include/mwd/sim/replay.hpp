@@ -14,6 +14,10 @@ struct ReplayOptions {
   bool table = false;  ///< a readable table instead of CSV
   std::string input_name = "-";
   ScalarType scalar = ScalarType::kDouble;  ///< arithmetic of the pipeline (--scalar)
+  fw::DirectionalConfig dir{};        ///< surveys and dynamics (a replay has no flow input)
+  std::FILE* surveys_out = nullptr;   ///< surveys CSV (header and rows), or none
+  std::FILE* dynamics_out = nullptr;  ///< dynamics CSV, or none
+  DirectionalResult* dir_result = nullptr;  ///< if set: every record and the survey counters
 };
 
 /// Exit codes: 0 all rows good; 3 finished, but some rows were bad (their frames are flagged);

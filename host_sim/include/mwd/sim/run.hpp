@@ -11,6 +11,7 @@
 #include "mwd/fw/pipeline.hpp"
 #include "mwd/fw/poll_sequence.hpp"
 #include "mwd/fw/sampler.hpp"
+#include "mwd/sim/directional_out.hpp"
 #include "mwd/sim/probe_model.hpp"
 #include "mwd/sim/scenario.hpp"
 
@@ -35,6 +36,14 @@ struct RunConfig {
   std::FILE* frames_out = nullptr;   ///< frames CSV
   std::FILE* raw_out = nullptr;      ///< raw-frame log (codes, instants; fw/raw_log.hpp)
   fw::SamplerCounters* live_counters = nullptr;  ///< if set: the sampler's counters after every frame
+  double dynamics_period_s = 1.0;  ///< the period of the timeline's vibration and shock accounting (s)
+  // The directional module (surveys, dynamics; fw/directional.hpp); its dynamics period is
+  // dir.dynamics_period_s (run_scenario keeps dynamics_period_s equal to it).
+  fw::DirectionalConfig dir{};
+  std::FILE* surveys_out = nullptr;   ///< surveys CSV
+  std::FILE* dynamics_out = nullptr;  ///< dynamics CSV
+  std::function<void(const fw::SurveyRecord&)> on_survey;      ///< e.g. the CAN log
+  std::function<void(const fw::DynamicsRecord&)> on_dynamics;
 };
 
 /// Frames excluded from error statistics: the solution is undefined or the data is known bad.
@@ -66,6 +75,7 @@ struct RunResult {
   fw::SamplerCounters counters;
   std::string calib_status = "lab";  ///< "lab", "blob ok", or why the blob was refused
   bool calibrated = true;
+  DirectionalResult dir;  ///< every survey and dynamics record, and the survey counters
 };
 
 /// Per-frame observer: the frame and the truth at its instant.

@@ -58,6 +58,9 @@ class FrameAssembler {
   /// Row-level problems met so far (frames flagged); drained by the caller.
   std::vector<LogIssue>& issues() { return issues_; }
   std::size_t bad_rows() const { return bad_rows_; }
+  /// Whether an accelerometer row of the last frame carried SATURATED, and the first such instant.
+  bool accel_saturated() const { return accel_sat_; }
+  std::int64_t accel_saturated_t_ns() const { return t_sat_ns_; }
 
  private:
   struct Row {
@@ -83,6 +86,8 @@ class FrameAssembler {
   double last_t_ = -1e300;
   bool eof_ = false;
   bool flags_col_ = false;
+  bool accel_sat_ = false;
+  std::int64_t t_sat_ns_ = 0;
 };
 
 /// Frames CSV: the header and one row per frame.

@@ -3,7 +3,9 @@
 // same run, bit for bit.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,6 +31,39 @@ struct Fault {
 /// "kind:channel[:t0_s[:t1_s]]", e.g. "stuck:gy:0.5:1.0", "brownout:vsup:1:2". nullptr or the error.
 const char* parse_fault(const std::string& s, Fault& out);
 
+/// One segment of a timeline (the scenario file's "timeline", docs/timeline.md), as written: how
+/// long it lasts and the keys it sets. A motion key it does not set (an empty optional) takes the
+/// top-level scenario's value (not the previous segment's); vibration and shocks default to 0;
+/// `flow` keeps the previous segment's value (segments before the first that sets it take that
+/// first value). The toolface is continuous: a segment's profile is evaluated at t − start_s and
+/// offset so that φ does not jump; `phi0_deg` therefore only means something in the first segment
+/// (φ at t = 0) and is ignored in later ones.
+struct Segment {
+  double duration_s = 0;  ///< > 0, required
+  std::optional<Profile> profile;
+  std::optional<double> phi0_deg, amp_deg, freq_hz, amp2_deg, freq2_hz, rps;
+  /// Band-limited vibration (5–50 Hz), RMS in g: vib_lat_g of the lateral vector (each of x and y
+  /// vib_lat_g/√2), vib_ax_g along the tool axis z.
+  std::optional<double> vib_lat_g, vib_ax_g;
+  /// Shocks: flat pulses of one frame period, ±shock_g on every accelerometer axis, at random
+  /// instants (Poisson) at shock_rate_hz on average.
+  std::optional<double> shock_g, shock_rate_hz;
+  std::optional<bool> flow;  ///< mud flow (pumps) on or off
+};
+
+/// A segment's effective values (its keys over the top-level scenario) and where it lies in time.
+struct SegmentState {
+  std::size_t index = 0;
+  double start_s = 0, end_s = 0;
+  Profile profile = Profile::kStatic;
+  double phi0_deg = 0, amp_deg = 0, freq_hz = 0, amp2_deg = 0, freq2_hz = 0, rps = 0;
+  double vib_lat_g = 0, vib_ax_g = 0, shock_g = 0, shock_rate_hz = 0;
+  bool flow = false;         ///< meaningful when Scenario::has_flow()
+  double phi_start_rad = 0;  ///< φ at start_s: phi0 for the first segment, else where the previous one ended
+  /// φ(t) within this segment: the profile's formula with φ0 = phi_start_rad, at t − start_s.
+  double phi_rad(double t_s) const;
+};
+
 struct Scenario {
   // --- motion: toolface φ(t) ---
   Profile profile = Profile::kSine;
@@ -53,14 +88,36 @@ struct Scenario {
   double noise_g = 1e-4;    ///< white noise per conversion (1σ)
   double noise_nT = 30;
   std::vector<Fault> faults;
+  // --- timeline (docs/timeline.md): empty = one motion for the whole run, no vibration or shock ---
+  std::vector<Segment> timeline;
 
+  /// The toolface; with a timeline the continuous φ(t) across its segments (before t = 0 the first
+  /// segment's formula, after the end the last one's).
   double phi_rad(double t_s) const;
   double inc_rad(double t_s) const;
   double azi_rad(double t_s) const;
   double temp_at(double t_s) const { return temp_c + temp_rate_c_s * t_s; }
+
+  bool has_timeline() const { return !timeline.empty(); }
+  /// The run length a timeline asks for: the sum of its durations (0 without a timeline).
+  double duration_s() const;
+  /// The frames a timeline run takes: ceil(duration_s() / frame_period_s) (a quotient within 1e-9
+  /// of a whole number counts as that number); 0 without a timeline or for a bad frame period.
+  std::uint64_t timeline_frames(double frame_period_s) const;
+  /// The segments with their effective values, start and end (empty without a timeline).
+  std::vector<SegmentState> segments() const;
+  /// Whether the scenario has a flow input at all: some segment sets `flow`.
+  bool has_flow() const;
+  /// Mud flow at t (false when !has_flow()); before 0 the first segment's, after the end the last one's.
+  bool flow_at(double t_s) const;
 };
 
-/// nullptr if the scenario is physically sensible, else what is wrong (for a CLI error).
+/// The segment of `segs` that t falls in ([start_s, end_s); clamped to the first and the last).
+std::size_t segment_index_at(const std::vector<SegmentState>& segs, double t_s);
+
+/// nullptr if the scenario is physically sensible, else what is wrong (for a CLI error; for a
+/// timeline segment "timeline segment I (counted from 0): KEY: ...", valid until the next call on
+/// the same thread).
 const char* validate(const Scenario& s);
 
 }  // namespace mwd::sim

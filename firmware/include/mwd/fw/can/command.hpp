@@ -6,7 +6,8 @@
 //   BAD_CRC       E2E CRC wrong (counted in rx_crc_errors)
 //   REPEATED      same E2E counter as the last accepted-for-processing command (a duplicate)
 //   UNKNOWN_COMMAND
-//   OUT_OF_RANGE  a parameter outside its DBC range or rule (AckDetail = 1-based parameter)
+//   OUT_OF_RANGE  a parameter outside its DBC range or rule (AckDetail = 1-based parameter);
+//                 REQUEST_SURVEY of a survey number the probe does not keep (0 = the latest: none yet)
 //   BUS_LOAD      SET_RATES that would put the schedule over its bus-load budget
 //   UNSAFE_STATE  a configuration command (poll sequence, method, reference field/gravity)
 //                 while the probe is not IDLE
@@ -30,12 +31,25 @@ struct ProbeConfig {
   ProbeState mode = ProbeState::kSampling;
 };
 
+/// The survey records a probe keeps: numbers newest−count+1 .. newest (from 1, wrapping 65535 → 1).
+struct SurveyRange {
+  std::uint16_t newest = 0;
+  std::uint16_t count = 0;
+  constexpr bool has(std::uint16_t n) const {
+    if (count == 0) return false;
+    if (n == 0) return true;
+    const unsigned d = newest >= n ? unsigned(newest) - n : unsigned(newest) + 65535u - n;
+    return d < count;
+  }
+};
+
 struct CommandOutcome {
   bool for_us = false;  ///< an MWD_Command for this node (else: ignore, no ack)
   Frame ack{};          ///< valid when for_us
   AckResult result = AckResult::kUnknownCommand;
   bool applied = false;  ///< config changed (or the action was taken)
   bool survey_requested = false;
+  std::uint16_t survey_number = 0;  ///< REQUEST_SURVEY: the record to resend (0 = the latest)
   ProbeConfig config{};  ///< the configuration after the command (== input unless applied)
 };
 
@@ -43,7 +57,7 @@ class CommandProcessor {
  public:
   explicit CommandProcessor(std::uint8_t node) : node_(static_cast<std::uint8_t>(node & 0x0Fu)) {}
 
-  CommandOutcome process(const Frame& f, ProbeState state, const ProbeConfig& cfg) {
+  CommandOutcome process(const Frame& f, ProbeState state, const ProbeConfig& cfg, SurveyRange surveys = {}) {
     CommandOutcome o;
     o.config = cfg;
     std::uint8_t node = 0;
@@ -54,7 +68,7 @@ class CommandProcessor {
     const auto code = f.dlc >= 3 ? f.data[2] : std::uint8_t{0};
     const std::uint8_t counter = f.dlc >= 2 ? e2e_counter(f) : std::uint8_t{0};
     std::uint8_t detail = 0;
-    AckResult r = check(f, cd, code, counter, state, cfg, o, detail);
+    AckResult r = check(f, cd, code, counter, state, cfg, surveys, o, detail);
     if (r == AckResult::kAccepted) {
       o.applied = true;
     } else {
@@ -78,7 +92,8 @@ class CommandProcessor {
 
  private:
   AckResult check(const Frame& f, const MessageDef& cd, std::uint8_t code, std::uint8_t counter,
-                  ProbeState state, const ProbeConfig& cfg, CommandOutcome& o, std::uint8_t& detail) {
+                  ProbeState state, const ProbeConfig& cfg, SurveyRange surveys, CommandOutcome& o,
+                  std::uint8_t& detail) {
     if (f.dlc != cd.dlc) return AckResult::kBadLength;
     if (!e2e_crc_ok(f)) {
       ++rx_crc_errors_;
@@ -122,7 +137,7 @@ class CommandProcessor {
       case CommandCode::kSetRates: {
         Rates r;
         r.fast_tf_ms = static_cast<std::uint16_t>(phys("FastTfPeriod"));
-        r.survey_ms = static_cast<std::uint16_t>(phys("SurveyPeriod"));
+        r.stream_ms = static_cast<std::uint16_t>(phys("StreamPeriod"));
         r.health_s = static_cast<std::uint8_t>(phys("HealthPeriod"));
         r.raw_ms = cfg.rates.raw_ms;
         if (validate(r, &detail)) return AckResult::kOutOfRange;
@@ -130,9 +145,13 @@ class CommandProcessor {
         n.rates = r;
         break;
       }
-      case CommandCode::kRequestSurvey:
+      case CommandCode::kRequestSurvey: {
+        const auto number = static_cast<std::uint16_t>(phys("SurveyNumber"));
+        if (!surveys.has(number)) return detail = 1, AckResult::kOutOfRange;
         o.survey_requested = true;
+        o.survey_number = number;
         break;
+      }
       case CommandCode::kSetRawDiag: {
         Rates r = cfg.rates;
         r.raw_ms = static_cast<std::uint16_t>(phys("RawDiagPeriod"));

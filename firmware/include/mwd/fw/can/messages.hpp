@@ -30,16 +30,24 @@ enum class Msg : std::uint8_t {
   kCommand = 0,
   kCommandAck,
   kFastToolface,
-  kSurveyAngles,
-  kSurveyField,
-  kSurveyQc,
+  kStreamAngles,
+  kStreamField,
+  kStreamQc,
   kHealth,
   kHealthCounters,
   kRawG,
   kRawM,
   kRawAux,
+  kSurveyRecAngles,
+  kSurveyRecToolface,
+  kSurveyRecField,
+  kSurveyRecSpread,
+  kSurveyRecTime,
+  kSurveyRecQc,
+  kDynamics,
+  kDynamicsVib,
 };
-inline constexpr std::size_t kNumMsgs = 11;
+inline constexpr std::size_t kNumMsgs = 19;
 
 enum class Ecu : std::uint8_t { kProbe, kSurface };
 inline constexpr const char* kEcuNames[] = {"MWD_PROBE", "SURFACE"};
@@ -80,6 +88,8 @@ struct MessageDef {
 inline constexpr ValueDesc kVtTfType[] = {{0, "GTF"}, {1, "MTF"}};
 inline constexpr ValueDesc kVtBool[] = {{0, "NO"}, {1, "YES"}};
 inline constexpr ValueDesc kVtFlag[] = {{0, "CLEAR"}, {1, "RAISED"}};
+inline constexpr ValueDesc kVtMotionState[] = {{0, "STATIC"}, {1, "SLIDING"}, {2, "ROTATING"}};
+inline constexpr ValueDesc kVtFlow[] = {{0, "OFF"}, {1, "ON"}, {3, "NO_INPUT"}};
 inline constexpr ValueDesc kVtProbeState[] = {{0, "IDLE"}, {1, "SAMPLING"}, {2, "FAULT"}};
 inline constexpr ValueDesc kVtMode[] = {{0, "IDLE"}, {1, "SAMPLING"}};
 inline constexpr ValueDesc kVtMethod[] = {{0, "NONE"}, {1, "SEED"}, {2, "RESAMPLE"}, {3, "AUTO"}};
@@ -148,9 +158,11 @@ inline constexpr SignalDef kSigCommand[] = {
     {"RefGTotal", 24, 16, false, 0.0001, 0, 0.5, 1.5, "g", 4, nullptr, 0, "Reference G-total"},
     {"FastTfPeriod", 24, 16, false, 1, 0, 0, 10000, "ms", 5, nullptr, 0,
      "Fast toolface period, 0 = off, else >= 2"},
-    {"SurveyPeriod", 40, 16, false, 1, 0, 0, 60000, "ms", 5, nullptr, 0,
-     "Survey period, 0 = off, else >= 20"},
+    {"StreamPeriod", 40, 16, false, 1, 0, 0, 60000, "ms", 5, nullptr, 0,
+     "Stream period, 0 = off, else >= 20"},
     {"HealthPeriod", 56, 8, false, 1, 0, 1, 255, "s", 5, nullptr, 0, "Health period"},
+    {"SurveyNumber", 24, 16, false, 1, 0, 0, 65535, "", 6, nullptr, 0,
+     "Survey record to resend, 0 = the latest; one not kept: OUT_OF_RANGE"},
     {"RawDiagPeriod", 24, 16, false, 1, 0, 0, 10000, "ms", 7, nullptr, 0,
      "Raw diagnostics period, 0 = off, else >= 20"},
     {"ProbeMode", 24, 8, false, 1, 0, 0, 1, "", 8, MWD_VT(kVtMode), "Requested probe mode"},
@@ -182,7 +194,7 @@ inline constexpr SignalDef kSigFastToolface[] = {
     {"FrameSeq", 48, 16, false, 1, 0, 0, 65535, "", kNoMux, nullptr, 0, "Low 16 bits of the frame number"},
 };
 
-inline constexpr SignalDef kSigSurveyAngles[] = {
+inline constexpr SignalDef kSigStreamAngles[] = {
     MWD_E2E,
     {"TF_Type", 12, 1, false, 1, 0, 0, 1, "", kNoMux, MWD_VT(kVtTfType),
      "Toolface reference: gravity or magnetic"},
@@ -191,7 +203,7 @@ inline constexpr SignalDef kSigSurveyAngles[] = {
     {"Toolface", 48, 16, false, 0.01, 0, 0, 359.99, "deg", kNoMux, nullptr, 0, "Toolface (type in TF_Type)"},
 };
 
-inline constexpr SignalDef kSigSurveyField[] = {
+inline constexpr SignalDef kSigStreamField[] = {
     MWD_E2E,
     {"GTotal", 16, 16, false, 0.0001, 0, 0, 6.5535, "g", kNoMux, nullptr, 0, "Measured G-total"},
     {"BTotal", 32, 16, false, 2, 0, 0, 131070, "nT", kNoMux, nullptr, 0, "Measured B-total"},
@@ -201,10 +213,10 @@ inline constexpr SignalDef kSigSurveyField[] = {
 
 #define MWD_QC(name, bit, what) \
   { name, bit, 1, false, 1, 0, 0, 1, "", kNoMux, MWD_VT(kVtFlag), what }
-inline constexpr SignalDef kSigSurveyQc[] = {
+inline constexpr SignalDef kSigStreamQc[] = {
     MWD_E2E,
-    {"SurveyNumber", 12, 16, false, 1, 0, 0, 65535, "", kNoMux, nullptr, 0,
-     "Survey counter since boot, wraps"},
+    {"StreamCount", 12, 16, false, 1, 0, 0, 65535, "", kNoMux, nullptr, 0,
+     "Stream transmissions since boot, wraps"},
     {"Temperature", 28, 12, false, 0.1, -50, -50, 300, "degC", kNoMux, nullptr, 0, "Sensor temperature"},
     MWD_QC("QC_G_TOTAL", 40, "G-total outside reference +- tolerance"),
     MWD_QC("QC_B_TOTAL", 41, "B-total outside reference +- tolerance"),
@@ -215,6 +227,7 @@ inline constexpr SignalDef kSigSurveyQc[] = {
     MWD_QC("QC_AZI_UNDEFINED", 46, "Azimuth undefined"),
     MWD_QC("QC_CORRECTION", 47, "Dynamic correction not applied"),
     MWD_QC("QC_WARMUP", 48, "Estimator still converging"),
+    MWD_QC("QC_STABILITY", 49, "Survey records only: the tool moved while averaging (never raised on a frame)"),
     MWD_QC("QC_SATURATED", 52, "A channel at the ADC rails"),
     MWD_QC("QC_MISSING", 53, "A channel of the poll sequence missing"),
     MWD_QC("QC_LATE", 54, "A conversion came late"),
@@ -266,6 +279,93 @@ inline constexpr SignalDef kSigRawAux[] = {MWD_E2E, MWD_RAW("RawVsup", 16, "ADC 
                                            MWD_RAW("RawFrameSeq", 48, "Low 16 bits of the frame number")};
 #undef MWD_RAW
 
+// ---- survey records (taken when the string is at rest; fw/directional.hpp) ----------------------
+// Six messages per survey, each with its number; MWD_SurveyRecQc goes last and closes the record.
+#define MWD_SURVEY_NO                                                                      \
+  {"SurveyNumber", 12, 16, false, 1, 0, 1, 65535, "", kNoMux, nullptr, 0,                  \
+   "Survey record number since boot, from 1 (0 is never a number)"}
+inline constexpr SignalDef kSigSurveyRecAngles[] = {
+    MWD_E2E, MWD_SURVEY_NO,
+    {"Inclination", 28, 18, false, 0.001, 0, 0, 180, "deg", kNoMux, nullptr, 0,
+     "Survey inclination, from the averaged vectors"},
+    {"Azimuth", 46, 18, false, 0.002, 0, 0, 359.998, "deg", kNoMux, nullptr, 0,
+     "Survey magnetic azimuth, from the averaged vectors"},
+};
+inline constexpr SignalDef kSigSurveyRecToolface[] = {
+    MWD_E2E, MWD_SURVEY_NO,
+    {"Toolface", 28, 18, false, 0.002, 0, 0, 359.998, "deg", kNoMux, nullptr, 0,
+     "Survey toolface (type in TF_Type)"},
+    {"TF_Type", 46, 1, false, 1, 0, 0, 1, "", kNoMux, MWD_VT(kVtTfType),
+     "Toolface reference: gravity or magnetic (the frames' MTF rule)"},
+    {"Temperature", 47, 12, false, 0.1, -50, -50, 300, "degC", kNoMux, nullptr, 0,
+     "Mean sensor temperature over the averaged frames"},
+};
+inline constexpr SignalDef kSigSurveyRecField[] = {
+    MWD_E2E, MWD_SURVEY_NO,
+    {"GTotal", 28, 16, false, 0.0001, 0, 0, 6.5535, "g", kNoMux, nullptr, 0, "Survey G-total"},
+    {"BTotal", 44, 20, false, 0.1, 0, 0, 104857.5, "nT", kNoMux, nullptr, 0, "Survey B-total"},
+};
+inline constexpr SignalDef kSigSurveyRecSpread[] = {
+    MWD_E2E, MWD_SURVEY_NO,
+    {"Dip", 28, 16, true, 0.01, 0, -90, 90, "deg", kNoMux, nullptr, 0, "Survey magnetic dip, + below horizontal"},
+    {"IncSd", 44, 10, false, 0.001, 0, 0, 1.023, "deg", kNoMux, nullptr, 0,
+     "Standard deviation of the inclination over the averaged frames, saturating"},
+    {"TfSd", 54, 10, false, 0.005, 0, 0, 5.115, "deg", kNoMux, nullptr, 0,
+     "Standard deviation of the toolface over the averaged frames, saturating"},
+};
+inline constexpr SignalDef kSigSurveyRecTime[] = {
+    MWD_E2E, MWD_SURVEY_NO,
+    {"TEnd", 28, 28, false, 0.01, 0, 0, 2684354.55, "s", kNoMux, nullptr, 0,
+     "Instant (gx conversion) of the last averaged frame, on the probe's clock, saturating"},
+    {"Span", 56, 8, false, 0.1, 0, 0, 25.5, "s", kNoMux, nullptr, 0,
+     "TEnd minus the instant of the first averaged frame"},
+};
+#define MWD_SQC(name, bit, what) \
+  { name, bit, 1, false, 1, 0, 0, 1, "", kNoMux, MWD_VT(kVtFlag), what }
+inline constexpr SignalDef kSigSurveyRecQc[] = {
+    MWD_E2E, MWD_SURVEY_NO,
+    {"AziSd", 28, 10, false, 0.005, 0, 0, 5.115, "deg", kNoMux, nullptr, 0,
+     "Standard deviation of the azimuth over the averaged frames, saturating"},
+    {"Frames", 38, 14, false, 1, 0, 0, 16383, "", kNoMux, nullptr, 0, "Frames averaged, saturating"},
+    MWD_SQC("SQC_G_TOTAL", 52, "G-total outside reference +- tolerance"),
+    MWD_SQC("SQC_B_TOTAL", 53, "B-total outside reference +- tolerance"),
+    MWD_SQC("SQC_DIP", 54, "Dip outside reference +- tolerance"),
+    MWD_SQC("SQC_G_INVALID", 55, "Accelerometer vector invalid"),
+    MWD_SQC("SQC_M_INVALID", 56, "Magnetometer vector invalid"),
+    MWD_SQC("SQC_TF_UNDEFINED", 57, "Toolface undefined (vertical)"),
+    MWD_SQC("SQC_AZI_UNDEFINED", 58, "Azimuth undefined"),
+    MWD_SQC("SQC_STABILITY", 59, "The averaged vectors' spread shows that the tool moved"),
+    MWD_SQC("SQC_TEMP_RANGE", 60, "Temperature outside the calibrated range"),
+    MWD_SQC("SQC_UNCALIBRATED", 61, "Running on identity calibration"),
+};
+#undef MWD_SQC
+#undef MWD_SURVEY_NO
+
+// ---- drilling dynamics (one pair per dynamics period; fw/directional.hpp) -----------------------
+inline constexpr SignalDef kSigDynamics[] = {
+    MWD_E2E,
+    {"MotionState", 12, 2, false, 1, 0, 0, 2, "", kNoMux, MWD_VT(kVtMotionState),
+     "Motion state at the end of the period"},
+    {"Flow", 14, 2, false, 1, 0, 0, 3, "", kNoMux, MWD_VT(kVtFlow), "Flow input at the end of the period"},
+    {"Rpm", 16, 16, true, 0.1, 0, -3000, 3000, "rpm", kNoMux, nullptr, 0,
+     "Mean rotation rate over the period, + when the toolface increases"},
+    {"RpmMin", 32, 16, true, 0.1, 0, -3000, 3000, "rpm", kNoMux, nullptr, 0,
+     "Lowest per-frame rotation rate over the stick-slip window"},
+    {"RpmMax", 48, 16, true, 0.1, 0, -3000, 3000, "rpm", kNoMux, nullptr, 0,
+     "Highest per-frame rotation rate over the stick-slip window"},
+};
+inline constexpr SignalDef kSigDynamicsVib[] = {
+    MWD_E2E,
+    {"StickSlip", 12, 12, false, 0.01, 0, 0, 40.95, "", kNoMux, nullptr, 0,
+     "(RpmMax - RpmMin) / (2 |mean rpm over the window|), 0 when not rotating"},
+    {"LatVib", 24, 14, false, 0.0005, 0, 0, 8.1915, "g", kNoMux, nullptr, 0,
+     "RMS lateral acceleration residual over the period"},
+    {"AxVib", 38, 14, false, 0.0005, 0, 0, 8.1915, "g", kNoMux, nullptr, 0,
+     "RMS axial acceleration residual over the period"},
+    {"Shocks", 52, 12, false, 1, 0, 0, 4095, "", kNoMux, nullptr, 0,
+     "Shock events (saturated accelerometer runs) in the period, saturating"},
+};
+
 #define MWD_SIGS(s) s, static_cast<std::uint8_t>(std::size(s))
 inline constexpr MessageDef kMessages[kNumMsgs] = {
     {Msg::kCommand, "MWD_Command", 0x01, 8, Ecu::kSurface, 0, MWD_SIGS(kSigCommand),
@@ -274,12 +374,12 @@ inline constexpr MessageDef kMessages[kNumMsgs] = {
      "Acknowledgement of every command received, positive or negative"},
     {Msg::kFastToolface, "MWD_FastToolface", 0x03, 8, Ecu::kProbe, 10, MWD_SIGS(kSigFastToolface),
      "Toolface for steering while sliding"},
-    {Msg::kSurveyAngles, "MWD_SurveyAngles", 0x04, 8, Ecu::kProbe, 100, MWD_SIGS(kSigSurveyAngles),
-     "Survey 1/3: angles"},
-    {Msg::kSurveyField, "MWD_SurveyField", 0x05, 8, Ecu::kProbe, 100, MWD_SIGS(kSigSurveyField),
-     "Survey 2/3: field magnitudes (QC figures)"},
-    {Msg::kSurveyQc, "MWD_SurveyQc", 0x06, 8, Ecu::kProbe, 100, MWD_SIGS(kSigSurveyQc),
-     "Survey 3/3: survey number, temperature, QC flags; closes a survey"},
+    {Msg::kStreamAngles, "MWD_StreamAngles", 0x04, 8, Ecu::kProbe, 100, MWD_SIGS(kSigStreamAngles),
+     "Continuous stream 1/3: the latest frame's angles (not a survey record)"},
+    {Msg::kStreamField, "MWD_StreamField", 0x05, 8, Ecu::kProbe, 100, MWD_SIGS(kSigStreamField),
+     "Continuous stream 2/3: the latest frame's field magnitudes (QC figures)"},
+    {Msg::kStreamQc, "MWD_StreamQc", 0x06, 8, Ecu::kProbe, 100, MWD_SIGS(kSigStreamQc),
+     "Continuous stream 3/3: transmission count, temperature, the latest frame's QC flags"},
     {Msg::kHealth, "MWD_Health", 0x08, 8, Ecu::kProbe, 1000, MWD_SIGS(kSigHealth), "Probe health"},
     {Msg::kHealthCounters, "MWD_HealthCounters", 0x09, 8, Ecu::kProbe, 1000, MWD_SIGS(kSigHealthCounters),
      "Error counters"},
@@ -288,6 +388,22 @@ inline constexpr MessageDef kMessages[kNumMsgs] = {
     {Msg::kRawM, "MWD_RawM", 0x0B, 8, Ecu::kProbe, 0, MWD_SIGS(kSigRawM), "Raw fluxgate codes (on request)"},
     {Msg::kRawAux, "MWD_RawAux", 0x0C, 8, Ecu::kProbe, 0, MWD_SIGS(kSigRawAux),
      "Raw auxiliary codes (on request)"},
+    {Msg::kSurveyRecAngles, "MWD_SurveyRecAngles", 0x10, 8, Ecu::kProbe, 0, MWD_SIGS(kSigSurveyRecAngles),
+     "Survey record 1/6: inclination, azimuth (when taken and on REQUEST_SURVEY)"},
+    {Msg::kSurveyRecToolface, "MWD_SurveyRecToolface", 0x11, 8, Ecu::kProbe, 0, MWD_SIGS(kSigSurveyRecToolface),
+     "Survey record 2/6: toolface, temperature"},
+    {Msg::kSurveyRecField, "MWD_SurveyRecField", 0x12, 8, Ecu::kProbe, 0, MWD_SIGS(kSigSurveyRecField),
+     "Survey record 3/6: G-total, B-total"},
+    {Msg::kSurveyRecSpread, "MWD_SurveyRecSpread", 0x13, 8, Ecu::kProbe, 0, MWD_SIGS(kSigSurveyRecSpread),
+     "Survey record 4/6: dip, spread of inclination and toolface"},
+    {Msg::kSurveyRecTime, "MWD_SurveyRecTime", 0x14, 8, Ecu::kProbe, 0, MWD_SIGS(kSigSurveyRecTime),
+     "Survey record 5/6: the averaged span"},
+    {Msg::kSurveyRecQc, "MWD_SurveyRecQc", 0x15, 8, Ecu::kProbe, 0, MWD_SIGS(kSigSurveyRecQc),
+     "Survey record 6/6: spread of azimuth, frames, QC flags; closes the record"},
+    {Msg::kDynamics, "MWD_Dynamics", 0x18, 8, Ecu::kProbe, 1000, MWD_SIGS(kSigDynamics),
+     "Drilling dynamics 1/2: motion state, flow, rotation rate and its extremes"},
+    {Msg::kDynamicsVib, "MWD_DynamicsVib", 0x19, 8, Ecu::kProbe, 1000, MWD_SIGS(kSigDynamicsVib),
+     "Drilling dynamics 2/2: stick-slip index, vibration, shocks; closes the period"},
 };
 #undef MWD_SIGS
 #undef MWD_VT

@@ -2,7 +2,11 @@
 //
 // Which message at which rate (defaults = messages.hpp period_ms):
 //   MWD_FastToolface                          every fast_tf_ms   (10 ms)
-//   MWD_SurveyAngles, _SurveyField, _SurveyQc every survey_ms    (100 ms), and on REQUEST_SURVEY
+//   MWD_StreamAngles, _StreamField, _StreamQc every stream_ms    (100 ms): the latest frame
+//   MWD_SurveyRec* (6 frames)                 when a survey is taken, and on REQUEST_SURVEY:
+//                                             budgeted at kSurveyBudgetPerS records per second
+//   MWD_Dynamics, MWD_DynamicsVib             every dynamics period (1 s; budgeted at its
+//                                             shortest, 0.1 s)
 //   MWD_Health, MWD_HealthCounters            every health_s     (1 s)
 //   MWD_RawG, _RawM, _RawAux                  every raw_ms       (0 = off; on request)
 //   MWD_Command / MWD_CommandAck              sporadic: budgeted at kCommandBudgetPerS each
@@ -22,16 +26,18 @@ namespace mwd::fw::can {
 inline constexpr std::uint32_t kDefaultBitrate = 250000;
 inline constexpr double kBusLoadBudget = 0.30;
 inline constexpr double kCommandBudgetPerS = 10.0;  ///< commands (and as many acks) per second budgeted
+inline constexpr double kSurveyBudgetPerS = 1.0;    ///< survey records (6 frames each) per second budgeted
+inline constexpr double kDynamicsBudgetPerS = 10.0; ///< dynamics periods (2 frames each) per second budgeted
 
 struct Rates {
   std::uint16_t fast_tf_ms = 10;  ///< 0 = off, else 2..10000
-  std::uint16_t survey_ms = 100;  ///< 0 = off, else 20..60000
+  std::uint16_t stream_ms = 100;  ///< 0 = off, else 20..60000
   std::uint8_t health_s = 1;      ///< 1..255
   std::uint16_t raw_ms = 0;       ///< 0 = off, else 20..10000
 };
 
 constexpr bool operator==(const Rates& a, const Rates& b) {
-  return a.fast_tf_ms == b.fast_tf_ms && a.survey_ms == b.survey_ms && a.health_s == b.health_s &&
+  return a.fast_tf_ms == b.fast_tf_ms && a.stream_ms == b.stream_ms && a.health_s == b.health_s &&
          a.raw_ms == b.raw_ms;
 }
 
@@ -44,7 +50,7 @@ constexpr const char* validate(const Rates& r, std::uint8_t* param = nullptr) {
   };
   if (r.fast_tf_ms != 0 && (r.fast_tf_ms < 2 || r.fast_tf_ms > 10000))
     return bad(1, "fast toolface period 0 or 2..10000 ms");
-  if (r.survey_ms != 0 && (r.survey_ms < 20 || r.survey_ms > 60000))
+  if (r.stream_ms != 0 && (r.stream_ms < 20 || r.stream_ms > 60000))
     return bad(2, "survey period 0 or 20..60000 ms");
   if (r.health_s < 1) return bad(3, "health period 1..255 s");
   if (r.raw_ms != 0 && (r.raw_ms < 20 || r.raw_ms > 10000))
@@ -57,10 +63,11 @@ constexpr double bus_bits_per_s(const Rates& r) {
   const double f = frame_bits_worst(8, true);
   double bps = 0;
   if (r.fast_tf_ms) bps += f * 1000.0 / r.fast_tf_ms;
-  if (r.survey_ms) bps += 3.0 * f * 1000.0 / r.survey_ms;
+  if (r.stream_ms) bps += 3.0 * f * 1000.0 / r.stream_ms;
   if (r.health_s) bps += 2.0 * f / r.health_s;
   if (r.raw_ms) bps += 3.0 * f * 1000.0 / r.raw_ms;
   bps += 2.0 * f * kCommandBudgetPerS;
+  bps += 6.0 * f * kSurveyBudgetPerS + 2.0 * f * kDynamicsBudgetPerS;
   return bps;
 }
 
@@ -80,9 +87,8 @@ class Scheduler {
     started_ = false;  // restart the phases at the next tick
   }
   const Rates& rates() const { return rates_; }
-  void request_survey() { survey_requested_ = true; }
   std::uint8_t node() const { return node_; }
-  std::uint16_t survey_number() const { return survey_number_; }
+  std::uint16_t stream_count() const { return stream_count_; }
 
   /// Queues whatever is due at `now_ns`. `frame` is the latest frame (nullptr: none yet, so
   /// nothing frame-based is sent). Never blocks; a full queue drops per TxQueue's rule.
@@ -94,12 +100,11 @@ class Scheduler {
     }
     if (frame && rates_.fast_tf_ms && due(now_ns, next_fast_, ms(rates_.fast_tf_ms)))
       push(q, pack_fast_toolface(node_, bump(Msg::kFastToolface), *frame));
-    const bool periodic_survey = rates_.survey_ms && due(now_ns, next_survey_, ms(rates_.survey_ms));
-    if (frame && (periodic_survey || survey_requested_)) {
-      survey_requested_ = false;
-      push(q, pack_survey_angles(node_, bump(Msg::kSurveyAngles), *frame));
-      push(q, pack_survey_field(node_, bump(Msg::kSurveyField), *frame));
-      push(q, pack_survey_qc(node_, bump(Msg::kSurveyQc), *frame, survey_number_++, health.temp_c));
+    const bool periodic_stream = rates_.stream_ms && due(now_ns, next_survey_, ms(rates_.stream_ms));
+    if (frame && periodic_stream) {
+      push(q, pack_stream_angles(node_, bump(Msg::kStreamAngles), *frame));
+      push(q, pack_stream_field(node_, bump(Msg::kStreamField), *frame));
+      push(q, pack_stream_qc(node_, bump(Msg::kStreamQc), *frame, stream_count_++, health.temp_c));
     }
     if (rates_.health_s && due(now_ns, next_health_, ms(1000u * rates_.health_s))) {
       Health h = health;
@@ -110,6 +115,15 @@ class Scheduler {
     if (raw && rates_.raw_ms && due(now_ns, next_raw_, ms(rates_.raw_ms))) {
       for (Msg m : {Msg::kRawG, Msg::kRawM, Msg::kRawAux}) push(q, pack_raw(m, node_, bump(m), *raw));
     }
+  }
+
+  /// Queues the six frames of a survey record (when taken, or resent on request).
+  void send_survey(const SurveyRecord& rec, TxQueue<N>& q) {
+    pack_survey_record(node_, rec, [&](Msg m) { return bump(m); }, [&](const Frame& f) { push(q, f); });
+  }
+  /// Queues the two frames of a dynamics period.
+  void send_dynamics(const DynamicsRecord& rec, TxQueue<N>& q) {
+    pack_dynamics(node_, rec, [&](Msg m) { return bump(m); }, [&](const Frame& f) { push(q, f); });
   }
 
  private:
@@ -141,9 +155,8 @@ class Scheduler {
   Rates rates_;
   std::array<std::uint8_t, kNumMsgs> counter_{};
   std::int64_t next_fast_ = 0, next_survey_ = 0, next_health_ = 0, next_raw_ = 0;
-  std::uint16_t survey_number_ = 0;
+  std::uint16_t stream_count_ = 0;
   bool started_ = false;
-  bool survey_requested_ = false;
 };
 
 }  // namespace mwd::fw::can
