@@ -2,7 +2,7 @@ include(GoogleTest)
 
 add_executable(mwd_unit_tests unit/test_static_solution.cpp unit/test_sample_log.cpp unit/test_calibration.cpp
   unit/test_sampler.cpp unit/test_dynamic.cpp unit/test_conversion_track.cpp unit/test_fixed.cpp
-  unit/test_float_math.cpp)
+  unit/test_float_math.cpp unit/test_directional.cpp)
 target_link_libraries(mwd_unit_tests PRIVATE mwd_hostsim GTest::gtest_main mwd_warnings)
 target_compile_definitions(mwd_unit_tests PRIVATE MWD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(mwd_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
@@ -20,6 +20,14 @@ target_compile_definitions(mwd_run_tests PRIVATE
   MWD_SIM_EXE="$<TARGET_FILE:mwd-sim>" MWD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(mwd_run_tests mwd-sim)
 gtest_discover_tests(mwd_run_tests PROPERTIES LABELS system DISCOVERY_TIMEOUT 60)
+
+# The simulator's timeline (S9 part 5, docs/timeline.md): segments, vibration, shocks, flow.
+add_executable(mwd_timeline_tests system/test_timeline.cpp)
+target_link_libraries(mwd_timeline_tests PRIVATE mwd_hostsim nlohmann_json::nlohmann_json GTest::gtest_main mwd_warnings)
+target_compile_definitions(mwd_timeline_tests PRIVATE
+  MWD_SIM_EXE="$<TARGET_FILE:mwd-sim>" MWD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(mwd_timeline_tests mwd-sim)
+gtest_discover_tests(mwd_timeline_tests PROPERTIES LABELS system DISCOVERY_TIMEOUT 60)
 
 # mwd-sim calib: the lab calibration JSON into the flash blob and back, checks, refusals, usage errors.
 add_executable(mwd_calib_tests system/test_calib.cpp)

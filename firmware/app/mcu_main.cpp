@@ -38,18 +38,39 @@
 #include <limits>
 #include <new>
 
-#include "code_table.hpp"
-#include "table_setup.hpp"
+// Size, not speed, for what is not a frame's measured work (the M4F builds at -O3; the M0 at -Os
+// anyway, so this is for the M4F only). First, at the build's level: the board, the front end,
+// the pipeline (correction, solution, QC), the sampler and its clock, ADC and ring (the SysTick
+// interrupt). Then, under `optimize("Os")`: the directional module, the CAN packers and schedule,
+// fw::Probe's own glue (process, emit, finish), the calibration blob's reader, text output, and
+// this file's test harness (from here to its end). GCC does not inline a function that has its own
+// optimize attribute into one that has other options, nor a large -O3 function into an -Os one, so
+// the pipeline's code stays as it was, out of line. Without this the M4F image, with the
+// directional module, was 152 448 B of its 128 KiB (docs/directional-mcu.md). The bits do not
+// change: integer arithmetic, and float without contraction (-ffp-contract=off holds under the
+// pragma; the images are compared with the host bit for bit).
 #include "mwd/board/mcu_board.hpp"
-#include "mwd/fw/calib_blob.hpp"
-#include "mwd/fw/probe.hpp"
-#include "mwd/fw/raw_log.hpp"
+#include "mwd/algo/calibration.hpp"
+#include "mwd/fw/board.hpp"
+#include "mwd/fw/front_end.hpp"
+#include "mwd/fw/pipeline.hpp"
 #include "mwd/fw/ring_buffer.hpp"
 #include "mwd/fw/sampler.hpp"
-#include "mwd/hal/cortex_m/semihost.hpp"
 #include "mwd/hal/cortex_m/systick_clock.hpp"
 #include "mwd/hal/cortex_m/watchdog.hpp"
 #include "mwd/hal/sim/table_adc.hpp"
+#if defined(__OPTIMIZE__) && !defined(__OPTIMIZE_SIZE__)
+#pragma GCC optimize("Os")
+#endif
+#include "code_table.hpp"
+#include "table_setup.hpp"
+#include "mwd/fw/calib_blob.hpp"
+#include "mwd/fw/can/schedule.hpp"
+#include "mwd/fw/can/telemetry.hpp"
+#include "mwd/fw/directional.hpp"
+#include "mwd/fw/probe.hpp"
+#include "mwd/fw/raw_log.hpp"
+#include "mwd/hal/cortex_m/semihost.hpp"
 
 extern "C" std::uint32_t __stack_bottom[], __stack_top[];
 

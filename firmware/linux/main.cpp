@@ -6,7 +6,9 @@
 // SocketCAN, never blocking: a frame the socket refuses (kBusy: ENOBUFS/EAGAIN) stays queued and is
 // retried after the next frame; a full queue drops by the queue's rule and counts it. Between frames
 // it takes the surface's commands from the bus (fw::can::CommandProcessor, an ack for each) without
-// waiting. The main thread only waits for SIGTERM/SIGINT. Nothing in the sampling loop allocates
+// waiting. With --flow-line, the flow switch's line is read before each frame is processed
+// (fw::Probe::set_flow; a failed read makes that frame's flow NO_INPUT and is counted). The main
+// thread only waits for SIGTERM/SIGINT. Nothing in the sampling loop allocates
 // (counted: heap_allocs_in_loop at exit). Run `mwd-probe-linux --help`.
 #include <getopt.h>
 #include <pthread.h>
@@ -27,6 +29,7 @@
 
 #include "../app/code_table.hpp"
 #include "adc_sources.hpp"
+#include "flow_input.hpp"
 #include "mwd/board/linux_board.hpp"
 #include "mwd/fw/calib_blob.hpp"
 #include "mwd/fw/can/command.hpp"
@@ -78,6 +81,8 @@ struct Options {
   bool drdy = false;
   std::int64_t drdy_timeout_ns = 0;  ///< 0: 3 slots
   std::string mux_readback;  ///< sysfs dir of a gpio-sim chip (…/gpiochipN)
+  std::string flow_arg;  ///< --flow-line as given ("" = no flow input)
+  mwd::probe_linux::FlowLineSpec flow;
   std::string spidev = kBoard.spidev;
   std::uint32_t spi_hz = kBoard.spi_hz;
   std::int64_t slot_ns = 1'000'000;
@@ -109,6 +114,14 @@ void usage(FILE* f) {
                "  --drdy               sim: take each conversion on a data-ready edge (else a timeout)\n"
                "  --drdy-timeout-us US no data-ready edge within US: the conversion fails (default 3 slots)\n"
                "  --mux-readback DIR   sim on gpio-sim: read the address back from DIR/sim_gpioN/value\n"
+               "  --flow-line CHIP:OFFSET[:active-low]\n"
+               "                       flow switch (pumps on/off) on input line OFFSET of gpiochip CHIP\n"
+               "                       (name, path, number or label, as --gpiochip), read before every\n"
+               "                       frame: high = flow ON, low = OFF (inverted with :active-low, for a\n"
+               "                       switch that pulls the line to ground); flow ON rules out STATIC.\n"
+               "                       A failed read: that frame's flow is NO_INPUT, counted\n"
+               "                       (flow_read_errors), the probe runs on. Default: none (NO_INPUT)\n"
+               "                       e.g. --flow-line gpiochip0:21:active-low\n"
                "  --can IFACE          SocketCAN interface (default %s); --no-can: none\n"
                "  --node N             CAN node id 0..15 (default %u)\n"
                "  --sndbuf BYTES       SO_SNDBUF of the CAN socket (default: the kernel's)\n"
@@ -141,7 +154,7 @@ bool parse_num(const char* s, double lo, double hi, double& out) {
 
 int parse(int argc, char** argv, Options& o) {
   enum {
-    kAdc = 1000, kDrdyTimeout, kSpidev, kSpiHz, kGpiochip, kNoGpio, kDrdy, kReadback, kCan, kNoCan, kNode, kSndbuf, kSlot,
+    kAdc = 1000, kDrdyTimeout, kSpidev, kSpiHz, kGpiochip, kNoGpio, kDrdy, kReadback, kFlowLine, kCan, kNoCan, kNode, kSndbuf, kSlot,
     kVariant, kMethod, kBt, kDip, kGt, kBlob, kFrames, kRt, kWake, kCanLog, kFramesOut, kQuiet, kHelp
   };
   static const option opts[] = {
@@ -150,6 +163,7 @@ int parse(int argc, char** argv, Options& o) {
       {"no-gpio", no_argument, nullptr, kNoGpio},        {"drdy", no_argument, nullptr, kDrdy},
       {"drdy-timeout-us", required_argument, nullptr, kDrdyTimeout},
       {"mux-readback", required_argument, nullptr, kReadback}, {"can", required_argument, nullptr, kCan},
+      {"flow-line", required_argument, nullptr, kFlowLine},
       {"no-can", no_argument, nullptr, kNoCan},          {"node", required_argument, nullptr, kNode},
       {"sndbuf", required_argument, nullptr, kSndbuf},   {"slot-us", required_argument, nullptr, kSlot},
       {"variant", required_argument, nullptr, kVariant}, {"method", required_argument, nullptr, kMethod},
@@ -185,6 +199,17 @@ int parse(int argc, char** argv, Options& o) {
         o.drdy_timeout_ns = static_cast<std::int64_t>(v) * 1000;
         break;
       case kReadback: o.mux_readback = optarg; break;
+      case kFlowLine:
+        if (!mwd::probe_linux::parse_flow_line(optarg, o.flow)) {
+          std::fprintf(stderr,
+                       "%s: bad value for --flow-line: '%s': write CHIP:OFFSET or CHIP:OFFSET:active-low, the\n"
+                       "chip as for --gpiochip and the line offset a number, e.g. --flow-line gpiochip0:21 or\n"
+                       "--flow-line mwd-sim:5:active-low (see --help)\n",
+                       kMe, optarg);
+          return 2;
+        }
+        o.flow_arg = optarg;
+        break;
       case kCan: o.can_iface = optarg; break;
       case kNoCan: o.use_can = false; break;
       case kNode:
@@ -247,6 +272,10 @@ int parse(int argc, char** argv, Options& o) {
     std::fprintf(stderr, "%s: --no-gpio only with --adc sim and without --drdy/--mux-readback\n", kMe);
     return 2;
   }
+  if (!o.use_gpio && !o.flow_arg.empty()) {
+    std::fprintf(stderr, "%s: --no-gpio means no GPIO at all: drop --flow-line, or --no-gpio\n", kMe);
+    return 2;
+  }
   return -1;
 }
 
@@ -301,6 +330,10 @@ struct App {
   alignas(mwd::probe_linux::BoardAdc) unsigned char badc_storage[sizeof(mwd::probe_linux::BoardAdc)];
   mwd::probe_linux::BoardAdc* badc = nullptr;
   int rb_fd[3] = {-1, -1, -1};
+  lx::GpioChip flow_chip;  ///< the flow line's chip (opened on its own, may be the board's)
+  lx::GpiodInput flow_line;
+  mwd::probe_linux::FlowInput flow;
+  bool flow_failing = false;  ///< the last read failed (reported once per change)
   lx::SocketCan bus;
   fw::RingBuffer<fw::RawFrame, 8> ring;
   alignas(fw::Sampler<8>) unsigned char sampler_storage[sizeof(fw::Sampler<8>)];
@@ -373,6 +406,25 @@ struct App {
       else ++n.tx_down;
       queue(f);
       break;
+    }
+  }
+
+  /// The flow line, before the frame is processed; a failed read → NO_INPUT for this frame.
+  void read_flow() {
+    probe->set_flow(flow.read());
+    if (flow.failing() != flow_failing) {
+      flow_failing = flow.failing();
+      if (!o.quiet) {
+        fw::Line<160> l;
+        l.str(kMe).str(": flow line ").str(o.flow_arg.c_str());
+        if (flow_failing) {
+          l.str(": read failed (").str(std::strerror(flow_line.last_errno())).str("), flow NO_INPUT until it reads again");
+        } else {
+          l.str(": reads again");
+        }
+        l.ch('\n');
+        std::fputs(l.c_str(), stderr);
+      }
     }
   }
 
@@ -464,8 +516,12 @@ struct App {
         if (have_seq && raw.seq != next_seq) n.lost_by_seq += raw.seq - next_seq;
         next_seq = raw.seq + 1;
         have_seq = true;
-        if (state == can::ProbeState::kSampling) probe->process(raw, sampler->counters(), *this);
-        else ++n.idle_frames;
+        if (state == can::ProbeState::kSampling) {
+          if (flow.present()) read_flow();
+          probe->process(raw, sampler->counters(), *this);
+        } else {
+          ++n.idle_frames;
+        }
       }
       watch_bus();
       pump();
@@ -525,6 +581,15 @@ struct App {
       if (gpio.open(o.gpiochip, off, "mwd-probe") != hal::Status::kOk)
         return fail("GPIO: " + gpio.last_error());
       if (gpio.power().set(true) != hal::Status::kOk) return fail("GPIO: cannot switch the sensor power on");
+    }
+    if (!o.flow_arg.empty()) {
+      if (flow_chip.open(o.flow.chip) != hal::Status::kOk) return fail("--flow-line " + o.flow_arg + ": " + flow_chip.last_error());
+      const hal::Status fs = flow_line.request(flow_chip, o.flow.offset, "mwd-probe-flow", o.flow.active_low);
+      if (fs != hal::Status::kOk)
+        return fail("--flow-line " + o.flow_arg + ": " + flow_line.last_error() +
+                    (fs == hal::Status::kBusy ? " (held by another consumer, or one of the probe's own lines on that chip)"
+                                              : ""));
+      flow.attach(&flow_line);
     }
     if (!o.mux_readback.empty()) {
       const unsigned lines[3] = {kBoard.line_a0, kBoard.line_a1, kBoard.line_a2};
@@ -606,6 +671,11 @@ struct App {
                 static_cast<unsigned long long>(n.rejected), cmd.rx_crc_errors(),
                 state == can::ProbeState::kSampling ? "SAMPLING" : "IDLE", fw::to_string(cfg.method).data(),
                 cfg.poll_variant);
+    std::printf("%s: flow=%s flow_line=%s flow_reads=%llu flow_on_reads=%llu flow_off_reads=%llu "
+                "flow_read_errors=%llu\n",
+                kMe, mwd::probe_linux::flow_name(flow.last()), o.flow_arg.empty() ? "-" : o.flow_arg.c_str(),
+                static_cast<unsigned long long>(flow.reads()), static_cast<unsigned long long>(flow.on_reads()),
+                static_cast<unsigned long long>(flow.off_reads()), static_cast<unsigned long long>(flow.read_errors()));
     if (badc) {
       std::printf("%s: drdy_edges=%llu drdy_stale=%llu drdy_timeouts=%llu mux_readbacks=%llu mux_mismatches=%llu "
                   "mux_readback_errors=%llu mux_errors=%llu mux_trace=",
@@ -660,9 +730,10 @@ int main(int argc, char** argv) {
   g_main_thread = pthread_self();
   if (const int rc = g_app.setup()) return rc;
   if (!g_app.o.quiet)
-    std::fprintf(stderr, "%s: board %s, adc %s, can %s, gpio %s, slot %lld us, variant %d, method %s, %s\n", kMe,
-                 kBoard.front.name, g_app.o.adc.c_str(), g_app.o.use_can ? g_app.o.can_iface.c_str() : "off",
-                 g_app.o.use_gpio ? g_app.o.gpiochip.c_str() : "off", static_cast<long long>(g_app.o.slot_ns / 1000),
+    std::fprintf(stderr, "%s: board %s, adc %s, can %s, gpio %s, flow %s, slot %lld us, variant %d, method %s, %s\n",
+                 kMe, kBoard.front.name, g_app.o.adc.c_str(), g_app.o.use_can ? g_app.o.can_iface.c_str() : "off",
+                 g_app.o.use_gpio ? g_app.o.gpiochip.c_str() : "off",
+                 g_app.o.flow_arg.empty() ? "none" : g_app.o.flow_arg.c_str(), static_cast<long long>(g_app.o.slot_ns / 1000),
                  g_app.o.variant, fw::to_string(g_app.o.method).data(),
                  g_app.calibrated ? "calibrated" : "UNCALIBRATED");
   std::thread t(sampling_thread);

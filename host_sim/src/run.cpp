@@ -307,6 +307,7 @@ void write_truth_json(std::FILE* out, const RunConfig& cfg, const SensorModel& s
       segs.push_back(e);
     }
     j["timeline"] = segs;
+    j["shocks_s"] = shocks;  // every shock's start
     // The vibration the model applied, per dynamics period: the run's sampler replayed on a model
     // of the same scenario (deterministic: the same conversions at the same instants as the run).
     if (slot_ns >= board.conversion_ns && cfg.seq.count > 0) {

@@ -238,7 +238,6 @@ const char* validate(const Scenario& s) {
     if (g.shock_g < 0 || g.shock_g > 1000) return "must be within 0..1000 g";
     key = "shock_rate_hz";
     if (g.shock_rate_hz < 0 || g.shock_rate_hz > 100) return "must be within 0..100 Hz";
-    if (g.shock_rate_hz * d > 1e7) return "times duration_s must be at most 1e7 shocks";
     return nullptr;
   };
   thread_local std::string msg;  // the message names the segment: kept here for the const char* return
@@ -251,6 +250,9 @@ const char* validate(const Scenario& s) {
     }
   }
   if (!segs.empty() && !(segs.back().end_s < 1e9)) return "the timeline must last less than 1e9 s";
+  double shocks = 0;  // the model draws every shock instant up front
+  for (const SegmentState& g : segs) shocks += g.shock_rate_hz * (g.end_s - g.start_s);
+  if (shocks > 1e6) return "the timeline's shocks (shock_rate_hz x duration_s, summed) must be at most 1e6";
   return nullptr;
 }
 

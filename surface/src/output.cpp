@@ -16,7 +16,8 @@ void append_t(std::string& out, std::int64_t t_us) {
   char b[40];
   // Negative times (a dynamics t_s of a log older than the simulator's epoch): sign, then |t|.
   const bool neg = t_us < 0;
-  const auto a = neg ? static_cast<unsigned long long>(-(t_us + 1)) + 1u : static_cast<unsigned long long>(t_us);
+  const auto a =
+      neg ? static_cast<unsigned long long>(-(t_us + 1)) + 1u : static_cast<unsigned long long>(t_us);
   const int n = std::snprintf(b, sizeof b, "%s%llu.%06llu", neg ? "-" : "", a / 1000000u, a % 1000000u);
   if (n > 0) out.append(b, static_cast<std::size_t>(n));
 }
@@ -128,9 +129,10 @@ void append_wits07(std::string& out, const SurveyRecord& s) {
   const int n = std::snprintf(
       b, sizeof b,
       "&&\r\n0704%u\r\n0705%02d%02d%02d\r\n0706%02d%02d%02d\r\n0713%.3f\r\n0714%.3f\r\n%s%.3f\r\n!!\r\n",
-      static_cast<unsigned>(s.survey), ((tm.tm_year % 100) + 100) % 100, tm.tm_mon + 1, tm.tm_mday, tm.tm_hour,
-      tm.tm_min, tm.tm_sec, s.inc_deg, s.azi_deg, s.mtf ? "0716" : "0717", s.tf_deg);
-  if (n > 0) out.append(b, static_cast<std::size_t>(n) < sizeof b ? static_cast<std::size_t>(n) : sizeof b - 1);
+      static_cast<unsigned>(s.survey), ((tm.tm_year % 100) + 100) % 100, tm.tm_mon + 1, tm.tm_mday,
+      tm.tm_hour, tm.tm_min, tm.tm_sec, s.inc_deg, s.azi_deg, s.mtf ? "0716" : "0717", s.tf_deg);
+  if (n > 0)
+    out.append(b, static_cast<std::size_t>(n) < sizeof b ? static_cast<std::size_t>(n) : sizeof b - 1);
 }
 
 // ---- records -----------------------------------------------------------------------------------
@@ -377,7 +379,8 @@ void LiveTable::render(std::string& out, const DecodeStats& st, const RecordStat
   for (std::uint64_t i = surveys_n_ - shown; i < surveys_n_; ++i) {
     const SurveyRecord& sv = surveys_[i % kSurveys];
     n = std::snprintf(b, sizeof b, "  %4u  %6u  %8.3f  %8.3f  %8.3f %-4s  ", static_cast<unsigned>(sv.node),
-                      static_cast<unsigned>(sv.survey), sv.inc_deg, sv.azi_deg, sv.tf_deg, sv.mtf ? "MTF" : "GTF");
+                      static_cast<unsigned>(sv.survey), sv.inc_deg, sv.azi_deg, sv.tf_deg,
+                      sv.mtf ? "MTF" : "GTF");
     if (n > 0) out.append(b, static_cast<std::size_t>(n));
     if (sv.flags) {
       append_flag_names(out, sv.flags);
@@ -394,11 +397,12 @@ void LiveTable::render(std::string& out, const DecodeStats& st, const RecordStat
     const DynamicsRecord& x = dynamics_[node];
     char state_buf[8], flow_buf[8];
     const auto f = dynamics_fields(x, state_buf, flow_buf);
-    n = std::snprintf(b, sizeof b,
-                      "  node %2zu  %-8s flow %-8s rpm %.1f [%.1f, %.1f]  stick-slip %.2f  lat %.4f g  ax %.4f g  "
-                      "shocks %u\n",
-                      node, f[0].text, f[1].text, x.rpm, x.rpm_min, x.rpm_max, x.stick_slip, x.lat_vib_g, x.ax_vib_g,
-                      static_cast<unsigned>(x.shocks));
+    n = std::snprintf(
+        b, sizeof b,
+        "  node %2zu  %-8s flow %-8s rpm %.1f [%.1f, %.1f]  stick-slip %.2f  lat %.4f g  ax %.4f g  "
+        "shocks %u\n",
+        node, f[0].text, f[1].text, x.rpm, x.rpm_min, x.rpm_max, x.stick_slip, x.lat_vib_g, x.ax_vib_g,
+        static_cast<unsigned>(x.shocks));
     if (n > 0) out.append(b, static_cast<std::size_t>(n));
   }
 }

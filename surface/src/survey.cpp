@@ -48,8 +48,9 @@ constexpr int kTmEnd = sig(can::Msg::kSurveyRecTime, "TEnd");
 constexpr int kTmSpan = sig(can::Msg::kSurveyRecTime, "Span");
 constexpr int kQcAzi = sig(can::Msg::kSurveyRecQc, "AziSd");
 constexpr int kQcFrames = sig(can::Msg::kSurveyRecQc, "Frames");
-static_assert(kAngInc > 0 && kAngAzi > 0 && kTfTf > 0 && kTfType > 0 && kTfTemp > 0 && kFldG > 0 && kFldB > 0 &&
-              kSpDip > 0 && kSpInc > 0 && kSpTf > 0 && kTmEnd > 0 && kTmSpan > 0 && kQcAzi > 0 && kQcFrames > 0);
+static_assert(kAngInc > 0 && kAngAzi > 0 && kTfTf > 0 && kTfType > 0 && kTfTemp > 0 && kFldG > 0 &&
+              kFldB > 0 && kSpDip > 0 && kSpInc > 0 && kSpTf > 0 && kTmEnd > 0 && kTmSpan > 0 && kQcAzi > 0 &&
+              kQcFrames > 0);
 static_assert(sig(can::Msg::kSurveyRecAngles, "SurveyNumber") == kNo &&
               sig(can::Msg::kSurveyRecToolface, "SurveyNumber") == kNo &&
               sig(can::Msg::kSurveyRecField, "SurveyNumber") == kNo &&

@@ -54,7 +54,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   surveys.finish();
   dynamics.finish();
-  table.render(out, dec.stats(), {surveys.complete(), surveys.dropped(), dynamics.complete(), dynamics.dropped()});
+  table.render(out, dec.stats(),
+               {surveys.complete(), surveys.dropped(), dynamics.complete(), dynamics.dropped()});
   std::fclose(f);
   return 0;
 }

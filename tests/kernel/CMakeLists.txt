@@ -9,7 +9,7 @@ target_link_libraries(mwd-drdy-gen PRIVATE mwd_warnings)
 set(MWD_VM_DIR ${CMAKE_SOURCE_DIR}/build/vm CACHE PATH "Kernel test VM (tests/kernel/vm/build_vm.sh output)")
 set(_bins $<TARGET_FILE:mwd-probe-linux> $<TARGET_FILE:mwd-decode> $<TARGET_FILE:mwd_linux_tests>
           $<TARGET_FILE:mwd-can-command> $<TARGET_FILE:mwd-drdy-gen>)
-foreach(t gpio_sampling can_decode commands faults linux_hal_tests)
+foreach(t gpio_sampling can_decode commands faults flow linux_hal_tests)
   add_test(NAME kernel_${t}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_kernel_test.sh ${MWD_VM_DIR} ${CMAKE_CURRENT_BINARY_DIR}/${t} ${t}
             ${_bins})

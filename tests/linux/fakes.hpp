@@ -1,5 +1,5 @@
 // Test doubles shared by the Linux HAL tests: a manual clock, a recording DigitalOut, a scripted
-// EdgeInput.
+// DigitalIn, a scripted EdgeInput.
 #pragma once
 
 #include <cstdint>
@@ -41,6 +41,25 @@ class RecordingOut final : public hal::DigitalOut {
   }
   std::vector<bool> levels;
   bool fail = false;
+};
+
+/// Returns the scripted levels/statuses in order, then the last one again (kInvalid if none).
+class ScriptedIn final : public hal::DigitalIn {
+ public:
+  struct Item {
+    hal::Status status;
+    bool level;
+  };
+  hal::Status get(bool& level) override {
+    ++calls;
+    if (script.empty()) return hal::Status::kInvalid;
+    const Item& it = script[next < script.size() ? next++ : script.size() - 1];
+    if (it.status == hal::Status::kOk) level = it.level;
+    return it.status;
+  }
+  std::vector<Item> script;
+  std::size_t next = 0;
+  int calls = 0;
 };
 
 /// Returns the scripted results in order, then kNoData.

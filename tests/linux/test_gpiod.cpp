@@ -1,8 +1,8 @@
 // libgpiod backend. Opening a chip that does not exist runs everywhere; the line tests need a
 // gpio-sim chip whose label is in MWD_TEST_GPIOCHIP_LABEL (e.g. mwd-sim, with at least 5 lines)
 // and skip without it. Wiring used: lines 0..2 = mux A0..A2, 3 = sensor power enable, 4 = ADC
-// data-ready. Outputs are read back through /sys/devices/platform/gpio-sim.*/<chip>/sim_gpioN/value,
-// the input is driven through .../sim_gpioN/pull.
+// data-ready, 5 = the flow switch (mwd-probe-linux --flow-line; needs a 6th line). Outputs are read back through /sys/devices/platform/gpio-sim.*/<chip>/sim_gpioN/value,
+// the inputs are driven through .../sim_gpioN/pull.
 #include <gtest/gtest.h>
 
 #include <glob.h>
@@ -16,6 +16,7 @@
 #include "mwd/hal/linux/gpiod.hpp"
 #include "mwd/hal/linux/linux_clock.hpp"
 #include "mwd/hal/linux/mux_lines.hpp"
+#include "flow_input.hpp"
 
 namespace {
 
@@ -23,11 +24,12 @@ using mwd::hal::Edge;
 using mwd::hal::Status;
 using mwd::hal::linux_hal::GpioChip;
 using mwd::hal::linux_hal::GpiodEdgeInput;
+using mwd::hal::linux_hal::GpiodInput;
 using mwd::hal::linux_hal::GpiodOutput;
 using mwd::hal::linux_hal::monotonic_ns;
 using mwd::hal::linux_hal::MuxLines;
 
-constexpr unsigned kA0 = 0, kA1 = 1, kA2 = 2, kPower = 3, kDrdy = 4;
+constexpr unsigned kA0 = 0, kA1 = 1, kA2 = 2, kPower = 3, kDrdy = 4, kFlow = 5;
 
 const char* sim_label() {
   const char* v = std::getenv("MWD_TEST_GPIOCHIP_LABEL");
@@ -84,6 +86,12 @@ TEST(Gpiod, UnknownChipIsKInvalidWithAMessage) {
   Edge e{};
   std::int64_t t = 0;
   EXPECT_EQ(in.wait_edge(0, e, t), Status::kInvalid);
+  GpiodInput level_in;
+  EXPECT_EQ(level_in.request(c, 0, "mwd-test"), Status::kInvalid);
+  EXPECT_FALSE(level_in.last_error().empty());
+  bool level = true;
+  EXPECT_EQ(level_in.get(level), Status::kInvalid) << "never requested";
+  EXPECT_TRUE(level) << "unchanged";
 }
 
 TEST_F(GpioSim, OpensByLabelAndByName) {
@@ -152,6 +160,63 @@ TEST_F(GpioSim, DataReadyEdgesWithIncreasingTimestamps) {
     ASSERT_EQ(drdy.get(level), Status::kOk);
     EXPECT_EQ(level, up);
   }
+}
+
+TEST_F(GpioSim, LevelInputFollowsThePullAndActiveLowInverts) {
+  ASSERT_GE(chip.num_lines(), 6u) << "the flow line is line 5";
+  ASSERT_TRUE(sim_pull(dir, kFlow, false));
+  GpiodInput in;
+  ASSERT_EQ(in.request(chip, kFlow, "mwd-flow"), Status::kOk) << in.last_error();
+  ASSERT_TRUE(in.is_requested());
+  for (int i = 0; i < 6; ++i) {
+    const bool up = i % 2 == 0;
+    ASSERT_TRUE(sim_pull(dir, kFlow, up));
+    bool level = !up;
+    ASSERT_EQ(in.get(level), Status::kOk) << "read " << i;
+    EXPECT_EQ(level, up) << "read " << i;
+    ASSERT_EQ(in.get(level), Status::kOk) << "a second read without a change: the same level";
+    EXPECT_EQ(level, up) << "read " << i;
+  }
+  GpiodInput again;
+  EXPECT_EQ(again.request(chip, kFlow, "mwd-flow-2"), Status::kBusy) << "the line is held";
+  EXPECT_NE(again.last_error().find("request input 5"), std::string::npos) << again.last_error();
+  GpiodInput beyond;
+  EXPECT_EQ(beyond.request(chip, chip.num_lines(), "mwd-flow"), Status::kInvalid);
+  in.release();
+  EXPECT_FALSE(in.is_requested());
+  bool level = false;
+  EXPECT_EQ(in.get(level), Status::kInvalid) << "released";
+  // Active-low: a switch to ground (pull-down = closed = flow on).
+  GpiodInput low;
+  ASSERT_EQ(low.request(chip, kFlow, "mwd-flow", true), Status::kOk) << low.last_error();
+  ASSERT_TRUE(sim_pull(dir, kFlow, false));
+  ASSERT_EQ(low.get(level), Status::kOk);
+  EXPECT_TRUE(level) << "active-low: physical low reads as 1";
+  ASSERT_TRUE(sim_pull(dir, kFlow, true));
+  ASSERT_EQ(low.get(level), Status::kOk);
+  EXPECT_FALSE(level) << "active-low: physical high reads as 0";
+  EXPECT_EQ(low.last_errno(), 0);
+}
+
+TEST_F(GpioSim, FlowInputFollowsTheLine) {
+  ASSERT_GE(chip.num_lines(), 6u) << "the flow line is line 5";
+  ASSERT_TRUE(sim_pull(dir, kFlow, false));
+  GpiodInput line;
+  ASSERT_EQ(line.request(chip, kFlow, "mwd-flow"), Status::kOk) << line.last_error();
+  mwd::probe_linux::FlowInput flow(&line);
+  EXPECT_EQ(flow.read(), mwd::fw::Flow::kOff);
+  ASSERT_TRUE(sim_pull(dir, kFlow, true));
+  EXPECT_EQ(flow.read(), mwd::fw::Flow::kOn);
+  EXPECT_EQ(flow.read(), mwd::fw::Flow::kOn);
+  ASSERT_TRUE(sim_pull(dir, kFlow, false));
+  EXPECT_EQ(flow.read(), mwd::fw::Flow::kOff);
+  EXPECT_EQ(flow.reads(), 4u);
+  EXPECT_EQ(flow.on_reads(), 2u);
+  EXPECT_EQ(flow.read_errors(), 0u);
+  // Read time: one ioctl, it must not wait (bound generous for a TCG VM).
+  const std::int64_t t0 = monotonic_ns();
+  for (int i = 0; i < 100; ++i) ASSERT_EQ(flow.read(), mwd::fw::Flow::kOff);
+  EXPECT_LT(monotonic_ns() - t0, 100 * 2'000'000LL) << "100 reads";
 }
 
 TEST_F(GpioSim, ProbeGpioRequestsEverythingInOneCall) {

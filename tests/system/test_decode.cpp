@@ -90,13 +90,17 @@ std::string survey_lines(std::uint8_t node, std::uint8_t counter, const Survey& 
   const double n = s.number;
   f.push_back(pack_named(can::Msg::kSurveyRecAngles, node, counter,
                          {{"SurveyNumber", n}, {"Inclination", s.inc}, {"Azimuth", s.azi}}));
-  f.push_back(pack_named(can::Msg::kSurveyRecToolface, node, counter,
-                         {{"SurveyNumber", n}, {"Toolface", s.tf}, {"TF_Type", s.mtf}, {"Temperature", s.temp}}));
-  f.push_back(pack_named(can::Msg::kSurveyRecField, node, counter, {{"SurveyNumber", n}, {"GTotal", s.g}, {"BTotal", s.b}}));
+  f.push_back(
+      pack_named(can::Msg::kSurveyRecToolface, node, counter,
+                 {{"SurveyNumber", n}, {"Toolface", s.tf}, {"TF_Type", s.mtf}, {"Temperature", s.temp}}));
+  f.push_back(pack_named(can::Msg::kSurveyRecField, node, counter,
+                         {{"SurveyNumber", n}, {"GTotal", s.g}, {"BTotal", s.b}}));
   f.push_back(pack_named(can::Msg::kSurveyRecSpread, node, counter,
                          {{"SurveyNumber", n}, {"Dip", s.dip}, {"IncSd", s.inc_sd}, {"TfSd", s.tf_sd}}));
-  f.push_back(pack_named(can::Msg::kSurveyRecTime, node, counter, {{"SurveyNumber", n}, {"TEnd", s.tend}, {"Span", s.span}}));
-  std::vector<std::pair<const char*, double>> qc = {{"SurveyNumber", n}, {"AziSd", s.azi_sd}, {"Frames", s.frames}};
+  f.push_back(pack_named(can::Msg::kSurveyRecTime, node, counter,
+                         {{"SurveyNumber", n}, {"TEnd", s.tend}, {"Span", s.span}}));
+  std::vector<std::pair<const char*, double>> qc = {
+      {"SurveyNumber", n}, {"AziSd", s.azi_sd}, {"Frames", s.frames}};
   for (const char* q : s.sqc) qc.emplace_back(q, 1.0);
   f.push_back(pack_named(can::Msg::kSurveyRecQc, node, counter, qc));
   std::string text;
@@ -123,9 +127,10 @@ std::string dynamics_lines(std::uint8_t node, std::uint8_t counter, const Dyn& x
                                   t_us += 1000) +
                      "\n";
   if (with_vib)
-    text += candump_line(pack_named(can::Msg::kDynamicsVib, node, counter,
-                                    {{"StickSlip", x.ss}, {"LatVib", x.lat}, {"AxVib", x.ax}, {"Shocks", x.shocks}}),
-                         t_us += 1000) +
+    text += candump_line(
+                pack_named(can::Msg::kDynamicsVib, node, counter,
+                           {{"StickSlip", x.ss}, {"LatVib", x.lat}, {"AxVib", x.ax}, {"Shocks", x.shocks}}),
+                t_us += 1000) +
             "\n";
   return text;
 }
@@ -193,10 +198,26 @@ TEST(CanDecode, CanmatrixDecodesTheSimulatedLogLikeMwdDecode) {
   // values off the raw grid, so canmatrix and mwd-decode must round the same way).
   for (std::uint8_t k = 0; k < 3; ++k) {
     text += survey_lines(1, k,
-                         {k + 1u, 3.1234 + k, 359.997, 17.4567, k == 1, -12.34, 0.99987, 104857.5, -45.678, 1.023, 5.115,
-                          0.0012, 2684354.55, 25.5, 16383u, {"SQC_DIP", "SQC_STABILITY", "SQC_UNCALIBRATED"}},
+                         {k + 1u,
+                          3.1234 + k,
+                          359.997,
+                          17.4567,
+                          k == 1,
+                          -12.34,
+                          0.99987,
+                          104857.5,
+                          -45.678,
+                          1.023,
+                          5.115,
+                          0.0012,
+                          2684354.55,
+                          25.5,
+                          16383u,
+                          {"SQC_DIP", "SQC_STABILITY", "SQC_UNCALIBRATED"}},
                          t);
-    text += dynamics_lines(1, k, {static_cast<double>(k), k == 2 ? 3.0 : 1.0, -2999.9, 3000, -0.05, 40.95, 8.1915, 0.00049, 4095}, t);
+    text += dynamics_lines(
+        1, k,
+        {static_cast<double>(k), k == 2 ? 3.0 : 1.0, -2999.9, 3000, -0.05, 40.95, 8.1915, 0.00049, 4095}, t);
   }
   const std::string full = write_file("cm_full.log", text);
   const std::string jsonl = temp_dir() + "/cm.jsonl";
@@ -215,11 +236,12 @@ TEST(CanDecode, CanmatrixDecodesTheSimulatedLogLikeMwdDecode) {
   for (const auto& o : objs)
     if (o.contains("message") && o["message"] == "MWD_StreamAngles") mtf |= o["signals"]["TF_Type"] == 1;
   EXPECT_TRUE(mtf);
-  // The hand-built records came through (canmatrix_compare.py skips the record lines).
+  // The hand-built records of node 1 came through (canmatrix_compare.py skips the record lines).
   int surveys = 0, dynamics = 0;
   for (const auto& o : objs) {
-    surveys += o.value("record", "") == "survey";
-    dynamics += o.value("record", "") == "dynamics";
+    if (!o.contains("record") || o["node"] != 1) continue;
+    surveys += o["record"] == "survey";
+    dynamics += o["record"] == "dynamics";
   }
   EXPECT_EQ(surveys, 3);
   EXPECT_EQ(dynamics, 3);
@@ -269,7 +291,9 @@ TEST(CanDecode, DamagedFramesAreReportedWithTheirStatus) {
   const std::string in = write_file("dmg_full.log", join(out));
   const RunResult d = run(kDecode + " --candump " + in + " --format jsonl --stats", 20);
   ASSERT_EQ(d.exit_code, 0) << d.err;
-  const auto objs = parse_jsonl(d.out);
+  std::vector<nlohmann::json> objs;  // the frames (not the record lines)
+  for (auto& o : parse_jsonl(d.out))
+    if (!o.contains("record")) objs.push_back(std::move(o));
   std::map<std::string, int> st;
   for (const auto& o : objs) st[o["status"].get<std::string>()]++;
   EXPECT_EQ(st["crc"], 1);
@@ -338,8 +362,10 @@ TEST(CanDecode, CsvWitsAndTableFormats) {
   // The stream with two survey records (GTF at 45 deg, then MTF) of node 2 among it.
   std::int64_t t_us = 1700000001000000LL;
   std::string text = read_file(stream);
-  text += survey_lines(2, 0, {7, 45.0, 123.456, 210.5, false, 80, 1, 48000, 60, 0.01, 0.1, 0.2, 100.5, 5, 625, {}}, t_us);
-  text += survey_lines(2, 1, {8, 2.5, 10.002, 33.3, true, 80, 1, 48000, 60, 0.01, 0.1, 0.2, 110.5, 5, 625, {}}, t_us);
+  text += survey_lines(
+      2, 0, {7, 45.0, 123.456, 210.5, false, 80, 1, 48000, 60, 0.01, 0.1, 0.2, 100.5, 5, 625, {}}, t_us);
+  text += survey_lines(
+      2, 1, {8, 2.5, 10.002, 33.3, true, 80, 1, 48000, 60, 0.01, 0.1, 0.2, 110.5, 5, 625, {}}, t_us);
   w = run(kDecode + " --candump " + write_file("fmt_rec.log", text) + " --format wits");
   ASSERT_EQ(w.exit_code, 0) << w.err;
   const auto wl = lines_of(w.out);
@@ -368,8 +394,9 @@ TEST(CanDecode, WitsTcpServerStreamsToAClient) {
   std::string text = read_file(sim_log("wits_sim.log", 300));
   std::int64_t t = 1700000010000000LL;
   for (unsigned k = 0; k < 20; ++k)
-    text += survey_lines(1, static_cast<std::uint8_t>(k & 15u),
-                         {k + 1, 30, 40, 50, false, 80, 1, 48000, 60, 0.01, 0.1, 0.2, 100.5 + k, 5, 625, {}}, t);
+    text +=
+        survey_lines(1, static_cast<std::uint8_t>(k & 15u),
+                     {k + 1, 30, 40, 50, false, 80, 1, 48000, 60, 0.01, 0.1, 0.2, 100.5 + k, 5, 625, {}}, t);
   const std::string log = write_file("wits.log", text);
   const int port = 20000 + static_cast<int>(getpid() % 20000);
   const std::string err = temp_dir() + "/wits_srv.err";
@@ -500,8 +527,8 @@ TEST(CanDecode, SurveyAndDynamicsRecordsInEveryFormatAndTheirCsvFiles) {
   // (dropped); dynamics: two pairs, one MWD_Dynamics without its MWD_DynamicsVib (dropped), a pair.
   std::string text = stream_only(read_file(sim_log("rec_sim.log", 300)));
   std::int64_t t = 1700000012000000LL;
-  const Survey s1{1, 12.3456, 234.5678, 101.2345, false, 85.37, 1.00012, 48123.46, 62.347, 0.0123, 0.4567, 1.2345,
-                  1234.567, 5.04, 625, {"SQC_G_TOTAL", "SQC_DIP"}};
+  const Survey s1{1,      12.3456, 234.5678, 101.2345, false,    85.37, 1.00012, 48123.46,
+                  62.347, 0.0123,  0.4567,   1.2345,   1234.567, 5.04,  625,     {"SQC_G_TOTAL", "SQC_DIP"}};
   Survey s3 = s1;
   s3.number = 3;
   s3.mtf = true;
@@ -590,13 +617,14 @@ TEST(CanDecode, SurveyAndDynamicsRecordsInEveryFormatAndTheirCsvFiles) {
 
   // The CSV files: exactly the headers of mwd-sim's, a row per record, every LSB kept.
   const Csv cs = parse_csv(read_file(sv));
-  EXPECT_EQ(read_file(sv).substr(0, read_file(sv).find('\n') + 1),
-            "survey,t_start_s,t_end_s,frames,inc_deg,azi_deg,tf_deg,gtotal_g,btotal_nT,dip_deg,temp_c,inc_sd_deg,"
-            "azi_sd_deg,tf_sd_deg,flags,flag_names\n");
+  EXPECT_EQ(
+      read_file(sv).substr(0, read_file(sv).find('\n') + 1),
+      "survey,t_start_s,t_end_s,frames,inc_deg,azi_deg,tf_deg,gtotal_g,btotal_nT,dip_deg,temp_c,inc_sd_deg,"
+      "azi_sd_deg,tf_sd_deg,flags,flag_names\n");
   ASSERT_EQ(cs.rows.size(), 2u);
-  EXPECT_EQ(cs.rows[0], (std::vector<std::string>{"1", "1229.57", "1234.57", "625", "12.346", "234.568", "101.234",
-                                                  "1.0001", "48123.5", "62.35", "85.4", "0.012", "1.235", "0.455",
-                                                  "5", "G_TOTAL|DIP"}));
+  EXPECT_EQ(cs.rows[0], (std::vector<std::string>{"1", "1229.57", "1234.57", "625", "12.346", "234.568",
+                                                  "101.234", "1.0001", "48123.5", "62.35", "85.4", "0.012",
+                                                  "1.235", "0.455", "5", "G_TOTAL|DIP"}));
   EXPECT_EQ(cs.str(1, "survey"), "3");
   EXPECT_EQ(cs.str(1, "inc_deg"), "2.001");
   EXPECT_EQ(cs.str(1, "t_end_s"), "1300.01");
@@ -613,8 +641,8 @@ TEST(CanDecode, SurveyAndDynamicsRecordsInEveryFormatAndTheirCsvFiles) {
   ASSERT_EQ(vib_t.substr(0, 8), "17000000") << vib_t;
   EXPECT_EQ(cd.str(0, "t_s"), vib_t.substr(8)) << vib_t;
   EXPECT_NEAR(cd.num(0, "t_s"), jd["t_s"].get<double>() - 1700000000.0, 1e-6);
-  EXPECT_EQ(cd.rows[0], (std::vector<std::string>{cd.str(0, "t_s"), "ROTATING", "123.4", "80.3", "-0.7", "0.87",
-                                                  "1.2345", "0.432", "17"}));
+  EXPECT_EQ(cd.rows[0], (std::vector<std::string>{cd.str(0, "t_s"), "ROTATING", "123.4", "80.3", "-0.7",
+                                                  "0.87", "1.2345", "0.432", "17"}));
   EXPECT_EQ(cd.str(1, "state"), "STATIC");
   EXPECT_EQ(cd.str(1, "lat_vib_g"), "0.0105");
 
@@ -692,8 +720,72 @@ TEST(CanDecode, ARefusedRunWritesNoRecordFile) {
   r = run(kDecode + " --candump " + write_file("refuse_stream.log", stream_only(read_file(log))) +
           " --format none --surveys-out " + sv + " --dynamics-out " + dy);
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(read_file(sv),
-            "survey,t_start_s,t_end_s,frames,inc_deg,azi_deg,tf_deg,gtotal_g,btotal_nT,dip_deg,temp_c,inc_sd_deg,"
-            "azi_sd_deg,tf_sd_deg,flags,flag_names\n");
+  EXPECT_EQ(
+      read_file(sv),
+      "survey,t_start_s,t_end_s,frames,inc_deg,azi_deg,tf_deg,gtotal_g,btotal_nT,dip_deg,temp_c,inc_sd_deg,"
+      "azi_sd_deg,tf_sd_deg,flags,flag_names\n");
   EXPECT_EQ(read_file(dy), "t_s,state,rpm,rpm_min,rpm_max,stick_slip,lat_vib_g,ax_vib_g,shocks\n");
+}
+
+TEST(CanDecode, RecordFilesEqualMwdSimsWithinOneLsb) {
+  // mwd-sim's own --surveys-out / --dynamics-out against mwd-decode's from the simulated bus: the
+  // same rows, column by column within one LSB of the message signal (the value clamped to its
+  // range first); t_start_s within TEnd's + Span's LSB; the dynamics t_s (period end on the probe's
+  // clock vs the closing frame's candump time - 1700000000 s) within the transmission delay, 50 ms.
+  using M = can::Msg;
+  const std::map<std::string, std::pair<M, const char*>> lsb_of = {
+      {"t_end_s", {M::kSurveyRecTime, "TEnd"}},       {"inc_deg", {M::kSurveyRecAngles, "Inclination"}},
+      {"azi_deg", {M::kSurveyRecAngles, "Azimuth"}},  {"tf_deg", {M::kSurveyRecToolface, "Toolface"}},
+      {"gtotal_g", {M::kSurveyRecField, "GTotal"}},   {"btotal_nT", {M::kSurveyRecField, "BTotal"}},
+      {"dip_deg", {M::kSurveyRecSpread, "Dip"}},      {"temp_c", {M::kSurveyRecToolface, "Temperature"}},
+      {"inc_sd_deg", {M::kSurveyRecSpread, "IncSd"}}, {"azi_sd_deg", {M::kSurveyRecQc, "AziSd"}},
+      {"tf_sd_deg", {M::kSurveyRecSpread, "TfSd"}},   {"rpm", {M::kDynamics, "Rpm"}},
+      {"rpm_min", {M::kDynamics, "RpmMin"}},          {"rpm_max", {M::kDynamics, "RpmMax"}},
+      {"stick_slip", {M::kDynamicsVib, "StickSlip"}}, {"lat_vib_g", {M::kDynamicsVib, "LatVib"}},
+      {"ax_vib_g", {M::kDynamicsVib, "AxVib"}}};
+  auto compare = [&](const std::string& sim_csv, const std::string& dec_csv, std::size_t min_rows) {
+    const Csv a = parse_csv(read_file(sim_csv)), b = parse_csv(read_file(dec_csv));
+    EXPECT_EQ(a.header, b.header);
+    ASSERT_EQ(a.rows.size(), b.rows.size()) << dec_csv;
+    EXPECT_GE(a.rows.size(), min_rows) << sim_csv;
+    int compared = 0;
+    for (std::size_t i = 0; i < a.rows.size(); ++i) {
+      for (const std::string& col : a.header) {
+        SCOPED_TRACE(sim_csv + " row " + std::to_string(i) + " " + col);
+        const auto it = lsb_of.find(col);
+        if (it != lsb_of.end()) {
+          const can::MessageDef& d = can::def(it->second.first);
+          const can::SignalDef& s = d.sig[can::signal_index(d, it->second.second)];
+          const double want = std::min(std::max(a.num(i, col), s.min), s.max);
+          EXPECT_NEAR(b.num(i, col), want, s.factor * 1.000001) << a.str(i, col) << " vs " << b.str(i, col);
+        } else if (col == "t_start_s") {
+          EXPECT_NEAR(b.num(i, col), a.num(i, col), 0.01 + 0.1 + 1e-9);
+        } else if (col == "t_s") {
+          EXPECT_NEAR(b.num(i, col), a.num(i, col), 0.05);
+          EXPECT_GE(b.num(i, col), a.num(i, col));
+        } else {  // survey, frames, flags, flag_names, state, shocks: equal
+          EXPECT_EQ(b.str(i, col), a.str(i, col));
+        }
+        ++compared;
+      }
+    }
+    std::printf("%s: %zu rows, %d fields compared\n", dec_csv.c_str(), a.rows.size(), compared);
+  };
+  const std::string dir = temp_dir() + "/";
+  for (const auto& [name, args, surveys, periods] :
+       std::vector<std::tuple<std::string, std::string, std::size_t, std::size_t>>{
+           {"st", "--frames 3000 --profile static", 1, 20},
+           {"ss", "--frames 1500 --profile stick_slip --rps 1 --freq-hz 0.5", 0, 10}}) {
+    const RunResult r =
+        run(kSim + " run " + args + " --format none --can-log " + dir + name + ".log --surveys-out " + dir +
+            name + "_sim_s.csv --dynamics-out " + dir + name + "_sim_d.csv");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const RunResult d =
+        run(kDecode + " --candump " + dir + name + ".log --format none --stats --surveys-out " + dir + name +
+            "_dec_s.csv --dynamics-out " + dir + name + "_dec_d.csv");
+    ASSERT_EQ(d.exit_code, 0) << d.err;
+    EXPECT_NE(d.err.find("incomplete dropped 0; dynamics records"), std::string::npos) << d.err;
+    compare(dir + name + "_sim_s.csv", dir + name + "_dec_s.csv", surveys);
+    compare(dir + name + "_sim_d.csv", dir + name + "_dec_d.csv", periods);
+  }
 }

@@ -536,26 +536,19 @@ TEST(FrontEnd, IdenticalCodeForStuckFramesRaisesStuckOnThatChannelOnly) {
   }
 }
 
-TEST(FrontEnd, GTotalJumpIsASpikeOnThatFrameOnly) {
+// Vibration and shocks take the accelerometers anywhere within their range: no SPIKE there (issue
+// S9); what only the ADC's full range can hold is still read back exactly.
+TEST(FrontEnd, AccelerometerWithinItsRangeIsNoSpike) {
   const fw::BoardConfig& b = mwd::board::kHostBoard;
   fw::FrontEnd<double> fe(b, algo::Calibration<double>::identity(), true);
   fw::CalibratedFrame<double> out;
   for (std::uint32_t n = 0; n < 20; ++n) {
-    const double gscale = n == 10 ? 1.5 : 1.0;  // |g| jumps by 0.5 g on frame 10 only (gz 0.8 → 1.2 g)
+    const double gscale = n == 10 ? 1.5 : n == 12 ? 2.2 : 1.0;  // |g| 1.5 g (gz 1.2 g), then 2.2 g (gz 1.76 g)
     fe.process(physical_frame(b, n, 0, gscale), out);
     const double gn = std::sqrt(out.s.value[0] * out.s.value[0] + out.s.value[1] * out.s.value[1] +
                                 out.s.value[2] * out.s.value[2]);
     EXPECT_NEAR(gn, gscale, 1e-3) << "frame " << n;
-    const bool want = n == 10;
-    EXPECT_EQ((out.s.flags & algo::kFlagSpike) != 0, want) << "frame " << n;
-    EXPECT_EQ(out.s.flags & ~algo::kFlagSpike, 0u) << "frame " << n;
-    // The channel that jumped out of the physical range carries it; no magnetometer channel does.
-    EXPECT_EQ((out.ch_flags[idx(Channel::gz)] & algo::kFlagSpike) != 0, want) << "frame " << n;
-    for (int i = 3; i < algo::kNumChannels; ++i)
-      EXPECT_EQ(out.ch_flags[static_cast<std::size_t>(i)] & algo::kFlagSpike, 0u) << "frame " << n << " ch " << i;
-    if (!want) {
-      for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(out.ch_flags[i] & algo::kFlagSpike, 0u) << "frame " << n;
-    }
+    EXPECT_EQ(out.s.flags, 0u) << "frame " << n << ": within the accelerometers' +-2 g range";
   }
 }
 

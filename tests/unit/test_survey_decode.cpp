@@ -56,8 +56,9 @@ std::vector<can::Frame> survey_frames(std::uint8_t node, std::uint8_t counter, c
       {{"SurveyNumber", s.number}, {"Toolface", s.tf}, {"TF_Type", s.mtf ? 1 : 0}, {"Temperature", s.temp}}));
   f.push_back(pack_named(can::Msg::kSurveyRecField, node, counter,
                          {{"SurveyNumber", s.number}, {"GTotal", s.g}, {"BTotal", s.b}}));
-  f.push_back(pack_named(can::Msg::kSurveyRecSpread, node, counter,
-                         {{"SurveyNumber", s.number}, {"Dip", s.dip}, {"IncSd", s.inc_sd}, {"TfSd", s.tf_sd}}));
+  f.push_back(
+      pack_named(can::Msg::kSurveyRecSpread, node, counter,
+                 {{"SurveyNumber", s.number}, {"Dip", s.dip}, {"IncSd", s.inc_sd}, {"TfSd", s.tf_sd}}));
   f.push_back(pack_named(can::Msg::kSurveyRecTime, node, counter,
                          {{"SurveyNumber", s.number}, {"TEnd", s.tend}, {"Span", s.span}}));
   Values qc = {{"SurveyNumber", s.number}, {"AziSd", s.azi_sd}, {"Frames", s.frames}};
@@ -75,7 +76,10 @@ struct DynIn {
 
 std::vector<can::Frame> dynamics_frames(std::uint8_t node, std::uint8_t counter, const DynIn& x) {
   return {pack_named(can::Msg::kDynamics, node, counter,
-                     {{"MotionState", x.state}, {"Flow", x.flow}, {"Rpm", x.rpm}, {"RpmMin", x.rpm_min},
+                     {{"MotionState", x.state},
+                      {"Flow", x.flow},
+                      {"Rpm", x.rpm},
+                      {"RpmMin", x.rpm_min},
                       {"RpmMax", x.rpm_max}}),
           pack_named(can::Msg::kDynamicsVib, node, counter,
                      {{"StickSlip", x.ss}, {"LatVib", x.lat}, {"AxVib", x.ax}, {"Shocks", x.shocks}})};
@@ -115,11 +119,16 @@ struct Rig {
 TEST(SurveyDecode, EverySqcBitIsItsAlgoFlag) {
   const can::MessageDef& d = can::def(can::Msg::kSurveyRecQc);
   const std::vector<std::pair<const char*, std::uint32_t>> want = {
-      {"SQC_G_TOTAL", algo::kFlagGTotal},         {"SQC_B_TOTAL", algo::kFlagBTotal},
-      {"SQC_DIP", algo::kFlagDip},                {"SQC_G_INVALID", algo::kFlagGInvalid},
-      {"SQC_M_INVALID", algo::kFlagMInvalid},     {"SQC_TF_UNDEFINED", algo::kFlagTfUndefined},
-      {"SQC_AZI_UNDEFINED", algo::kFlagAziUndefined}, {"SQC_STABILITY", 1u << 9},
-      {"SQC_TEMP_RANGE", algo::kFlagTempRange},   {"SQC_UNCALIBRATED", algo::kFlagUncalibrated}};
+      {"SQC_G_TOTAL", algo::kFlagGTotal},
+      {"SQC_B_TOTAL", algo::kFlagBTotal},
+      {"SQC_DIP", algo::kFlagDip},
+      {"SQC_G_INVALID", algo::kFlagGInvalid},
+      {"SQC_M_INVALID", algo::kFlagMInvalid},
+      {"SQC_TF_UNDEFINED", algo::kFlagTfUndefined},
+      {"SQC_AZI_UNDEFINED", algo::kFlagAziUndefined},
+      {"SQC_STABILITY", 1u << 9},
+      {"SQC_TEMP_RANGE", algo::kFlagTempRange},
+      {"SQC_UNCALIBRATED", algo::kFlagUncalibrated}};
   for (const auto& [name, bit] : want) {
     const int i = can::signal_index(d, name);
     ASSERT_GE(i, 0) << name;
@@ -151,7 +160,8 @@ TEST(SurveyDecode, ACompleteRecordHasEveryValueWithinOneLsb) {
   EXPECT_NEAR(s.azi_sd_deg, in.azi_sd, lsb(M::kSurveyRecQc, "AziSd"));
   EXPECT_EQ(s.frames, in.frames);
   EXPECT_NEAR(s.t_end_s, in.tend, lsb(M::kSurveyRecTime, "TEnd"));
-  EXPECT_NEAR(s.t_start_s, in.tend - in.span, lsb(M::kSurveyRecTime, "TEnd") + lsb(M::kSurveyRecTime, "Span"));
+  EXPECT_NEAR(s.t_start_s, in.tend - in.span,
+              lsb(M::kSurveyRecTime, "TEnd") + lsb(M::kSurveyRecTime, "Span"));
   EXPECT_EQ(s.flags, in.flags);
   EXPECT_EQ(g.surveys.complete(), 1u);
   EXPECT_EQ(g.surveys.dropped(), 0u);
@@ -336,12 +346,13 @@ TEST(SurveyDecode, OutputFormats) {
 
   std::string o;
   append_survey_jsonl(o, r, s);
-  EXPECT_EQ(o,
-            "{\"t_s\":1700000012.345678,\"iface\":\"can0\",\"record\":\"survey\",\"node\":0,\"survey\":3,"
-            "\"t_start_s\":1229.57,\"t_end_s\":1234.57,\"frames\":625,\"inc_deg\":12.346,\"azi_deg\":234.568,"
-            "\"tf_deg\":101.234,\"tf_type\":\"GTF\",\"gtotal_g\":1.0001,\"btotal_nT\":48123.5,\"dip_deg\":62.35,"
-            "\"temp_c\":85.4,\"inc_sd_deg\":0.012,\"azi_sd_deg\":1.235,\"tf_sd_deg\":0.455,\"flags\":8389125,"
-            "\"flag_names\":\"G_TOTAL|DIP|STABILITY|UNCALIBRATED\"}\n");
+  EXPECT_EQ(
+      o,
+      "{\"t_s\":1700000012.345678,\"iface\":\"can0\",\"record\":\"survey\",\"node\":0,\"survey\":3,"
+      "\"t_start_s\":1229.57,\"t_end_s\":1234.57,\"frames\":625,\"inc_deg\":12.346,\"azi_deg\":234.568,"
+      "\"tf_deg\":101.234,\"tf_type\":\"GTF\",\"gtotal_g\":1.0001,\"btotal_nT\":48123.5,\"dip_deg\":62.35,"
+      "\"temp_c\":85.4,\"inc_sd_deg\":0.012,\"azi_sd_deg\":1.235,\"tf_sd_deg\":0.455,\"flags\":8389125,"
+      "\"flag_names\":\"G_TOTAL|DIP|STABILITY|UNCALIBRATED\"}\n");
   o.clear();
   append_dynamics_jsonl(o, r, x);
   EXPECT_EQ(o,
@@ -350,15 +361,19 @@ TEST(SurveyDecode, OutputFormats) {
             "\"stick_slip\":0.87,\"lat_vib_g\":1.2345,\"ax_vib_g\":0.432,\"shocks\":17}\n");
   o.clear();
   append_survey_row(o, s);
-  EXPECT_EQ(o, "3,1229.57,1234.57,625,12.346,234.568,101.234,1.0001,48123.5,62.35,85.4,0.012,1.235,0.455,8389125,"
-               "G_TOTAL|DIP|STABILITY|UNCALIBRATED\n");
+  EXPECT_EQ(
+      o,
+      "3,1229.57,1234.57,625,12.346,234.568,101.234,1.0001,48123.5,62.35,85.4,0.012,1.235,0.455,8389125,"
+      "G_TOTAL|DIP|STABILITY|UNCALIBRATED\n");
   o.clear();
   append_dynamics_row(o, x);
   EXPECT_EQ(o, "12.345678,ROTATING,123.4,80.3,-0.7,0.87,1.2345,0.432,17\n");
-  EXPECT_EQ(std::string(kSurveysCsvHeader),
-            "survey,t_start_s,t_end_s,frames,inc_deg,azi_deg,tf_deg,gtotal_g,btotal_nT,dip_deg,temp_c,inc_sd_deg,"
-            "azi_sd_deg,tf_sd_deg,flags,flag_names\n");
-  EXPECT_EQ(std::string(kDynamicsCsvHeader), "t_s,state,rpm,rpm_min,rpm_max,stick_slip,lat_vib_g,ax_vib_g,shocks\n");
+  EXPECT_EQ(
+      std::string(kSurveysCsvHeader),
+      "survey,t_start_s,t_end_s,frames,inc_deg,azi_deg,tf_deg,gtotal_g,btotal_nT,dip_deg,temp_c,inc_sd_deg,"
+      "azi_sd_deg,tf_sd_deg,flags,flag_names\n");
+  EXPECT_EQ(std::string(kDynamicsCsvHeader),
+            "t_s,state,rpm,rpm_min,rpm_max,stick_slip,lat_vib_g,ax_vib_g,shocks\n");
   // A raw value without a name (MotionState 3) prints as its number; a time before the epoch is negative.
   x.state = 3;
   x.t_us = kSimEpochUs - 1500000;
@@ -382,7 +397,8 @@ TEST(SurveyDecode, OutputFormats) {
   o.clear();
   s.t_us = 1700000012345678LL;  // 2023-11-14 22:13:32 UTC
   append_wits07(o, s);
-  EXPECT_EQ(o, "&&\r\n07043\r\n0705231114\r\n0706221332\r\n071312.346\r\n0714234.568\r\n0717101.234\r\n!!\r\n");
+  EXPECT_EQ(o,
+            "&&\r\n07043\r\n0705231114\r\n0706221332\r\n071312.346\r\n0714234.568\r\n0717101.234\r\n!!\r\n");
   s.mtf = true;
   o.clear();
   append_wits07(o, s);

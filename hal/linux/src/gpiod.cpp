@@ -98,6 +98,47 @@ Status GpiodOutput::set(bool level) {
   return gpiod_line_set_value(line_, level ? 1 : 0) == 0 ? Status::kOk : Status::kIoError;
 }
 
+// ---- level input -----------------------------------------------------------------------------
+
+GpiodInput::~GpiodInput() { release(); }
+
+void GpiodInput::release() {
+  if (line_) gpiod_line_release(line_);
+  line_ = nullptr;
+}
+
+Status GpiodInput::request(GpioChip& chip, unsigned offset, const char* consumer, bool active_low) {
+  release();
+  if (!chip.raw() || offset >= chip.num_lines()) {
+    error_ = "gpio: no line " + std::to_string(offset) + " on chip '" + chip.name() + "'";
+    return Status::kInvalid;
+  }
+  gpiod_line* l = gpiod_chip_get_line(chip.raw(), offset);
+  if (!l) {
+    error_ = "gpio: get_line " + std::to_string(offset) + ": " + std::strerror(errno);
+    return errno_status(errno);
+  }
+  const int flags = active_low ? GPIOD_LINE_REQUEST_FLAG_ACTIVE_LOW : 0;
+  if (gpiod_line_request_input_flags(l, consumer ? consumer : "mwd", flags) < 0) {
+    error_ = "gpio: request input " + std::to_string(offset) + ": " + std::strerror(errno);
+    return errno_status(errno);
+  }
+  line_ = l;
+  error_.clear();
+  return Status::kOk;
+}
+
+Status GpiodInput::get(bool& level) {
+  if (!line_) return Status::kInvalid;
+  const int v = gpiod_line_get_value(line_);  // one GPIOHANDLE_GET_LINE_VALUES ioctl, no wait
+  if (v < 0) {
+    last_errno_ = errno;
+    return Status::kIoError;
+  }
+  level = v != 0;
+  return Status::kOk;
+}
+
 // ---- edge input ------------------------------------------------------------------------------
 
 GpiodEdgeInput::~GpiodEdgeInput() { release(); }

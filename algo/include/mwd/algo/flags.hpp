@@ -25,7 +25,7 @@ enum Flag : std::uint32_t {
   kFlagMissing = 1u << 17,      ///< a channel of the poll sequence is missing (dropped conversion)
   kFlagLate = 1u << 18,         ///< a conversion came late (slot overran its deadline)
   kFlagStuck = 1u << 19,        ///< a channel repeated the identical code for too long
-  kFlagSpike = 1u << 20,        ///< a component outside the physical envelope (> 1.1 × G-/B-total): a glitch
+  kFlagSpike = 1u << 20,        ///< a component outside the physical envelope (m > 1.1 × B-total, g > 1.1 × the accelerometer's range): a glitch
   kFlagBrownout = 1u << 21,     ///< supply channel below its minimum
   kFlagTempRange = 1u << 22,    ///< temperature outside the calibrated range
   kFlagUncalibrated = 1u << 23, ///< running on identity calibration (blob missing or refused)

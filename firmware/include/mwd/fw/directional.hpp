@@ -74,7 +74,7 @@ struct DirectionalConfig {
   double static_resid_g = 0.005;      ///< STATIC starts: |g − low-passed g| below this ...
   double static_exit_resid_g = 0.01;  ///< ... and ends above this
   std::uint16_t static_exit_frames = 3;  ///< frames in a row over an exit threshold that end STATIC
-  double resid_tau_s = 0.25;          ///< time constant of the low-passed g of the STATIC residual
+  double resid_tau_s = 0.1;           ///< time constant of the low-passed g of the STATIC residual
   double rotating_rpm = 10.0;         ///< ROTATING starts: |mean rpm over the period| above this ...
   double rotating_exit_rpm = 5.0;     ///< ... and ends below this
   double stability_g = 0.001;    ///< STABILITY: RMS spread of the averaged g over the frames above (g)

@@ -24,9 +24,12 @@ struct CalibratedFrame {
 };
 
 struct FrontEndConfig {
-  /// A spike is a calibrated component outside the physical envelope: no component of g can
-  /// exceed G-total, none of m B-total, whatever the pose or the rotation (skew between channels
-  /// moves values inside the envelope, never out of it). Margin for noise and QC tolerance.
+  /// A spike is a calibrated component outside the physical envelope. No component of m can
+  /// exceed B-total, whatever the pose or the rotation (skew between channels moves values inside
+  /// the envelope, never out of it). The accelerometers measure specific force: vibration and
+  /// shocks take a component anywhere within the sensor's range, which is no fault, so their
+  /// envelope is the accelerometer channel's range (what the ADC can represent) itself.
+  /// Margin for noise and QC tolerance.
   double spike_margin = 1.1;
   double g_ref = 1.0;
   double b_ref_nT = 50000.0;
@@ -66,7 +69,14 @@ class FrontEnd {
       }
       offset_[i] = static_cast<T>(-board.analog[i].offset_v / board.analog[i].volts_per_unit);
     }
-    spike_g_ = static_cast<T>(cfg.spike_margin * cfg.g_ref);
+    double range_g = cfg.g_ref;
+    for (std::size_t i = 0; i < 3; ++i) {
+      const ChannelAnalog& a = board.analog[i];
+      const double lo = (0.0 - a.offset_v) / a.volts_per_unit, hi = (board.vref_v - a.offset_v) / a.volts_per_unit;
+      const double r = (lo < 0 ? -lo : lo) > (hi < 0 ? -hi : hi) ? (lo < 0 ? -lo : lo) : (hi < 0 ? -hi : hi);
+      if (r > range_g) range_g = r;
+    }
+    spike_g_ = static_cast<T>(cfg.spike_margin * range_g);
     spike_m_nT_ = static_cast<T>(cfg.spike_margin * cfg.b_ref_nT);
   }
 

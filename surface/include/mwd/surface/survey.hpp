@@ -28,10 +28,10 @@ namespace mwd::surface {
 struct SurveyRecord {
   std::int64_t t_us = 0;  ///< candump time of the closing frame (MWD_SurveyRecQc)
   std::uint8_t node = 0;
-  std::uint32_t survey = 0;      ///< SurveyNumber
-  double t_start_s = 0;          ///< TEnd - Span, probe clock
-  double t_end_s = 0;            ///< TEnd: instant of the last averaged frame, probe clock
-  std::uint32_t frames = 0;      ///< frames averaged
+  std::uint32_t survey = 0;  ///< SurveyNumber
+  double t_start_s = 0;      ///< TEnd - Span, probe clock
+  double t_end_s = 0;        ///< TEnd: instant of the last averaged frame, probe clock
+  std::uint32_t frames = 0;  ///< frames averaged
   double inc_deg = 0, azi_deg = 0, tf_deg = 0;
   bool mtf = false;  ///< TF_Type: magnetic toolface (else gravity)
   double gtotal_g = 0, btotal_nT = 0, dip_deg = 0, temp_c = 0;

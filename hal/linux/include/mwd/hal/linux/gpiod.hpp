@@ -1,11 +1,12 @@
 // GPIO through libgpiod v1.6 (the character device, /dev/gpiochipN): a chip opened by name, path,
-// number or label; output lines as hal::DigitalOut; an input line requested for both edges as
-// hal::EdgeInput.
+// number or label; output lines as hal::DigitalOut; an input line read by level as
+// hal::DigitalIn; an input line requested for both edges as hal::EdgeInput.
 //
 // Contract: GpioChip::open() and the request_*() calls are setup (they may allocate; kInvalid for
 // a chip/line that does not exist, kBusy for a line another consumer holds, kIoError otherwise,
-// with the reason in last_error()). set() and wait_edge() are sampling-path calls: one ioctl /
-// poll+read each, no heap. Edge timestamps are the kernel's event stamps (CLOCK_MONOTONIC on
+// with the reason in last_error()). set(), get() and wait_edge() are sampling-path calls: one
+// ioctl / poll+read each, no heap; get() never waits (GPIOHANDLE_GET_LINE_VALUES, kIoError with
+// errno kept in last_errno() when it fails, e.g. ENODEV once the chip has gone away). Edge timestamps are the kernel's event stamps (CLOCK_MONOTONIC on
 // Linux ≥ 5.7, the same time base as LinuxClock). A GpioChip must outlive its lines; lines are
 // released when their object is destroyed.
 #pragma once
@@ -59,6 +60,29 @@ class GpiodOutput final : public DigitalOut {
 
  private:
   gpiod_line* line_ = nullptr;
+  std::string error_;
+};
+
+class GpiodInput final : public DigitalIn {
+ public:
+  GpiodInput() = default;
+  ~GpiodInput() override;
+  GpiodInput(const GpiodInput&) = delete;
+  GpiodInput& operator=(const GpiodInput&) = delete;
+
+  /// An input line, no edge events; `active_low`: get() reports the inverted level (the kernel's
+  /// GPIOHANDLE_REQUEST_ACTIVE_LOW), e.g. a switch that pulls the line to ground when closed.
+  Status request(GpioChip& chip, unsigned offset, const char* consumer, bool active_low = false);
+  void release();
+  bool is_requested() const { return line_ != nullptr; }
+  Status get(bool& level) override;
+  /// errno of the last failed get() (0 if none failed yet).
+  int last_errno() const { return last_errno_; }
+  const std::string& last_error() const { return error_; }
+
+ private:
+  gpiod_line* line_ = nullptr;
+  int last_errno_ = 0;
   std::string error_;
 };
 
