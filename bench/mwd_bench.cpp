@@ -10,6 +10,7 @@
 
 #include <string>
 
+#include "directional.hpp"
 #include "dynamic.hpp"
 #include "mwd/algo/static_solution.hpp"
 #include "mwd/sim/run.hpp"
@@ -71,6 +72,7 @@ BENCHMARK(BM_StaticSolve<float>)->Name("StaticSolve/float");
 
 static int tool_main(int argc, char** argv) {
   if (argc >= 2 && std::string(argv[1]) == "dynamic") return mwd::bench::dynamic_main(argc, argv);
+  if (argc >= 2 && std::string(argv[1]) == "directional") return mwd::bench::directional_main(argc, argv);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 2;
   benchmark::RunSpecifiedBenchmarks();

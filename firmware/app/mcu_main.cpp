@@ -84,17 +84,39 @@ using Scalar = bd::Scalar;
 
 constexpr fw::Method kDefaultMethods[] = {fw::Method::kNone, fw::Method::kSeed, fw::Method::kAuto};
 
-sh::File<256> g_console;
-sh::File<256> g_frames, g_can, g_raw;
+/// An object in .bss, constructed at boot (construct()). A semihosting File starts with fd −1, so
+/// as a plain global it is initialised data, its buffer included: 268 B of flash each, 1 072 B
+/// for the four.
+template <class T>
+class BssObject {
+ public:
+  void construct() { new (raw_) T(); }
+  T* operator->() { return std::launder(reinterpret_cast<T*>(raw_)); }
+
+ private:
+  alignas(T) unsigned char raw_[sizeof(T)];
+};
+BssObject<sh::File<256>> g_console, g_frames, g_can, g_raw;
 
 void say(const char* s) {
-  g_console.put(s);
-  g_console.flush();
+  g_console->put(s);
+  g_console->flush();
 }
+
+/// fw::Probe on this board: the survey records it keeps (REQUEST_SURVEY) and its longest
+/// stick-slip window in dynamics periods (boards/<core>: RAM only, no result changes).
+using ImageProbe = fw::Probe<Scalar, bd::kSurveysKept, bd::kWindowPeriods>;
+// The table's setup (table_setup.hpp) leaves the directional settings at their defaults, whose
+// stick-slip window must fit the board's (else it would be cut to it and differ from the host's).
+static_assert(fw::DirectionalConfig{}.ss_window_s / fw::DirectionalConfig{}.dynamics_period_s <=
+                  static_cast<double>(bd::kWindowPeriods),
+              "the default stick-slip window is longer than this board keeps");
 
 /// What one Probe::process call released, kept until the measurement window is closed.
 struct Captured {
-  static constexpr std::size_t kMaxFrames = 4, kMaxCan = 16;  // a frame releases at most 9 CAN frames
+  // One result releases at most 17 CAN frames: 9 of the schedule (fast toolface, 3 stream, 2
+  // health, 3 raw), 2 of a dynamics period's end and 6 of a survey record.
+  static constexpr std::size_t kMaxFrames = 4, kMaxCan = 24;
   fw::FrameResult frames[kMaxFrames];
   mwd::fw::can::Frame can_frames[kMaxCan];
   std::int64_t can_t_ns[kMaxCan];
@@ -125,12 +147,12 @@ struct Captured {
     for (std::size_t i = 0; i < nframes; ++i) {
       l.clear();
       fw::format_frame_row(frames[i], l);
-      g_frames.put(l.c_str(), l.size());
+      g_frames->put(l.c_str(), l.size());
     }
     for (std::size_t i = 0; i < ncan; ++i) {
       l.clear();
       fw::format_candump(can_t_ns[i], "can0", can_frames[i], l);
-      g_can.put(l.c_str(), l.size());
+      g_can->put(l.c_str(), l.size());
     }
     nframes = ncan = 0;
   }
@@ -205,7 +227,7 @@ bool read_reset_record(std::uint32_t& frame, std::uint32_t& pc) {
   g_reset_record.check = 0;
   return wd;
 }
-alignas(8) unsigned char g_probe_storage[sizeof(fw::Probe<Scalar>)];
+alignas(8) unsigned char g_probe_storage[sizeof(ImageProbe)];
 // --- interrupt-driven sampling ---
 /// Frames the ring holds. The sampler converts on the SysTick interrupt while the loop processes,
 /// so a frame's work may take up to three frame periods before a frame is lost (frame n is out of
@@ -306,27 +328,27 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
 
   fw::ProbeSetup setup = table::probe_setup(m);
   setup.resets = g_resets;
-  auto* probe = new (g_probe_storage) fw::Probe<Scalar>(bd::kBoard, cal, calibrated, setup);
+  auto* probe = new (g_probe_storage) ImageProbe(bd::kBoard, cal, calibrated, setup);
 
   const char* name = fw::to_string(m).data();
   fw::Line<48> path;
   path.str("frames_").str(name).str(".csv");
-  bool ok = g_frames.open(path.c_str());
+  bool ok = g_frames->open(path.c_str());
   path.clear();
   path.str("can_").str(name).str(".log");
-  ok = g_can.open(path.c_str()) && ok;
+  ok = g_can->open(path.c_str()) && ok;
   path.clear();
   path.str("raw_").str(name).str(".csv");
-  ok = g_raw.open(path.c_str()) && ok;
+  ok = g_raw->open(path.c_str()) && ok;
   if (!ok) {
     say("FATAL: cannot open output files on the host (semihosting target=native?)\n");
     return false;
   }
-  g_frames.put(fw::kFramesCsvHeader);
+  g_frames->put(fw::kFramesCsvHeader);
   static fw::Line<400> l;
   l.clear();
   fw::format_raw_header(l);
-  g_raw.put(l.c_str(), l.size());
+  g_raw->put(l.c_str(), l.size());
 
   static Captured cap;  // static: keeps the main path's stack small (stack_budget.py)
   cap = Captured{};
@@ -376,7 +398,7 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
     } else {
       l.clear();
       fw::format_raw_row(raw, l);
-      g_raw.put(l.c_str(), l.size());
+      g_raw->put(l.c_str(), l.size());
       cap.write_out();
     }
     // From the frame's last conversion (a frame with none converted is not timed).
@@ -400,9 +422,9 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
   probe->finish(cap);
   if (g_quiet) cap.discard();
   cap.write_out();
-  g_frames.close();
-  g_can.close();
-  g_raw.close();
+  g_frames->close();
+  g_can->close();
+  g_raw->close();
 
   const std::uint64_t insns = (counts * ipc_x1024 + 512u) / 1024u;
   const std::uint64_t tele = (tele_counts * ipc_x1024 + 512u) / 1024u;
@@ -423,8 +445,8 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
   // Clean: no overrun but the one slow=N asks for.
   const std::uint64_t expected_overruns = g_slow_frame != kNoFrame ? 1u : 0u;
   const bool clean = probe->frames_out() == g_frames_to_run && sampler.counters().dropped == 0 &&
-                     sampler.counters().overruns == expected_overruns && cap.lost == 0 && g_frames.ok() &&
-                     g_can.ok() && g_raw.ok();
+                     sampler.counters().overruns == expected_overruns && cap.lost == 0 && g_frames->ok() &&
+                     g_can->ok() && g_raw->ok();
   probe->~Probe();
   return clean;
 }
@@ -523,7 +545,11 @@ __attribute__((noinline)) FixedSelfTest fixed_self_test(std::uint32_t pairs) {
 
 extern "C" int mwd_firmware_main() {
   paint_stack();
-  g_console.open(":tt");
+  g_console.construct();
+  g_frames.construct();
+  g_can.construct();
+  g_raw.construct();
+  g_console->open(":tt");
   std::uint32_t wd_frame = 0, wd_pc = 0;
   const bool after_watchdog = read_reset_record(wd_frame, wd_pc);
   {
@@ -680,7 +706,7 @@ extern "C" int mwd_firmware_main() {
   l.str(" max_kick_gap_us ").u64(g_max_kick_gap_us).ch('\n');
   say(l.c_str());
   say(ok ? "mwd-probe: done\n" : "mwd-probe: FAILED\n");
-  g_console.close();
+  g_console->close();
   return ok ? 0 : 1;
 }
 

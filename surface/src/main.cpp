@@ -112,7 +112,6 @@ class RecordFile {
   }
   bool wanted() const { return !path_.empty(); }
   void set_path(const std::string& p) { path_ = p; }
-  const std::string& path() const { return path_; }
   /// Creates the file with its header; false (reported) if it cannot be.
   bool open(const char* header) {
     f_ = std::fopen(path_.c_str(), "wb");

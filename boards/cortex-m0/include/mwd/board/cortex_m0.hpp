@@ -3,6 +3,7 @@
 // analogue front end is the probe's AD7689 (boards/common).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 #include "mwd/algo/fixed.hpp"
@@ -20,6 +21,11 @@ inline constexpr std::uint32_t kCoreHz = 16'000'000;
 inline constexpr std::uint32_t kNsNum = 125, kNsDen = 2;
 /// Scheduling tick of the sampling loop: 50 µs.
 inline constexpr std::uint32_t kTickCounts = kCoreHz / 20'000;
+/// The directional module's records kept (fw::Probe's NSurveys, NWindow): survey records for
+/// REQUEST_SURVEY and the longest stick-slip window in dynamics periods; RAM only, no result
+/// changes. 10 periods: the default 10 s window at the default 1 s period; 4 surveys: 120 B each
+/// in 16 KiB of RAM (docs/directional-mcu.md).
+inline constexpr std::size_t kSurveysKept = 4, kWindowPeriods = 10;
 /// Memory limits of the image (checked by the linker script), bytes.
 inline constexpr std::uint32_t kFlashLimit = 96u * 1024u, kRamLimit = 12u * 1024u;
 

@@ -3,6 +3,7 @@
 // probe's AD7689 (boards/common).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 #include "mwd/board/front_end_ad7689.hpp"
@@ -19,6 +20,10 @@ inline constexpr std::uint32_t kCoreHz = 25'000'000;
 inline constexpr std::uint32_t kNsNum = 40, kNsDen = 1;
 /// Scheduling tick of the sampling loop: 50 µs (the loop sleeps between ticks).
 inline constexpr std::uint32_t kTickCounts = kCoreHz / 20'000;
+/// The directional module's records kept (fw::Probe's NSurveys, NWindow): survey records for
+/// REQUEST_SURVEY and the longest stick-slip window in dynamics periods; RAM only, no result
+/// changes (fw::Probe's defaults, as on the host; docs/directional-mcu.md).
+inline constexpr std::size_t kSurveysKept = 16, kWindowPeriods = 60;
 /// Memory limits of the image (checked by the linker script), bytes.
 inline constexpr std::uint32_t kFlashLimit = 128u * 1024u, kRamLimit = 32u * 1024u;
 
