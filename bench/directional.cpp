@@ -86,7 +86,7 @@ std::vector<RpmRow> bench_rpm(bool quick, std::uint64_t seed) {
 
 // ---- stick-slip --------------------------------------------------------------------------------
 struct SsRow {
-  double mean_rpm, period_s, peak_rpm;
+  double mean_rpm, period_s;
   int variant;
   double worst_min_err, worst_max_err, true_max;  ///< over every window, rpm
   double index_meas, index_true;                   ///< stick-slip index of the last window
@@ -126,7 +126,7 @@ std::vector<SsRow> bench_stick_slip(bool quick, std::uint64_t seed) {
           prev_phi = phi, prev_t = t, have = true;
         });
         if (why) continue;
-        SsRow row{mean, per, mean * 8.0 / 3.0, v, 0, 0, 0, 0, 0};
+        SsRow row{mean, per, v, 0, 0, 0, 0, 0};
         const auto w = static_cast<std::size_t>(std::lround(window_s / period_s));
         for (std::size_t k = w; k < rr.dir.dynamics.size() && k < per_period.size(); ++k) {
           double lo = 1e300, hi = -1e300;

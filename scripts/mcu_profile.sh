@@ -49,7 +49,8 @@ while read -r a; do
   if [ "${where##*/}" = "mcu_main.cpp:$line" ]; then start=$(printf %x $((0x$a + 4))); fi
 done < <(grep "bl.*<_ZNK3mwd3hal8cortex_m12SysTickClock6countsEv>" "$tmp/dis.txt" | awk '{print $1}' | tr -d :)
 arm-none-eabi-nm -C "$elf" > "$tmp/nm.txt"
-end=$(awk '/fw::Probe<.*>::emit/ {print $1; exit}' "$tmp/nm.txt")
+# Probe::emit itself (not a function of its local Sink, such as Directional::survey_step<…emit<…>::Sink>)
+end=$(grep -E '^[0-9a-f]+ [A-Za-z] void mwd::fw::Probe<[^()]*>::emit<' "$tmp/nm.txt" | awk '{print $1; exit}' || true)
 [ -n "$start" ] && [ -n "$end" ] || { echo "mcu_profile.sh: window addresses not found (mcu_main.cpp changed?)" >&2; exit 1; }
 # shellcheck disable=SC2086 # MWD_PROFILE_ARGS is a list of options
 /usr/bin/python3 "$root/tests/mcu/profile_trace.py" "$tmp/trace.log" "$elf" "$start" "$end" ${MWD_PROFILE_ARGS:-} > "$out"

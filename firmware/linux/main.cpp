@@ -672,10 +672,11 @@ struct App {
                 state == can::ProbeState::kSampling ? "SAMPLING" : "IDLE", fw::to_string(cfg.method).data(),
                 cfg.poll_variant);
     std::printf("%s: flow=%s flow_line=%s flow_reads=%llu flow_on_reads=%llu flow_off_reads=%llu "
-                "flow_read_errors=%llu\n",
+                "flow_read_errors=%llu surveys=%llu\n",
                 kMe, mwd::probe_linux::flow_name(flow.last()), o.flow_arg.empty() ? "-" : o.flow_arg.c_str(),
                 static_cast<unsigned long long>(flow.reads()), static_cast<unsigned long long>(flow.on_reads()),
-                static_cast<unsigned long long>(flow.off_reads()), static_cast<unsigned long long>(flow.read_errors()));
+                static_cast<unsigned long long>(flow.off_reads()), static_cast<unsigned long long>(flow.read_errors()),
+                static_cast<unsigned long long>(n.surveys));
     if (badc) {
       std::printf("%s: drdy_edges=%llu drdy_stale=%llu drdy_timeouts=%llu mux_readbacks=%llu mux_mismatches=%llu "
                   "mux_readback_errors=%llu mux_errors=%llu mux_trace=",

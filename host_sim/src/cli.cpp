@@ -261,7 +261,7 @@ std::string apply_scenario_json(const std::string& text, const std::string& path
       if (j.contains("frames"))
         return path + ": \"frames\" and \"timeline\" together: a timeline run lasts the sum of its segments' "
                       "durations (drop \"frames\")";
-      const std::string err = parse_timeline(*it, path, rc.cfg.sc.timeline);
+      std::string err = parse_timeline(*it, path, rc.cfg.sc.timeline);
       if (!err.empty()) return err;
     } else if (key == "faults" && it->is_array()) {
       for (const auto& fj : *it) {

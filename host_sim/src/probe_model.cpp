@@ -86,11 +86,11 @@ ProbeModel::ProbeModel(const Scenario& sc, const fw::BoardConfig& board, const S
     // Vibration and shocks have engines of their own: the noise stream (rng_) stays the one of a
     // run without a timeline.
     std::mt19937_64 vib_rng(sc.seed * 0xD1B54A32D192ED03ull + 0x7AB1E);
-    for (auto& axis : vib_c_) {
-      for (std::size_t l = 0; l < static_cast<std::size_t>(kVibLines); ++l) {
+    for (std::size_t ax = 0; ax < 3; ++ax) {
+      for (std::size_t l = 0; l < kVibLines; ++l) {
         const double ph = 6.283185307179586 * (static_cast<double>(vib_rng() >> 11) * 0x1.0p-53);
-        axis[2 * l] = std::cos(ph);
-        axis[2 * l + 1] = std::sin(ph);
+        vib_re_[ax][l] = std::cos(ph);
+        vib_im_[ax][l] = std::sin(ph);
       }
     }
     // Shocks: a Poisson process per segment (exponential gaps), each segment from its own engine.
@@ -122,20 +122,20 @@ algo::Vec3<double> ProbeModel::vibration_g(double t_s) const {
   const double tw = t_s - std::floor(t_s), f0t = kVibF0Hz * t_s, te = f0t - std::floor(f0t);
   const double wr = std::cos(6.283185307179586 * tw), wi = std::sin(6.283185307179586 * tw);
   const double er = std::cos(6.283185307179586 * te), ei = std::sin(6.283185307179586 * te);
-  const double per_line = 1.0 / std::sqrt(0.5 * kVibLines);  // the line amplitude of a unit RMS
+  const double per_line = 1.0 / std::sqrt(0.5 * static_cast<double>(kVibLines));  // the line amplitude of a unit RMS
   const double rms[3] = {g.vib_lat_g * 0.70710678118654752, g.vib_lat_g * 0.70710678118654752, g.vib_ax_g};
   algo::Vec3<double> a = algo::Vec3<double>::Zero();
-  for (int ax = 0; ax < 3; ++ax) {
+  for (std::size_t ax = 0; ax < 3; ++ax) {
     if (!(rms[ax] > 0)) continue;
-    const std::array<double, 2 * kVibLines>& c = vib_c_[static_cast<std::size_t>(ax)];
-    constexpr auto kLines = static_cast<std::size_t>(kVibLines);
-    double pr = c[2 * kLines - 2], pi = c[2 * kLines - 1];
-    for (std::size_t l = kLines - 1; l-- > 0;) {
-      const double nr = pr * wr - pi * wi + c[2 * l], ni = pr * wi + pi * wr + c[2 * l + 1];
+    const std::array<double, kVibLines>& cr = vib_re_[ax];
+    const std::array<double, kVibLines>& ci = vib_im_[ax];
+    double pr = cr[kVibLines - 1], pi = ci[kVibLines - 1];
+    for (std::size_t l = kVibLines - 1; l-- > 0;) {
+      const double nr = pr * wr - pi * wi + cr[l], ni = pr * wi + pi * wr + ci[l];
       pr = nr;
       pi = ni;
     }
-    a(ax) = rms[ax] * per_line * (er * pi + ei * pr);
+    a(static_cast<int>(ax)) = rms[ax] * per_line * (er * pi + ei * pr);
   }
   return a;
 }

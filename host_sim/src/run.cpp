@@ -274,7 +274,8 @@ void write_truth_json(std::FILE* out, const RunConfig& cfg, const SensorModel& s
     const std::int64_t frame_ns = slot_ns * cfg.seq.count;
     if (cfg.simultaneous) probe.set_simultaneous(frame_ns);
     probe.set_frame_period(frame_ns);
-    probe.set_dynamics_period(cfg.dynamics_period_s);
+    const double period_s = cfg.dir.dynamics_period_s;  // the run's period: run_scenario sets it from dir
+    probe.set_dynamics_period(period_s);
     const std::vector<double>& shocks = probe.shock_starts();
     j["phi_formula"] = "timeline: in each segment phi_start_deg + f(t - start_s), f its profile's phi_formula with phi0 = 0";
     j["timeline_duration_s"] = s.duration_s();
@@ -322,7 +323,7 @@ void write_truth_json(std::FILE* out, const RunConfig& cfg, const SensorModel& s
         }
       }
     }
-    j["dynamics_period_s"] = cfg.dynamics_period_s;
+    j["dynamics_period_s"] = period_s;
     nlohmann::json periods = nlohmann::json::array();
     for (const VibPeriod& p : probe.vibration_periods())
       periods.push_back(

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <string>
 
@@ -240,13 +241,14 @@ const char* validate(const Scenario& s) {
     if (g.shock_rate_hz < 0 || g.shock_rate_hz > 100) return "must be within 0..100 Hz";
     return nullptr;
   };
-  thread_local std::string msg;  // the message names the segment: kept here for the const char* return
+  thread_local char msg[160];  // the message names the segment: kept here for the const char* return
   const std::vector<SegmentState> segs = s.segments();
   for (std::size_t i = 0; i < segs.size(); ++i) {
     const char* key = nullptr;
     if (const char* why = check(segs[i], s.timeline[i].duration_s, key)) {
-      msg = "timeline segment " + std::to_string(i) + " (counted from 0): " + (key ? std::string(key) + ": " : "") + why;
-      return msg.c_str();
+      static_cast<void>(std::snprintf(msg, sizeof msg, "timeline segment %zu (counted from 0): %s%s%s", i,
+                                      key ? key : "", key ? ": " : "", why));
+      return msg;
     }
   }
   if (!segs.empty() && !(segs.back().end_s < 1e9)) return "the timeline must last less than 1e9 s";

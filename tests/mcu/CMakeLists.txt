@@ -12,7 +12,15 @@ add_test(NAME mcu_${MWD_MCU_CORE}_qemu
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_image.sh --machine ${MWD_MCU_QEMU_MACHINE}
           --elf ${_bin}/mwd-probe.elf --core ${MWD_MCU_CORE} --host-tool ${MWD_HOST_TOOLS_DIR}/mwd-probe-host
           --workdir ${CMAKE_CURRENT_BINARY_DIR}/qemu_run --mode ${_mode} --stack-report ${_bin}/mwd-probe.stack.txt)
-set_tests_properties(mcu_${MWD_MCU_CORE}_qemu PROPERTIES LABELS mcu TIMEOUT 900)
+set_tests_properties(mcu_${MWD_MCU_CORE}_qemu PROPERTIES LABELS mcu TIMEOUT 900 FIXTURES_SETUP mcu_${MWD_MCU_CORE}_run)
+# The directional module's output inside the image-vs-host check: every method's CAN log of that
+# run (and the host's replay, byte-identical to it) holds MWD_Dynamics and MWD_DynamicsVib frames
+# (the table's 1.92 s give one dynamics period; node 0: kIdBase 0x18D00000 | function << 4, functions
+# 0x18 and 0x19). The table never comes to rest, so no survey is taken (docs/directional-mcu.md).
+add_test(NAME mcu_${MWD_MCU_CORE}_directional_can
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/compare_frames.py --can-logs ${CMAKE_CURRENT_BINARY_DIR}/qemu_run
+          --require-can-id 18D00180=MWD_Dynamics --require-can-id 18D00190=MWD_DynamicsVib)
+set_tests_properties(mcu_${MWD_MCU_CORE}_directional_can PROPERTIES LABELS mcu FIXTURES_REQUIRED mcu_${MWD_MCU_CORE}_run)
 
 # Deadline and watchdog (docs/mcu-watchdog.md). overrun: frame 100's work is slowed past its
 # deadline (slow=100); the run must still complete and match the host replay, with OVERRUN on frame

@@ -552,8 +552,8 @@ TEST(CanDecode, SurveyAndDynamicsRecordsInEveryFormatAndTheirCsvFiles) {
   text += dynamics_lines(3, 2, d2, t);
   const std::string log = write_file("rec.log", text);
   const std::string sv = temp_dir() + "/rec_surveys.csv", dy = temp_dir() + "/rec_dynamics.csv";
-  std::remove(sv.c_str());
-  std::remove(dy.c_str());
+  static_cast<void>(std::remove(sv.c_str()));  // may not exist yet
+  static_cast<void>(std::remove(dy.c_str()));  // may not exist yet
 
   // jsonl: a line per record after its closing frame's line.
   RunResult r = run(kDecode + " --candump " + log + " --format jsonl --stats --surveys-out " + sv +
@@ -635,7 +635,7 @@ TEST(CanDecode, SurveyAndDynamicsRecordsInEveryFormatAndTheirCsvFiles) {
   const Csv cd = parse_csv(dtext);
   ASSERT_EQ(cd.rows.size(), 2u);
   // t_s: the closing frame's candump time minus the simulator's epoch 1700000000 s.
-  const std::size_t at = r.out.find("{\"t_s\":", r.out.rfind("\n", r.out.find("\"record\":\"dynamics\"")));
+  const std::size_t at = r.out.find("{\"t_s\":", r.out.rfind('\n', r.out.find("\"record\":\"dynamics\"")));
   ASSERT_NE(at, std::string::npos);
   const std::string vib_t = r.out.substr(at + 7, r.out.find(',', at) - at - 7);  // 1700000012.xxxxxx
   ASSERT_EQ(vib_t.substr(0, 8), "17000000") << vib_t;
@@ -683,7 +683,7 @@ TEST(CanDecode, SurveyAndDynamicsRecordsInEveryFormatAndTheirCsvFiles) {
   EXPECT_NE(r.out.find("&&\r\n07043\r\n"), std::string::npos);
 
   // --format none still writes the files.
-  std::remove(sv.c_str());
+  static_cast<void>(std::remove(sv.c_str()));  // may not exist yet
   r = run(kDecode + " --candump " + log + " --format none --surveys-out " + sv);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(parse_csv(read_file(sv)).rows.size(), 2u);
@@ -693,8 +693,8 @@ TEST(CanDecode, ARefusedRunWritesNoRecordFile) {
   const std::string log = sim_log("refuse.log", 50);
   const std::string sv = temp_dir() + "/refused_surveys.csv", dy = temp_dir() + "/refused_dynamics.csv";
   auto none_written = [&](const std::string& args, const std::string& why) {
-    std::remove(sv.c_str());
-    std::remove(dy.c_str());
+    static_cast<void>(std::remove(sv.c_str()));  // may not exist yet
+    static_cast<void>(std::remove(dy.c_str()));  // may not exist yet
     const RunResult r = run(kDecode + " " + args + " --surveys-out " + sv + " --dynamics-out " + dy, 20);
     EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
     EXPECT_NE(r.err.find(why), std::string::npos) << args << ": " << r.err;

@@ -169,7 +169,10 @@ void decode_keeps_good_prefix(const std::string& name, const std::string& good, 
     ASSERT_GT(stats_frames(g.err), 10) << what << g.err;
     EXPECT_GE(stats_frames(b.err), stats_frames(g.err)) << what << ": good frames lost\n" << b.err;
     if (std::string(fmt) == "jsonl" || std::string(fmt) == "csv" || std::string(fmt) == "wits") {
-      ASSERT_FALSE(g.out.empty()) << what;
+      // WITS record 07 comes from survey records only; a log of a moving probe has none.
+      if (std::string(fmt) != "wits") {
+        ASSERT_FALSE(g.out.empty()) << what;
+      }
       EXPECT_TRUE(starts_with(b.out, g.out)) << what << ": the output of the good part is not kept";
     } else if (std::string(fmt) == "table") {
       EXPECT_FALSE(b.out.empty()) << what;

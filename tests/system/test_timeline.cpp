@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -36,7 +37,7 @@ RunResult sim_cmd(const std::string& args, int timeout_s = 120) { return run(kSi
 
 /// A scenario file's text applied to a fresh RunCli; the top-level profile resolved as run_main does.
 std::string apply_text(const std::string& text, sim::RunCli& rc) {
-  const std::string err = sim::apply_scenario_json(text, "t.json", rc);
+  std::string err = sim::apply_scenario_json(text, "t.json", rc);
   if (err.empty()) {
     EXPECT_TRUE(sim::profile_from_name(rc.profile, rc.cfg.sc.profile));
   }
@@ -251,7 +252,8 @@ TEST(TimelineMotion, ToolfaceIsContinuousAcrossSegmentsAndEachSegmentFollowsItsP
   // The truth of the model is the same continuous φ.
   const sim::SensorModel sensors = sim::make_sensor_model(s);
   sim::ProbeModel probe(s, mwd::board::kHostBoard, sensors);
-  for (double t = 0; t < 7.1; t += 0.0137) {
+  for (int n = 0; n < 518; ++n) {
+    const double t = 0.0137 * n;  // 0 .. 7.08 s
     const double want = std::fmod(std::fmod(s.phi_rad(t), 2 * kPi) + 2 * kPi, 2 * kPi);
     EXPECT_NEAR(std::remainder(probe.truth(t).gtf_rad - want, 2 * kPi), 0.0, 1e-9) << t;
   }
@@ -298,7 +300,7 @@ TEST(TimelineMotion, FlowAtFollowsTheSegmentsAndBeforeTheFirstSetterTakesItsValu
   const sim::SensorModel sensors = sim::make_sensor_model(s);
   const sim::ProbeModel probe(s, mwd::board::kHostBoard, sensors);
   EXPECT_TRUE(probe.has_flow());
-  for (double t = -1; t < 13; t += 0.25) EXPECT_EQ(probe.flow_at(t), s.flow_at(t)) << t;
+  for (int n = -4; n < 52; ++n) EXPECT_EQ(probe.flow_at(0.25 * n), s.flow_at(0.25 * n)) << 0.25 * n;
   // The first setter says false: everything before it is off.
   s.timeline[1].flow = false;
   EXPECT_FALSE(s.flow_at(0.5));
@@ -387,11 +389,16 @@ TEST(TimelineVibration, ItsSpectrumIsIn5To50HzWithoutDcAndTheAxesAreIndependent)
     EXPECT_LT(below / ms, 0.005);
     EXPECT_LT(above / ms, 0.005);
     // No DC: the mean over every second is a small fraction of the RMS.
+    double worst_mean = 0;
     for (std::size_t sec = 0; sec < 8; ++sec) {
       double sum = 0;
       for (std::size_t n = sec * 1000; n < (sec + 1) * 1000; ++n) sum += x[ax][n];
+      worst_mean = std::max(worst_mean, std::fabs(sum / 1000) / std::sqrt(ms));
       EXPECT_LT(std::fabs(sum / 1000) / std::sqrt(ms), 0.06) << "second " << sec;
     }
+    std::printf("[vibration] axis %d: RMS %.5f g, power in 4.5-50.5 Hz %.4f %%, below %.4f %%, above %.4f %%, "
+                "largest 1 s mean %.2f %% of the RMS\n",
+                ax, std::sqrt(ms), 100 * in_band / ms, 100 * below / ms, 100 * above / ms, 100 * worst_mean);
   }
   // The axes are independent processes (not one signal on three axes).
   for (const auto& [i, j] : {std::pair<int, int>{0, 1}, {0, 2}, {1, 2}}) {
@@ -451,12 +458,13 @@ TEST(TimelineVibration, EntersTheAccelerometersAsGMinusABeforeTheSensorErrorsAnd
 // Shocks
 
 TEST(TimelineShocks, AboveTheRangeTheySaturateTheConversionsAtTheRequestedRate) {
-  // The accelerometers' range on the host board: ±2.048 g (1 V/g about 2.048 V, 0..4.096 V).
+  // The accelerometers' range on the host board: ±2.048 g (1 V/g about 2.048 V, 0..4.096 V); the
+  // shocks are just above it (2.3 g), whatever the gravity and vibration on the axis.
   const auto& acc = mwd::board::kHostBoard.analog[0];
   const double range_g = acc.offset_v / acc.volts_per_unit;
   ASSERT_NEAR(range_g, 2.048, 1e-12);
   const std::string f = write_file("tl_shock.json", R"({"timeline": [
-      {"duration_s": 200, "profile": "rotate", "rps": 1, "shock_g": 6, "shock_rate_hz": 1, "vib_lat_g": 0.1},
+      {"duration_s": 200, "profile": "rotate", "rps": 1, "shock_g": 2.3, "shock_rate_hz": 1, "vib_lat_g": 0.1},
       {"duration_s": 20, "profile": "static"}]})");
   const std::string truth = temp_dir() + "/tl_shock_truth.json";
   const std::string frames = temp_dir() + "/tl_shock_frames.csv";
@@ -574,6 +582,16 @@ TEST(TimelineTruth, RecordsEachSegmentAndEachDynamicsPeriod) {
     EXPECT_EQ(per[k].at("ax_vib_g").get<double>(), 0.0);
     EXPECT_EQ(per[k].at("shocks").get<int>(), 0);
   }
+  // The periods are the run's dynamics periods (--dynamics-period-s, the directional module's).
+  const RunResult r2 = sim_cmd("run --scenario " + kDemo + " --dynamics-period-s 2 --truth " + truth + " --format none");
+  ASSERT_EQ(r2.exit_code, 0) << r2.err;
+  const nlohmann::json j2 = nlohmann::json::parse(read_file(truth));
+  EXPECT_EQ(j2.at("dynamics_period_s").get<double>(), 2.0);
+  const auto& per2 = j2.at("dynamics_periods");
+  ASSERT_EQ(per2.size(), 39u);
+  EXPECT_NEAR(per2[9].at("t_end_s").get<double>(), 20.0, 1e-12);
+  EXPECT_NEAR(per2[9].at("lat_vib_g").get<double>(), 0.2, 0.006);
+  EXPECT_EQ(per2[10].at("lat_vib_g").get<double>(), 0.0);
 }
 
 TEST(TimelineDeterminism, TheSameScenarioGivesTheSameRunBitForBitAndTheSeedChangesIt) {

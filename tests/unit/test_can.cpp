@@ -322,22 +322,95 @@ TEST(CanSchedule, TicksProduceTheDocumentedRatesAndBits) {
   EXPECT_EQ(s.stream_count(), 100);
 }
 
-TEST(CanSchedule, RequestSurveySendsOneNow) {
+// A survey record and a dynamics period go out as their frames, in order, and unpack to the
+// record within one LSB of each signal.
+TEST(CanSchedule, SurveyRecordAndDynamicsPackWithinOneLsb) {
   can::TxQueue<16> q;
-  can::Rates r;
-  r.stream_ms = 0;
-  can::Scheduler<16> s(0, r);
-  fw::FrameResult fr;
-  can::Health h;
-  s.tick(0, &fr, h, nullptr, q);
+  can::Scheduler<16> s(3, can::Rates{});
+  fw::SurveyRecord rec;
+  rec.number = 42;
+  rec.t_start_ns = 123'456'000'000;
+  rec.t_end_ns = 125'448'000'000;
+  rec.frames = 250;
+  rec.inc_deg = 45.00123;
+  rec.azi_deg = 119.9931;
+  rec.tf_deg = 359.9992;
+  rec.gtotal_g = 1.00013;
+  rec.btotal_nT = 49998.94;
+  rec.dip_deg = 60.0031;
+  rec.temp_c = 85.03;
+  rec.inc_sd_deg = 0.0057;
+  rec.azi_sd_deg = 0.0694;
+  rec.tf_sd_deg = 0.0072;
+  rec.tf_type = mwd::algo::ToolfaceType::kMagnetic;
+  rec.flags = mwd::algo::kFlagBTotal | mwd::algo::kFlagStability | mwd::algo::kFlagUncalibrated;
+  s.send_survey(rec, q);
+  std::vector<can::Frame> frames;
   can::Frame f;
-  int surveys = 0;
-  while (q.pop(f)) surveys += f.id == can::make_id(can::Msg::kStreamAngles, 0);
-  EXPECT_EQ(surveys, 0);
-  s.request_survey();
-  s.tick(1'000'000, &fr, h, nullptr, q);
-  while (q.pop(f)) surveys += f.id == can::make_id(can::Msg::kStreamAngles, 0);
-  EXPECT_EQ(surveys, 1);
+  while (q.pop(f)) frames.push_back(f);
+  ASSERT_EQ(frames.size(), 6u);
+  const can::Msg order[] = {can::Msg::kSurveyRecAngles, can::Msg::kSurveyRecToolface, can::Msg::kSurveyRecField,
+                            can::Msg::kSurveyRecSpread, can::Msg::kSurveyRecTime,     can::Msg::kSurveyRecQc};
+  for (std::size_t i = 0; i < 6; ++i) {
+    EXPECT_EQ(frames[i].id, can::make_id(order[i], 3)) << i;
+    EXPECT_TRUE(can::e2e_crc_ok(frames[i])) << i;
+  }
+  auto val = [&](std::size_t i, const char* name, double& lsb) {
+    const can::MessageDef& d = can::def(order[i]);
+    const int k = can::signal_index(d, name);
+    EXPECT_GE(k, 0) << name;
+    lsb = d.sig[k].factor;
+    return can::unpack(d, static_cast<std::size_t>(k), frames[i]);
+  };
+  double lsb = 0;
+  for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(val(i, "SurveyNumber", lsb), 42.0) << i;
+  EXPECT_NEAR(val(0, "Inclination", lsb), rec.inc_deg, lsb);
+  EXPECT_NEAR(val(0, "Azimuth", lsb), rec.azi_deg, lsb);
+  EXPECT_NEAR(val(1, "Toolface", lsb), rec.tf_deg, lsb);
+  EXPECT_EQ(val(1, "TF_Type", lsb), 1.0);
+  EXPECT_NEAR(val(1, "Temperature", lsb), rec.temp_c, lsb);
+  EXPECT_NEAR(val(2, "GTotal", lsb), rec.gtotal_g, lsb);
+  EXPECT_NEAR(val(2, "BTotal", lsb), rec.btotal_nT, lsb);
+  EXPECT_NEAR(val(3, "Dip", lsb), rec.dip_deg, lsb);
+  EXPECT_NEAR(val(3, "IncSd", lsb), rec.inc_sd_deg, lsb);
+  EXPECT_NEAR(val(3, "TfSd", lsb), rec.tf_sd_deg, lsb);
+  EXPECT_NEAR(val(4, "TEnd", lsb), 125.448, lsb);
+  EXPECT_NEAR(val(4, "Span", lsb), 1.992, lsb);
+  EXPECT_NEAR(val(5, "AziSd", lsb), rec.azi_sd_deg, lsb);
+  EXPECT_EQ(val(5, "Frames", lsb), 250.0);
+  std::uint32_t flags = 0;
+  const can::MessageDef& qc = can::def(can::Msg::kSurveyRecQc);
+  for (std::size_t k = 5; k < qc.nsig; ++k)
+    if (can::unpack(qc, k, frames[5]) > 0.5) flags |= 1u << can::survey_qc_flag_bit(qc.sig[k].start);
+  EXPECT_EQ(flags, rec.flags);
+
+  fw::DynamicsRecord d;
+  d.state = fw::MotionState::kRotating;
+  d.flow = fw::Flow::kOn;
+  d.rpm = -123.44;
+  d.rpm_min = -200.06;
+  d.rpm_max = 12.3;
+  d.stick_slip = 0.876;
+  d.lat_vib_g = 0.2013;
+  d.ax_vib_g = 0.0512;
+  d.shocks = 7;
+  s.send_dynamics(d, q);
+  frames.clear();
+  while (q.pop(f)) frames.push_back(f);
+  ASSERT_EQ(frames.size(), 2u);
+  const can::MessageDef& d1 = can::def(can::Msg::kDynamics);
+  const can::MessageDef& d2 = can::def(can::Msg::kDynamicsVib);
+  EXPECT_EQ(frames[0].id, can::make_id(can::Msg::kDynamics, 3));
+  EXPECT_EQ(frames[1].id, can::make_id(can::Msg::kDynamicsVib, 3));
+  EXPECT_EQ(can::unpack(d1, 2, frames[0]), 2.0);
+  EXPECT_EQ(can::unpack(d1, 3, frames[0]), 1.0);
+  EXPECT_NEAR(can::unpack(d1, 4, frames[0]), d.rpm, 0.1);
+  EXPECT_NEAR(can::unpack(d1, 5, frames[0]), d.rpm_min, 0.1);
+  EXPECT_NEAR(can::unpack(d1, 6, frames[0]), d.rpm_max, 0.1);
+  EXPECT_NEAR(can::unpack(d2, 2, frames[1]), d.stick_slip, 0.01);
+  EXPECT_NEAR(can::unpack(d2, 3, frames[1]), d.lat_vib_g, 0.0005);
+  EXPECT_NEAR(can::unpack(d2, 4, frames[1]), d.ax_vib_g, 0.0005);
+  EXPECT_EQ(can::unpack(d2, 5, frames[1]), 7.0);
 }
 
 // ---- commands -------------------------------------------------------------------------------
@@ -384,10 +457,25 @@ TEST(CanCommand, ValidConfigurationInIdleIsApplied) {
   const auto o3 = p.process(can::make_command(4, 3, can::CommandCode::kSetPollSequence, variant, 1),
                             can::ProbeState::kIdle, cfg);
   EXPECT_EQ(o3.config.poll_variant, 4);
-  const auto o4 =
-      p.process(can::make_command(4, 4, can::CommandCode::kRequestSurvey), can::ProbeState::kSampling, cfg);
+  // REQUEST_SURVEY n: kept numbers 2..3 here; 0 = the latest.
+  const can::SurveyRange kept{3, 2};
+  const double n3[] = {3}, n1[] = {1}, n0[] = {0};
+  const auto o4 = p.process(can::make_command(4, 4, can::CommandCode::kRequestSurvey, n3, 1),
+                            can::ProbeState::kSampling, cfg, kept);
   EXPECT_EQ(ack_result(o4), can::AckResult::kAccepted);
   EXPECT_TRUE(o4.survey_requested);
+  EXPECT_EQ(o4.survey_number, 3);
+  const auto o5 = p.process(can::make_command(4, 5, can::CommandCode::kRequestSurvey, n1, 1),
+                            can::ProbeState::kSampling, cfg, kept);
+  EXPECT_EQ(ack_result(o5), can::AckResult::kOutOfRange) << "survey 1 is no longer kept";
+  EXPECT_FALSE(o5.survey_requested);
+  const auto o6 = p.process(can::make_command(4, 6, can::CommandCode::kRequestSurvey, n0, 1),
+                            can::ProbeState::kSampling, cfg, kept);
+  EXPECT_EQ(ack_result(o6), can::AckResult::kAccepted);
+  EXPECT_EQ(o6.survey_number, 0);
+  const auto o7 = p.process(can::make_command(4, 7, can::CommandCode::kRequestSurvey, n0, 1),
+                            can::ProbeState::kSampling, cfg);
+  EXPECT_EQ(ack_result(o7), can::AckResult::kOutOfRange) << "no survey taken yet";
 }
 
 TEST(CanCommand, ConfigurationWhileSamplingIsRefused) {

@@ -102,7 +102,7 @@ struct Rig {
     CandumpRecord r;
     r.frame = f;
     r.t_us = t_us += dt_us;
-    std::snprintf(r.iface, sizeof r.iface, "can0");
+    static_cast<void>(std::snprintf(r.iface, sizeof r.iface, "can0"));  // fits
     const Decoded d = dec.decode(r);
     SurveyRecord s;
     if (surveys.feed(r, d, s)) sv.push_back(s);
@@ -339,7 +339,7 @@ TEST(SurveyDecode, OutputFormats) {
   ASSERT_EQ(g.dy.size(), 1u);
   CandumpRecord r;
   r.t_us = 1700000012345678LL;
-  std::snprintf(r.iface, sizeof r.iface, "can0");
+  static_cast<void>(std::snprintf(r.iface, sizeof r.iface, "can0"));  // fits
   SurveyRecord s = g.sv[0];
   DynamicsRecord x = g.dy[0];
   x.t_us = r.t_us;

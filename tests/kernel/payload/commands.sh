@@ -2,7 +2,9 @@
 # Sequence (node 0): SET_MODE IDLE → ACCEPTED, telemetry stops; SET_METHOD NONE while IDLE →
 # ACCEPTED; SET_MODE SAMPLING → ACCEPTED, telemetry again; SET_METHOD SEED while SAMPLING →
 # UNSAFE_STATE; malformed ones: bad CRC → BAD_CRC, 4 bytes → BAD_LENGTH, unknown code 42 →
-# UNKNOWN_COMMAND, a repeated counter → REPEATED; a command for node 5 → ignored, no ack. Each
+# UNKNOWN_COMMAND, REQUEST_SURVEY of the latest survey → OUT_OF_RANGE (the sim's sine torsion
+# never rests, so no survey is kept), the same frame again → REPEATED; a command for node 5 →
+# ignored, no ack. Each
 # rejected command leaves the probe's state unchanged (method none, SAMPLING at exit). Then
 # SET_RATES with the fast toolface off → ACCEPTED and no fast toolface frame afterwards.
 . ./lib.sh
@@ -42,9 +44,10 @@ grep MWD_CommandAck /tmp/dec.jsonl | sed 's/.*"AckCommandCode":\([0-9]*\).*"AckR
 grep MWD_CommandAck /tmp/dec.jsonl | head -3
 acks=$(tr '\n' ' ' < /tmp/acks.txt)
 echo "acks (command:result): $acks"
-# expected: 8:0 2:0 8:0 2:3 8:4 ?:5 42:1 6:0 6:7 5:0
-check "acks = SET_MODE ok, SET_METHOD ok, SET_MODE ok, UNSAFE_STATE, BAD_CRC, BAD_LENGTH, UNKNOWN_COMMAND, REQUEST_SURVEY ok, REPEATED, SET_RATES ok" \
-    [ "$(awk -F: '{ printf "%s ", $2 }' /tmp/acks.txt)" = "0 0 0 3 4 5 1 0 7 0 " ]
+# expected: 8:0 2:0 8:0 2:3 8:4 ?:5 42:1 6:2 6:7 5:0
+check "acks = SET_MODE ok, SET_METHOD ok, SET_MODE ok, UNSAFE_STATE, BAD_CRC, BAD_LENGTH, UNKNOWN_COMMAND, REQUEST_SURVEY OUT_OF_RANGE (no survey kept), REPEATED, SET_RATES ok" \
+    [ "$(awk -F: '{ printf "%s ", $2 }' /tmp/acks.txt)" = "0 0 0 3 4 5 1 2 7 0 " ]
+check "the probe took no survey (what makes REQUEST_SURVEY OUT_OF_RANGE)" [ "$(val surveys /tmp/probe.out)" = 0 ]
 check "no ack for the command to node 5 (10 acks in all)" [ "$(wc -l < /tmp/acks.txt)" = 10 ]
 mwd-decode --candump /tmp/after_rates.log --format jsonl > /tmp/after_rates.jsonl
 n_fast=$(grep -c MWD_FastToolface /tmp/after_rates.jsonl); n_survey=$(grep -c MWD_StreamAngles /tmp/after_rates.jsonl)
@@ -54,7 +57,7 @@ check "telemetry stopped while IDLE (no frame in 1 s)" [ "$lines_idle0" = "$line
 check "telemetry back after SET_MODE SAMPLING" [ "$lines_s1" -gt "$lines_s0" ]
 check "probe state after the rejected commands: method none, SAMPLING" \
     [ "$(val method /tmp/probe.out)/$(val state /tmp/probe.out)" = none/SAMPLING ]
-check "probe counted 10 commands, 10 acks, 1 CRC error, 5 applied" \
-    [ "$(val commands /tmp/probe.out)/$(val acks /tmp/probe.out)/$(val rx_crc_errors /tmp/probe.out)/$(val applied /tmp/probe.out)" = 10/10/1/5 ]
+check "probe counted 10 commands, 10 acks, 1 CRC error, 4 applied" \
+    [ "$(val commands /tmp/probe.out)/$(val acks /tmp/probe.out)/$(val rx_crc_errors /tmp/probe.out)/$(val applied /tmp/probe.out)" = 10/10/1/4 ]
 check "probe lost nothing meanwhile" [ "$(val lost_by_seq /tmp/probe.out)/$(val dropped_conversions /tmp/probe.out)/$(val overruns /tmp/probe.out)" = 0/0/0 ]
 finish

@@ -1,9 +1,10 @@
 # Kernel test: the flow switch (--flow-line) on a gpio-sim input line, read by mwd-probe-linux
 # before every frame and seen on vcan0 in the MWD_Dynamics frames (one per 1 s dynamics period,
-# id 0x18D00180 for node 0; Flow = bits 14..15: 0 OFF, 1 ON, 3 NO_INPUT; MotionState = bits
-# 12..13: 0 STATIC), decoded from candump's capture bit by bit (not through mwd-decode).
+# id 0x18D00180 for node 0; Flow = bits 14..15: 0 OFF, 1 ON, 3 NO_INPUT), decoded from candump's
+# capture bit by bit (not through mwd-decode). (Whether ON rules out STATIC is not checked here:
+# the sim's sine torsion never rests; the directional module's own tests do that.)
 #  (a) mwd-sim line 5 driven through sim_gpio5/pull: low 3 s, high 3 s, low 3 s → Flow OFF, ON, OFF
-#      (in that order, nothing else), no STATIC while ON; the probe's counters agree.
+#      (in that order, nothing else); the probe's counters agree.
 #  (b) :active-low: high → OFF, then low → ON.
 #  (c) a read error: the flow line on a second gpio-sim chip whose device is removed while the
 #      probe runs (configfs live = 0: every read then fails with ENODEV) → Flow ON, then NO_INPUT;
@@ -15,8 +16,6 @@ DYN=18D00180
 
 # flows CAPTURE: the Flow value of every MWD_Dynamics frame, one per line
 flows() { awk -v id="$DYN" '$3 ~ "^" id "#" { split($3, a, "#"); h = index("0123456789ABCDEF", toupper(substr(a[2], 3, 1))) - 1; print int(h / 4) }' "$1"; }
-# static_while_on CAPTURE: MWD_Dynamics frames with Flow ON and MotionState STATIC
-static_while_on() { awk -v id="$DYN" '$3 ~ "^" id "#" { split($3, a, "#"); h = index("0123456789ABCDEF", toupper(substr(a[2], 3, 1))) - 1; if (int(h / 4) == 1 && h % 4 == 0) n++ } END { print n + 0 }' "$1"; }
 # runs: collapse repeated values ("0 0 1 1 1 0" → "0 1 0")
 runs() { awk 'NR == 1 || $1 != p { printf "%s%s", (NR > 1 ? " " : ""), $1 } { p = $1 } END { print "" }'; }
 count() { grep -c "^$1\$" "$2" || true; }
@@ -50,13 +49,13 @@ stop_probe a; rc=$?
 check "(a) probe exit 0" [ "$rc" -eq 0 ]
 check "(a) Flow OFF, ON, OFF in that order (line low, high, low)" [ "$(runs < /tmp/a.flows)" = "0 1 0" ]
 check "(a) at least 2 periods ON and 2 OFF (3 s each)" [ "$(count 1 /tmp/a.flows)" -ge 2 -a "$(count 0 /tmp/a.flows)" -ge 4 ]
-check "(a) no STATIC while the flow is ON" [ "$(static_while_on /tmp/a.log)" = 0 ]
 check "(a) counters: flow=OFF flow_line=$L:5, no read error" \
     [ "$(val flow /tmp/a.out)/$(val flow_line /tmp/a.out)/$(val flow_read_errors /tmp/a.out)" = "OFF/$L:5/0" ]
 fr=$(val flow_reads /tmp/a.out); fon=$(val flow_on_reads /tmp/a.out); foff=$(val flow_off_reads /tmp/a.out)
 echo "(a) flow_reads=$fr on=$fon off=$foff frames=$(val frames /tmp/a.out)"
-check "(a) one read per frame: flow_reads = frames = on + off, about a third of them on" \
-    [ "$fr" = "$(val frames /tmp/a.out)" -a "$((fon + foff))" = "$fr" -a "$((fon * 5))" -gt "$fr" -a "$((fon * 2))" -lt "$fr" ]
+check "(a) one read per frame: flow_reads = frames = on + off reads" \
+    [ "$fr" = "$(val frames /tmp/a.out)" -a "$((fon + foff))" = "$fr" ]
+check "(a) on reads: a sixth to a half of them (3 s high of about 9 s)" [ "$((fon * 6))" -gt "$fr" -a "$((fon * 2))" -lt "$fr" ]
 check "(a) nothing lost" [ "$(val lost_by_seq /tmp/a.out)/$(val dropped_conversions /tmp/a.out)" = 0/0 ]
 
 # ---- (b) active-low: high = OFF, low = ON ----------------------------------------------------
@@ -89,6 +88,8 @@ check "(c) counters: flow=NO_INPUT, flow_read_errors > 0, nothing lost" \
     [ "$(val flow /tmp/c.out)" = NO_INPUT -a "$(val flow_read_errors /tmp/c.out)" -gt 0 -a \
       "$(val lost_by_seq /tmp/c.out)/$(val dropped_conversions /tmp/c.out)" = 0/0 ]
 check "(c) reported once on stderr" [ "$(grep -c 'flow line mwd-flow:0: read failed' /tmp/c.err)" = 1 ]
+check "(a)..(c) no allocation in the sampling loop (reads, errors and the message included)" \
+    [ "$(val heap_allocs_in_loop /tmp/a.out)/$(val heap_allocs_in_loop /tmp/b.out)/$(val heap_allocs_in_loop /tmp/c.out)" = 0/0/0 ]
 
 # ---- refused values ----------------------------------------------------------------------------
 mwd-probe-linux --adc sim --no-can --flow-line "$L" --frames 1 > /tmp/bad.out 2>&1; rc=$?

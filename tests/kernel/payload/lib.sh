@@ -7,12 +7,19 @@ fail() { checks=$((checks + 1)); fails=$((fails + 1)); echo "KERNEL FAIL: $*"; }
 check() { d=$1; shift; if "$@"; then pass "$d"; else fail "$d"; fi; }
 # val KEY FILE: the value of KEY=... in mwd-probe-linux's exit counters
 val() { grep -o "[ :]$1=[^ ]*" "$2" | head -1 | cut -d= -f2; }
-# wait until N receivers are bound on IFACE (candump, mwd-decode, the probe), at most 10 s
+# wait until N receivers (sockets) are bound on IFACE (candump, mwd-decode, the probe), at most
+# 10 s. Counted over every receive list, by socket (the userdata column): a socket without filters
+# is in rcvlist_all, the probe's (an EFF filter and an error mask) in rcvlist_eff and rcvlist_err.
+n_rcv() {
+    cat /proc/net/can/rcvlist_* 2>/dev/null \
+        | awk -v d="$1" '$1 == d && NF >= 7 && $2 ~ /^[0-9A-Fa-f]+$/ { if (!s[$5]++) n++ } END { print n + 0 }'
+}
 wait_rcv() {
     n=0
-    while [ "$(grep -c "^ *$1  *[0-9A-Fa-f]" /proc/net/can/rcvlist_all 2>/dev/null)" -lt "$2" ] && [ $n -lt 100 ]; do
+    while [ "$(n_rcv "$1")" -lt "$2" ] && [ $n -lt 100 ]; do
         sleep 0.1; n=$((n + 1))
     done
+    [ $n -lt 100 ] || echo "wait_rcv: fewer than $2 receivers on $1 after 10 s"
 }
 # stop PID with SIGTERM and wait for it (at most 20 s)
 stop() {

@@ -17,7 +17,8 @@
 //                  frames' gx instants): mean rpm (+ when the toolface increases), the extremes
 //                  of the per-frame rate over the last `ss_window_s` (kept as per-period
 //                  extremes: exact, and W entries instead of a frame history), the stick-slip
-//                  index, the lateral and axial vibration, the shock count.
+//                  index over that window (0 unless the window's mean rate is above the ROTATING
+//                  threshold), the lateral and axial vibration, the shock count.
 //
 // Residuals for the vibration: each frame's gx, gy, gz conversions against the gravity that the
 // period's mean inclination and a smoothed toolface predict at their own instants. The smoothed
@@ -82,8 +83,10 @@ struct DirectionalConfig {
   std::uint8_t vib_smooth_frames = 25;  ///< toolface smoothing window for the residuals (odd, 5..31)
 };
 
-/// nullptr if usable with a window of `max_window_periods` periods, else what is wrong.
-inline const char* validate(const DirectionalConfig& c, std::size_t max_window_periods) {
+/// nullptr if usable with a window of `max_window_periods` periods and a smoothing window of
+/// `max_smooth_frames` frames, else what is wrong.
+inline const char* validate(const DirectionalConfig& c, std::size_t max_window_periods,
+                            std::size_t max_smooth_frames = 31) {
   auto finite = [](double v) { return v == v && v - v == 0.0; };
   if (!finite(c.settle_s) || c.settle_s < 0 || c.settle_s > 600) return "survey settle time must be within 0..600 s";
   if (!finite(c.average_s) || c.average_s < 0.1 || c.average_s > 25)
@@ -111,8 +114,8 @@ inline const char* validate(const DirectionalConfig& c, std::size_t max_window_p
     return "ROTATING thresholds must be > 0 with exit <= enter";
   if (!finite(c.stability_g) || c.stability_g <= 0 || !finite(c.stability_nT) || c.stability_nT <= 0)
     return "STABILITY thresholds must be > 0";
-  if (c.vib_smooth_frames < 5 || c.vib_smooth_frames > 31 || (c.vib_smooth_frames & 1u) == 0)
-    return "vibration smoothing window must be odd, 5..31 frames";
+  if (c.vib_smooth_frames < 5 || c.vib_smooth_frames > max_smooth_frames || (c.vib_smooth_frames & 1u) == 0)
+    return "vibration smoothing window must be odd, from 5 frames to what the board keeps (31; the M0 25)";
   return nullptr;
 }
 
@@ -152,7 +155,7 @@ struct DirectionalSamples {
   std::uint32_t seq = 0;
   algo::Vec3<T> g = algo::Vec3<T>::Zero(), m = algo::Vec3<T>::Zero();  ///< g in g, m in B_ref units
   T temp_c = T(0);
-  std::int64_t t_gx = 0, t_gy = 0, t_gz = 0;
+  std::int64_t t_gx = 0, t_gy = 0;
   bool accel_saturated = false;
   std::int64_t t_sat_ns = 0;  ///< first saturated accelerometer conversion
   Flow flow = Flow::kNoInput;
@@ -161,14 +164,15 @@ struct DirectionalSamples {
 };
 
 /// NSurveys: survey records kept (REQUEST_SURVEY can resend those); NWindow: the most periods a
-/// stick-slip window may span. Neither changes any result, only what is kept.
-template <class T, std::size_t NSurveys = 16, std::size_t NWindow = 60>
+/// stick-slip window may span; NRing: the longest toolface smoothing window (frames). None
+/// changes a result, only what is kept (validate() refuses a configuration that needs more).
+template <class T, std::size_t NSurveys = 16, std::size_t NWindow = 60, std::size_t NRing = 31>
 class Directional {
-  static_assert(NSurveys >= 1 && NWindow >= 1);
+  static_assert(NSurveys >= 1 && NWindow >= 1 && NRing >= 5);
 
  public:
-  static constexpr std::size_t kRing = 32;  ///< smoothing window capacity (vib_smooth_frames ≤ 31)
-  static constexpr std::size_t kPending = 4;  ///< frames between sampling and result (≥ the latency + 1)
+  static constexpr std::size_t kRing = NRing;
+  static constexpr std::size_t kPending = 3;  ///< frames between sampling and result: the latency (2) + 1
 
   Directional(const DirectionalConfig& c, const PipelineConfig& pc)
       : cfg_(c),
@@ -178,27 +182,24 @@ class Directional {
         period_ns_(static_cast<std::int64_t>(c.dynamics_period_s * 1e9 + 0.5)),
         settle_ns_(static_cast<std::int64_t>(c.settle_s * 1e9 + 0.5)),
         average_ns_(static_cast<std::int64_t>(c.average_s * 1e9 + 0.5)),
-        window_periods_(static_cast<std::size_t>(c.ss_window_s / c.dynamics_period_s + 0.5)) {
-    constexpr double kRadPerSPerRpm = 0.10471975511965977462;  // 2π/60
-    static_rate_ = static_cast<T>(c.static_rate_rpm * kRadPerSPerRpm);
-    static_exit_rate_ = static_cast<T>(c.static_exit_rate_rpm * kRadPerSPerRpm);
-    resid2_ = static_cast<T>(c.static_resid_g * c.static_resid_g);
-    exit_resid2_ = static_cast<T>(c.static_exit_resid_g * c.static_exit_resid_g);
-    inv_tau_ = static_cast<T>(1.0 / c.resid_tau_s);
-    rot_enter_ = static_cast<T>(c.rotating_rpm * kRadPerSPerRpm);
-    rot_exit_ = static_cast<T>(c.rotating_exit_rpm * kRadPerSPerRpm);
-    stab_g2_ = static_cast<T>(c.stability_g * c.stability_g);
-    const double sm = c.stability_nT / pc.ref.btotal_nT;
-    stab_m2_ = static_cast<T>(sm * sm);
+        window_periods_(static_cast<std::size_t>(c.ss_window_s / c.dynamics_period_s + 0.5)),
+        static_rate_(static_cast<T>(c.static_rate_rpm * kRadPerSPerRpm)),
+        static_exit_rate_(static_cast<T>(c.static_exit_rate_rpm * kRadPerSPerRpm)),
+        resid2_(static_cast<T>(c.static_resid_g * c.static_resid_g)),
+        exit_resid2_(static_cast<T>(c.static_exit_resid_g * c.static_exit_resid_g)),
+        inv_tau_(static_cast<T>(1.0 / c.resid_tau_s)),
+        rot_enter_(static_cast<T>(c.rotating_rpm * kRadPerSPerRpm)),
+        rot_exit_(static_cast<T>(c.rotating_exit_rpm * kRadPerSPerRpm)),
+        stab_g2_(static_cast<T>(c.stability_g * c.stability_g)),
+        stab_m2_(static_cast<T>((c.stability_nT / pc.ref.btotal_nT) * (c.stability_nT / pc.ref.btotal_nT))),
+        // Savitzky–Golay quadratic smoothing at the centre of 2M+1 points: c_j = (A − 15 j²) / D,
+        // A = 3(3M² + 3M − 1), D = (2M − 1)(2M + 1)(2M + 3).
+        half_(static_cast<int>(c.vib_smooth_frames / 2)),
+        sg_inv_d_(static_cast<T>(1.0 / ((2.0 * half_ - 1.0) * (2.0 * half_ + 1.0) * (2.0 * half_ + 3.0)))) {
     if (window_periods_ < 1) window_periods_ = 1;
     if (window_periods_ > NWindow) window_periods_ = NWindow;
-    // Savitzky–Golay quadratic smoothing at the centre of 2M+1 points: c_j = (A − 15 j²) / D.
-    half_ = static_cast<int>(c.vib_smooth_frames / 2);
-    const double M = half_;
-    sg_a_ = 3.0 * (3.0 * M * M + 3.0 * M - 1.0);
-    sg_inv_d_ = static_cast<T>(1.0 / ((2.0 * M - 1.0) * (2.0 * M + 1.0) * (2.0 * M + 3.0)));
-    for (int j = -half_; j <= half_; ++j)
-      sg_c_[static_cast<std::size_t>(j + half_)] = static_cast<T>(sg_a_ - 15.0 * j * j);
+    const double M = half_, a = 3.0 * (3.0 * M * M + 3.0 * M - 1.0);
+    for (int j = -half_; j <= half_; ++j) sg_c_[static_cast<std::size_t>(j + half_)] = static_cast<T>(a - 15.0 * j * j);
   }
 
   /// A frame as it enters the pipeline: its calibrated samples (and the flow input then).
@@ -216,7 +217,6 @@ class Directional {
     d.temp_c = s.has(Channel::temp) ? s[Channel::temp] : T(0);
     d.t_gx = s.t(Channel::gx);
     d.t_gy = s.t(Channel::gy);
-    d.t_gz = s.t(Channel::gz);
     d.accel_saturated = accel_saturated;
     d.used = true;
     d.t_sat_ns = t_sat_ns;
@@ -325,6 +325,7 @@ class Directional {
 
  private:
   static constexpr std::int64_t kMaxRateGapNs = 500'000'000;  ///< no rate across a gap this long
+  static constexpr double kRadPerSPerRpm = 0.10471975511965977462;  ///< 2π/60
 
   struct Period {
     T sum_dphi = T(0), sum_dt = T(0);
@@ -344,17 +345,22 @@ class Directional {
   };
   struct RingEntry {
     T u = T(0);  ///< unwrapped toolface (rad), re-based by whole turns
-    T gx = T(0), gy = T(0), gz = T(0), inc = T(0);
+    T gx = T(0), gy = T(0), gz = T(0);
     std::int64_t t_gx = 0;
-    std::int32_t dt_gy_ns = 0, dt_gz_ns = 0;
-    bool ok = false;
+    std::int32_t dt_gy_ns = 0;
   };
 
   /// Seconds from nanoseconds below 2^31 in T: a product with an exact integer, as every target does it.
   static T seconds(std::int64_t ns) {
     constexpr T kUsPerNs = algo::k<T>(1e-3), kSPerUs = algo::k<T>(1e-6);
-    const auto n = static_cast<std::int32_t>(clamp_i32(ns));
-    return (T(n / 1000) + T(n % 1000) * kUsPerNs) * kSPerUs;
+    const std::int64_t c = clamp_i32(ns);
+    const std::uint64_t m = static_cast<std::uint64_t>(c < 0 ? -c : c);
+    // m/1000 by a product (no division on a Cortex-M0): within one of the quotient, the
+    // remainder taking up the difference, so us·1000 + rem = m exactly.
+    const auto us = static_cast<std::int32_t>((m * 4294968ull) >> 32);
+    const auto rem = static_cast<std::int32_t>(static_cast<std::int64_t>(m) - static_cast<std::int64_t>(us) * 1000);
+    const T v = (T(us) + T(rem) * kUsPerNs) * kSPerUs;
+    return c < 0 ? -v : v;
   }
 
   std::int64_t period_end_after(std::int64_t t) const {
@@ -538,11 +544,11 @@ class Directional {
     e.gx = d->g.x();
     e.gy = d->g.y();
     e.gz = d->g.z();
-    e.inc = sol.inc_rad;
     e.t_gx = d->t_gx;
     e.dt_gy_ns = static_cast<std::int32_t>(clamp_i32(d->t_gy - d->t_gx));
-    e.dt_gz_ns = static_cast<std::int32_t>(clamp_i32(d->t_gz - d->t_gx));
-    e.ok = true;
+    // The period's mean inclination: over the frames that enter the window.
+    cur_.sinc += sol.inc_rad;
+    ++cur_.ninc;
     const std::size_t n = static_cast<std::size_t>(2 * half_ + 1);
     if (ring_n_ < n) ++ring_n_;
     if (ring_n_ < n) return;
@@ -567,7 +573,6 @@ class Directional {
     p.sxx += c.gx * c.gx, p.sxc += c.gx * cx, p.scc += cx * cx, ++p.nx;
     p.syy += c.gy * c.gy, p.sys += c.gy * sy, p.sss += sy * sy, ++p.ny;
     p.szz += c.gz * c.gz, p.sz += c.gz, ++p.nz;
-    p.sinc += c.inc, ++p.ninc;
     (void)cy;
   }
 
@@ -605,9 +610,11 @@ class Directional {
     rec.rpm = static_cast<double>(mean_rate * kRpmPerRadS);
     rec.rpm_min = static_cast<double>(wmin * kRpmPerRadS);
     rec.rpm_max = static_cast<double>(wmax * kRpmPerRadS);
-    if (rotating_ && any && wdt > T(0)) {
+    // The index is the window's: 0 unless its mean rate is a rotation (a stall of seconds inside
+    // a long stick-slip period is part of it, not the end of the rotation).
+    if (any && wdt > T(0)) {
       const T wmean = algo::abs_(algo::quot_(wdphi, wdt));
-      if (wmean > T(0)) rec.stick_slip = static_cast<double>(algo::quot_(wmax - wmin, wmean + wmean));
+      if (wmean > rot_enter_) rec.stick_slip = static_cast<double>(algo::quot_(wmax - wmin, wmean + wmean));
     }
     // Vibration: the residuals against the period's mean inclination, from the sums.
     if (p.ninc > 0 && p.nx > 0) {
@@ -638,9 +645,8 @@ class Directional {
   std::size_t window_periods_;
   T static_rate_{}, static_exit_rate_{}, resid2_{}, exit_resid2_{}, inv_tau_{}, rot_enter_{}, rot_exit_{};
   T stab_g2_{}, stab_m2_{};
-  int half_ = 12;
-  double sg_a_ = 0;
-  T sg_inv_d_{};
+  int half_;
+  T sg_inv_d_;
   std::array<T, kRing> sg_c_{};
 
   std::array<DirectionalSamples<T>, kPending> pending_{};

@@ -63,11 +63,12 @@ class ResultHash {
 };
 
 /// NSurveys: survey records kept for REQUEST_SURVEY; NWindow: the longest stick-slip window in
-/// dynamics periods (fw/directional.hpp). Neither changes a result.
-template <class T, std::size_t NSurveys = 16, std::size_t NWindow = 60>
+/// dynamics periods; NRing: the longest toolface smoothing window in frames (fw/directional.hpp).
+/// None changes a result.
+template <class T, std::size_t NSurveys = 16, std::size_t NWindow = 60, std::size_t NRing = 31>
 class Probe {
  public:
-  using DirectionalT = Directional<T, NSurveys, NWindow>;
+  using DirectionalT = Directional<T, NSurveys, NWindow, NRing>;
 
   Probe(const BoardConfig& board, const algo::Calibration<T>& cal, bool calibrated, const ProbeSetup& setup)
       : setup_(setup),
@@ -80,7 +81,7 @@ class Probe {
   /// nullptr if `s` is usable on this probe, else what is wrong.
   static const char* validate_setup(const ProbeSetup& s) {
     if (const char* why = validate(s.pipe)) return why;
-    return validate(s.dir, NWindow);
+    return validate(s.dir, NWindow, NRing);
   }
 
   /// The flow input's state for the frames that follow (Flow::kNoInput where there is none).

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <random>
 #include <vector>
@@ -57,7 +58,7 @@ struct VibPeriod {
 /// whole seconds is the requested one (within ~0.5 %, what is left of each line's own term); the
 /// offset of the grid from whole hertz keeps the signal from repeating every second.
 inline constexpr double kVibF0Hz = 5.381966011250105;  ///< 5 + (3 − √5)/2
-inline constexpr int kVibLines = 45;
+inline constexpr std::size_t kVibLines = 45;
 
 class ProbeModel final : public hal::sim::AnalogSource {
  public:
@@ -122,7 +123,7 @@ class ProbeModel final : public hal::sim::AnalogSource {
   bool have_spare_ = false;
   std::vector<SegmentState> segs_;
   bool has_flow_ = false;
-  std::array<std::array<double, 2 * kVibLines>, 3> vib_c_{};  ///< per axis: cos, sin of each line's phase
+  std::array<std::array<double, kVibLines>, 3> vib_re_{}, vib_im_{};  ///< per axis: e^{iφ} of each line
   std::vector<double> shock_t_;
   std::vector<double> shock_g_;  ///< each shock's peak (its segment's shock_g)
   std::int64_t frame_ns_ = 0;
