@@ -281,8 +281,9 @@ TEST(CanTxQueue, FloodNeverBlocksAndKeepsTheUrgentFrames) {
 TEST(CanSchedule, BusLoadAtDefaultsWithinBudget) {
   const double load = can::bus_load(can::Rates{});
   EXPECT_LE(load, 0.30);
-  // 100 fast + 30 survey + 2 health + 20 command/ack frames per second, 160 bits each.
-  EXPECT_NEAR(load, 152.0 * 160.0 / 250000.0, 1e-12);
+  // 100 fast + 30 stream + 2 health + 20 command/ack frames per second, and the sporadic budget:
+  // one survey record (6 frames) a second, dynamics (2 frames) every 0.1 s; 160 bits each.
+  EXPECT_NEAR(load, 178.0 * 160.0 / 250000.0, 1e-12);
   can::Rates with_raw;
   with_raw.raw_ms = 100;
   EXPECT_LE(can::bus_load(with_raw), 0.30);
@@ -355,29 +356,36 @@ TEST(CanSchedule, SurveyRecordAndDynamicsPackWithinOneLsb) {
     EXPECT_EQ(frames[i].id, can::make_id(order[i], 3)) << i;
     EXPECT_TRUE(can::e2e_crc_ok(frames[i])) << i;
   }
-  auto val = [&](std::size_t i, const char* name, double& lsb) {
+  double lsb = 0;
+  auto val = [&](std::size_t i, const char* name, double& lsb_out) {
     const can::MessageDef& d = can::def(order[i]);
     const int k = can::signal_index(d, name);
     EXPECT_GE(k, 0) << name;
-    lsb = d.sig[k].factor;
+    lsb_out = d.sig[k].factor;
     return can::unpack(d, static_cast<std::size_t>(k), frames[i]);
   };
-  double lsb = 0;
+  // The value first, then its LSB (the arguments of one call are evaluated in any order).
+#define MWD_NEAR_LSB(i, name, want)         \
+  do {                                      \
+    const double got_ = val(i, name, lsb);  \
+    EXPECT_NEAR(got_, want, lsb) << name;   \
+  } while (0)
   for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(val(i, "SurveyNumber", lsb), 42.0) << i;
-  EXPECT_NEAR(val(0, "Inclination", lsb), rec.inc_deg, lsb);
-  EXPECT_NEAR(val(0, "Azimuth", lsb), rec.azi_deg, lsb);
-  EXPECT_NEAR(val(1, "Toolface", lsb), rec.tf_deg, lsb);
+  MWD_NEAR_LSB(0, "Inclination", rec.inc_deg);
+  MWD_NEAR_LSB(0, "Azimuth", rec.azi_deg);
+  MWD_NEAR_LSB(1, "Toolface", rec.tf_deg);
   EXPECT_EQ(val(1, "TF_Type", lsb), 1.0);
-  EXPECT_NEAR(val(1, "Temperature", lsb), rec.temp_c, lsb);
-  EXPECT_NEAR(val(2, "GTotal", lsb), rec.gtotal_g, lsb);
-  EXPECT_NEAR(val(2, "BTotal", lsb), rec.btotal_nT, lsb);
-  EXPECT_NEAR(val(3, "Dip", lsb), rec.dip_deg, lsb);
-  EXPECT_NEAR(val(3, "IncSd", lsb), rec.inc_sd_deg, lsb);
-  EXPECT_NEAR(val(3, "TfSd", lsb), rec.tf_sd_deg, lsb);
-  EXPECT_NEAR(val(4, "TEnd", lsb), 125.448, lsb);
-  EXPECT_NEAR(val(4, "Span", lsb), 1.992, lsb);
-  EXPECT_NEAR(val(5, "AziSd", lsb), rec.azi_sd_deg, lsb);
+  MWD_NEAR_LSB(1, "Temperature", rec.temp_c);
+  MWD_NEAR_LSB(2, "GTotal", rec.gtotal_g);
+  MWD_NEAR_LSB(2, "BTotal", rec.btotal_nT);
+  MWD_NEAR_LSB(3, "Dip", rec.dip_deg);
+  MWD_NEAR_LSB(3, "IncSd", rec.inc_sd_deg);
+  MWD_NEAR_LSB(3, "TfSd", rec.tf_sd_deg);
+  MWD_NEAR_LSB(4, "TEnd", 125.448);
+  MWD_NEAR_LSB(4, "Span", 1.992);
+  MWD_NEAR_LSB(5, "AziSd", rec.azi_sd_deg);
   EXPECT_EQ(val(5, "Frames", lsb), 250.0);
+#undef MWD_NEAR_LSB
   std::uint32_t flags = 0;
   const can::MessageDef& qc = can::def(can::Msg::kSurveyRecQc);
   for (std::size_t k = 5; k < qc.nsig; ++k)
@@ -547,9 +555,9 @@ TEST(CanCommand, BadCrcLengthUnknownRepeatAndBusLoad) {
   EXPECT_EQ(ack_result(p.process(shortf, can::ProbeState::kIdle, cfg)), can::AckResult::kBadLength);
   EXPECT_EQ(ack_result(p.process(raw_command(4, 2, 0x42), can::ProbeState::kIdle, cfg)),
             can::AckResult::kUnknownCommand);
-  EXPECT_EQ(ack_result(p.process(raw_command(4, 3, 6), can::ProbeState::kIdle, cfg)),
+  EXPECT_EQ(ack_result(p.process(raw_command(4, 3, 8, 24, 8, 1), can::ProbeState::kIdle, cfg)),
             can::AckResult::kAccepted);
-  EXPECT_EQ(ack_result(p.process(raw_command(4, 3, 6), can::ProbeState::kIdle, cfg)),
+  EXPECT_EQ(ack_result(p.process(raw_command(4, 3, 8, 24, 8, 1), can::ProbeState::kIdle, cfg)),
             can::AckResult::kRepeated);
   const double rates[] = {2, 20, 1};
   can::ProbeConfig with_raw = cfg;
