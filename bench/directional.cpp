@@ -143,6 +143,130 @@ std::vector<SsRow> bench_stick_slip(bool quick, std::uint64_t seed) {
   return rows;
 }
 
+// ---- vibration ---------------------------------------------------------------------------------
+struct VibRow {
+  double lat_g, ax_g, rpm;
+  int variant;
+  double worst_lat_rel, worst_ax_rel;  ///< worst |measured / realised − 1| over the periods
+  double inc_rms, azi_rms, tf_rms;     ///< the frames' errors meanwhile (deg)
+};
+
+std::vector<VibRow> bench_vibration(bool quick, std::uint64_t seed) {
+  std::vector<VibRow> rows;
+  const std::vector<double> levels = quick ? std::vector<double>{0.05, 0.3} : std::vector<double>{0.05, 0.1, 0.2, 0.3};
+  const std::vector<int> variants = quick ? std::vector<int>{1} : std::vector<int>{1, 4};
+  const std::vector<double> rpms = quick ? std::vector<double>{120} : std::vector<double>{60, 180};
+  for (double rpm : rpms)
+    for (int v : variants)
+      for (double lat : levels)
+        for (double ax : {0.0, lat}) {
+          sim::RunConfig cfg = base_config(v, 0.001, seed);
+          sim::Segment seg;
+          seg.duration_s = quick ? 6 : 10;
+          seg.profile = sim::Profile::kRotate;
+          seg.rps = rpm / 60.0;
+          seg.vib_lat_g = lat;
+          seg.vib_ax_g = ax;
+          cfg.sc.timeline = {seg};
+          cfg.frames = cfg.sc.timeline_frames(cfg.slot_s * cfg.seq.count);
+          sim::RunResult rr;
+          if (sim::run_scenario(cfg, rr)) continue;
+          VibRow row{lat, ax, rpm, v, 0, 0, rr.err.inc.rms(), rr.err.azi.rms(), rr.err.tf.rms()};
+          // Periods 2 .. n−1: the first holds the track's start, the last ends with the run.
+          for (std::size_t k = 1; k + 1 < rr.dir.dynamics.size() && k < rr.vib_truth.size(); ++k) {
+            const double tl = rr.vib_truth[k].lat_vib_g(), ta = rr.vib_truth[k].ax_vib_g();
+            row.worst_lat_rel = std::max(row.worst_lat_rel, std::fabs(rr.dir.dynamics[k].lat_vib_g / tl - 1));
+            if (ax > 0) row.worst_ax_rel = std::max(row.worst_ax_rel, std::fabs(rr.dir.dynamics[k].ax_vib_g / ta - 1));
+          }
+          rows.push_back(row);
+        }
+  return rows;
+}
+
+// ---- timeline ----------------------------------------------------------------------------------
+struct TimelineResult {
+  std::vector<fw::SurveyRecord> surveys;
+  std::vector<sim::SegmentState> segs;
+  fw::SurveyCounters counters;
+  bool placement_ok = false;
+  std::string placement;
+  double worst_inc = 0, worst_azi = 0, worst_tf = 0;  ///< |survey − truth| (deg)
+  double frame_inc = 0, frame_azi = 0, frame_tf = 0;  ///< the frames' RMS error at rest, for comparison
+};
+
+/// Rotation with vibration, 12 s quiet, stick-slip, a quiet 4 s (shorter than settle + average),
+/// sliding, 12 s quiet: surveys at the two long rests only.
+TimelineResult bench_timeline(bool sensor_errors, int variant, std::uint64_t seed) {
+  sim::RunConfig cfg = base_config(variant, 0.001, seed);
+  cfg.sc.sensor_errors = sensor_errors;
+  auto seg = [](double d, sim::Profile p, bool flow) {
+    sim::Segment s;
+    s.duration_s = d;
+    s.profile = p;
+    s.flow = flow;
+    return s;
+  };
+  sim::Segment drill = seg(20, sim::Profile::kRotate, true);
+  drill.rps = 2;
+  drill.vib_lat_g = 0.2;
+  drill.vib_ax_g = 0.1;
+  sim::Segment ss = seg(20, sim::Profile::kStickSlip, true);
+  ss.rps = 1.5;
+  ss.freq_hz = 0.25;
+  sim::Segment slide = seg(10, sim::Profile::kSine, true);
+  slide.amp_deg = 10;
+  slide.freq_hz = 0.2;
+  cfg.sc.timeline = {drill, seg(12, sim::Profile::kStatic, false), ss, seg(4, sim::Profile::kStatic, false), slide,
+                     seg(12, sim::Profile::kStatic, false)};
+  cfg.frames = cfg.sc.timeline_frames(cfg.slot_s * cfg.seq.count);
+  TimelineResult t;
+  t.segs = cfg.sc.segments();
+  sim::AngleStats fi, fa, ft;
+  sim::RunResult rr;
+  const char* why = sim::run_scenario(cfg, rr, [&](const fw::FrameResult& r, const sim::Truth& tr) {
+    const std::size_t k = sim::segment_index_at(t.segs, r.t_s());
+    if (t.segs[k].profile == sim::Profile::kStatic && r.t_s() > t.segs[k].start_s + 1 && !(r.flags & sim::kExcludeFromStats)) {
+      fi.add(sim::inc_error_deg(r, tr));
+      fa.add(sim::azi_error_deg(r, tr));
+      ft.add(sim::tf_error_deg(r, tr));
+    }
+  });
+  if (why) {
+    t.placement = why;
+    return t;
+  }
+  t.surveys = rr.dir.surveys;
+  t.counters = rr.dir.counters;
+  t.frame_inc = fi.rms(), t.frame_azi = fa.rms(), t.frame_tf = ft.rms();
+  // Exactly one survey in each quiet segment at least settle + average long, after its settle time.
+  const double need = cfg.dir.settle_s + cfg.dir.average_s;
+  std::size_t want = 0, got_in_place = 0;
+  for (const sim::SegmentState& s : t.segs) {
+    if (s.profile != sim::Profile::kStatic) continue;
+    std::size_t n = 0;
+    for (const fw::SurveyRecord& r : t.surveys) {
+      const double t0 = 1e-9 * static_cast<double>(r.t_start_ns), t1 = 1e-9 * static_cast<double>(r.t_end_ns);
+      if (t0 >= s.start_s + cfg.dir.settle_s && t1 < s.end_s) ++n;
+    }
+    if (s.end_s - s.start_s >= need) {
+      ++want;
+      got_in_place += n == 1;
+    } else if (n != 0) {
+      got_in_place = 1000;  // a survey where none may be
+    }
+  }
+  t.placement_ok = got_in_place == want && t.surveys.size() == want;
+  t.placement = std::to_string(t.surveys.size()) + " surveys, " + std::to_string(want) + " long quiet periods";
+  for (const fw::SurveyRecord& r : t.surveys) {
+    const double tm = 0.5e-9 * static_cast<double>(r.t_start_ns + r.t_end_ns);
+    auto wrap = [](double d) { return d - 360.0 * std::floor((d + 180.0) / 360.0); };
+    t.worst_inc = std::max(t.worst_inc, std::fabs(r.inc_deg - cfg.sc.inc_rad(tm) * kR2D));
+    t.worst_azi = std::max(t.worst_azi, std::fabs(wrap(r.azi_deg - cfg.sc.azi_rad(tm) * kR2D)));
+    t.worst_tf = std::max(t.worst_tf, std::fabs(wrap(r.tf_deg - cfg.sc.phi_rad(tm) * kR2D)));
+  }
+  return t;
+}
+
 }  // namespace
 
 int directional_main(int argc, char** argv) {
@@ -203,6 +327,53 @@ int directional_main(int argc, char** argv) {
                                {"worst_max_err_rpm", r.worst_max_err}});
   }
   lines.push_back({"stick-slip, periods 1..10 s: rpm_min and rpm_max within 5 % of the true maximum", ss_ok});
+
+  // vibration
+  const std::vector<VibRow> vib = bench_vibration(quick, seed);
+  std::printf("\n## Vibration while rotating: measured / realised RMS per period, worst deviation; frame errors meanwhile\n\n");
+  std::printf("| rpm | variant | lateral g | axial g | worst lateral dev | worst axial dev | RMS inc / azi / tf (deg) |\n");
+  std::printf("|---:|---:|---:|---:|---:|---:|---:|\n");
+  bool vib_ok = !vib.empty();
+  double inc03 = 0, azi03 = 0;
+  for (const VibRow& r : vib) {
+    std::printf("| %.0f | %d | %.2f | %.2f | %.1f %% | %s | %.3f / %.3f / %.3f |\n", r.rpm, r.variant, r.lat_g, r.ax_g,
+                100 * r.worst_lat_rel, r.ax_g > 0 ? (std::to_string(100 * r.worst_ax_rel).substr(0, 4) + " %").c_str() : "-",
+                r.inc_rms, r.azi_rms, r.tf_rms);
+    vib_ok = vib_ok && r.worst_lat_rel <= 0.2 && r.worst_ax_rel <= 0.2;
+    if (r.lat_g >= 0.3 - 1e-9) inc03 = std::max(inc03, r.inc_rms), azi03 = std::max(azi03, r.azi_rms);
+    j["vibration"].push_back({{"rpm", r.rpm}, {"variant", r.variant}, {"lat_g", r.lat_g}, {"ax_g", r.ax_g},
+                              {"worst_lat_dev", r.worst_lat_rel}, {"worst_ax_dev", r.worst_ax_rel},
+                              {"inc_rms_deg", r.inc_rms}, {"azi_rms_deg", r.azi_rms}, {"tf_rms_deg", r.tf_rms}});
+  }
+  lines.push_back({"vibration 0.05..0.3 g RMS: lateral and axial within 20 % of the realised truth", vib_ok});
+  std::printf("\nwhile rotating under 0.3 g lateral vibration: frame RMS inc error up to %.3f deg, azi %.3f deg\n", inc03,
+              azi03);
+
+  // timeline
+  std::printf("\n## Timeline: drill with vibration, 12 s rest, stick-slip, 4 s rest, slide, 12 s rest\n\n");
+  std::printf("| sensors | variant (seed) | surveys | short / moved / faulted | worst survey err inc / azi / tf (deg) | frames at rest RMS inc / azi / tf |\n");
+  std::printf("|---|---:|---|---|---:|---:|\n");
+  bool place_ok = true, acc_ok = true;
+  for (bool errors : {false, true}) {
+    for (int v : quick ? std::vector<int>{1} : std::vector<int>{1, 2, 3, 4}) {
+      // Each ISCWSA-size row another simulated sensor (seed), the noise-only rows the same one.
+      const TimelineResult t = bench_timeline(errors, v, errors ? seed + static_cast<std::uint64_t>(v) - 1 : seed);
+      std::printf("| %s | %d (%llu) | %s | %u / %u / %u | %.4f / %.4f / %.4f | %.4f / %.4f / %.4f |\n",
+                  errors ? "ISCWSA-size errors, lab calibration" : "noise only", v,
+                  static_cast<unsigned long long>(errors ? seed + static_cast<std::uint64_t>(v) - 1 : seed), t.placement.c_str(),
+                  t.counters.short_periods, t.counters.moved, t.counters.faulted, t.worst_inc, t.worst_azi, t.worst_tf,
+                  t.frame_inc, t.frame_azi, t.frame_tf);
+      place_ok = place_ok && t.placement_ok;
+      if (!errors) acc_ok = acc_ok && t.worst_inc <= 0.01 && t.worst_azi <= 0.05 && t.worst_tf <= 0.05;
+      j["timeline"].push_back({{"sensor_errors", errors}, {"variant", v}, {"surveys", t.surveys.size()},
+                               {"placement_ok", t.placement_ok}, {"worst_inc_deg", t.worst_inc},
+                               {"worst_azi_deg", t.worst_azi}, {"worst_tf_deg", t.worst_tf},
+                               {"short", t.counters.short_periods}, {"moved", t.counters.moved},
+                               {"faulted", t.counters.faulted}});
+    }
+  }
+  lines.push_back({"timeline: exactly one survey per long quiet period, none elsewhere, each after its settle time", place_ok});
+  lines.push_back({"timeline, noise 1e-4 g / 30 nT, otherwise ideal: |inc| <= 0.01, |azi| <= 0.05, |tf| <= 0.05 deg", acc_ok});
 
   std::printf("\n## Acceptance\n\n");
   bool all = true;

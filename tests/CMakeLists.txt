@@ -151,6 +151,11 @@ if(TARGET mwd-bench)
   add_test(NAME bench_dynamic_acceptance
            COMMAND mwd-bench dynamic --quick --json ${CMAKE_CURRENT_BINARY_DIR}/bench_dynamic_quick.json)
   set_tests_properties(bench_dynamic_acceptance PROPERTIES LABELS system TIMEOUT 600)
+  # The directional module's acceptance (docs/performance.md, S9): rpm, stick-slip, vibration and
+  # the drilling timeline's surveys; exits 1 when a line fails.
+  add_test(NAME bench_directional_acceptance
+           COMMAND mwd-bench directional --json ${CMAKE_CURRENT_BINARY_DIR}/bench_directional.json)
+  set_tests_properties(bench_directional_acceptance PROPERTIES LABELS system TIMEOUT 900)
 endif()
 
 # Static analysis (scripts/lint.sh): clang-tidy with .clang-tidy and cppcheck with

@@ -24,7 +24,7 @@ function(mwd_mcu_executable name)
                              ${CMAKE_SOURCE_DIR}/hal/cortex_m/include ${CMAKE_SOURCE_DIR}/hal/sim/include)
   target_link_libraries(${name} PRIVATE mwd_firmware mwd_warnings m)
   string(TOUPPER "MWD_WDT_${MWD_MCU_WATCHDOG}" _wdt)
-  target_compile_definitions(${name} PRIVATE NDEBUG EIGEN_NO_DEBUG ${_wdt})
+  target_compile_definitions(${name} PRIVATE NDEBUG EIGEN_NO_DEBUG ${_wdt} ${MWD_MCU_DEFINES})
   target_compile_options(${name} PRIVATE -fcallgraph-info=su)
   target_link_options(${name} PRIVATE -T${_ld} --specs=nano.specs
                       "-Wl,-Map=${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/${name}.map${_wraps}" -Wl,--print-memory-usage)

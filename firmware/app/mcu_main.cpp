@@ -86,7 +86,8 @@ constexpr fw::Method kDefaultMethods[] = {fw::Method::kNone, fw::Method::kSeed, 
 
 /// An object in .bss, constructed at boot (construct()). A semihosting File starts with fd −1, so
 /// as a plain global it is initialised data, its buffer included: 268 B of flash each, 1 072 B
-/// for the four.
+/// for the four. Their buffers are 64 B (one SYS_WRITE each; a line may take two or three): the
+/// output is the same, and 256 B each was 768 B of the M0's 16 KiB of RAM.
 template <class T>
 class BssObject {
  public:
@@ -96,21 +97,28 @@ class BssObject {
  private:
   alignas(T) unsigned char raw_[sizeof(T)];
 };
-BssObject<sh::File<256>> g_console, g_frames, g_can, g_raw;
+BssObject<sh::File<64>> g_console, g_frames, g_can, g_raw;
 
 void say(const char* s) {
   g_console->put(s);
   g_console->flush();
 }
 
-/// fw::Probe on this board: the survey records it keeps (REQUEST_SURVEY) and its longest
-/// stick-slip window in dynamics periods (boards/<core>: RAM only, no result changes).
-using ImageProbe = fw::Probe<Scalar, bd::kSurveysKept, bd::kWindowPeriods>;
+/// The harness's text lines: one size, so that the image holds one copy of fw::Line's code (each
+/// size is a template instance of its own; the watchdog's handler keeps a small one, for its stack).
+using TextLine = fw::Line<400>;
+
+/// fw::Probe on this board: the survey records it keeps (REQUEST_SURVEY), its longest stick-slip
+/// window in dynamics periods, its longest toolface smoothing window in frames and its CAN
+/// transmit queue (boards/<core>: RAM only, no result changes).
+using ImageProbe = fw::Probe<Scalar, bd::kSurveysKept, bd::kWindowPeriods, bd::kSmoothFrames, bd::kTxQueueFrames>;
 // The table's setup (table_setup.hpp) leaves the directional settings at their defaults, whose
-// stick-slip window must fit the board's (else it would be cut to it and differ from the host's).
+// stick-slip window and smoothing window must fit the board's (else validate_setup refuses them).
 static_assert(fw::DirectionalConfig{}.ss_window_s / fw::DirectionalConfig{}.dynamics_period_s <=
                   static_cast<double>(bd::kWindowPeriods),
               "the default stick-slip window is longer than this board keeps");
+static_assert(fw::DirectionalConfig{}.vib_smooth_frames <= bd::kSmoothFrames,
+              "the default toolface smoothing window is longer than this board keeps");
 
 /// What one Probe::process call released, kept until the measurement window is closed.
 struct Captured {
@@ -143,7 +151,7 @@ struct Captured {
     }
   }
   void write_out() {
-    fw::Line<192> l;
+    TextLine l;
     for (std::size_t i = 0; i < nframes; ++i) {
       l.clear();
       fw::format_frame_row(frames[i], l);
@@ -212,6 +220,7 @@ struct ResetRecord {
 };
 __attribute__((section(".noinit"))) volatile ResetRecord g_reset_record;
 std::uint32_t g_resets = 0;  ///< watchdog resets since power-on (the Health message's ResetCount)
+bool g_after_watchdog = false;  ///< this boot follows a watchdog reset (read_reset_record)
 
 /// Reads and consumes the reset record: true after a watchdog reset (frame and pc of the hang).
 bool read_reset_record(std::uint32_t& frame, std::uint32_t& pc) {
@@ -316,22 +325,34 @@ bool word_value(const char* w, std::size_t len, const char* key, std::size_t kle
   return true;
 }
 
-bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool calibrated, std::uint32_t ipc_x1024) {
-  using namespace mwd::app;
-  std::uint8_t mux_order[table::kOrderLen];
-  const mwd::fw::PollSequence seq = table::poll_sequence();
-  for (std::size_t k = 0; k < table::kOrderLen; ++k) mux_order[k] = bd::kBoard.mux_address[table::kOrder[k]];
-  mwd::hal::sim::TableAdc adc(table::kCodes, table::kConversions, mux_order, table::kOrderLen, bd::kBoard.code_max);
-  mwd::hal::cortex_m::SysTickClock clk(bd::kTickCounts, bd::kNsNum, bd::kNsDen);
-  clk.start(g_first_tick);
-  IsrSampler sampler(adc, clk, bd::kBoard, seq, table::kSlotNs, g_ring);
+// The stack: the worst path is the loop's frame under the tracker's (4.7 KiB on the M0). So the
+// loop's function keeps only what the loop needs, and what comes before it (the calibration, the
+// setup, the probe's construction, the command line, the output files) is in functions of its own
+// (noinline) whose frames are gone when the loop runs (stack_budget.py; docs/directional-mcu.md).
 
-  fw::ProbeSetup setup = table::probe_setup(m);
+/// The table's calibration blob read into `cal` (left as it is unless the blob is good): its status.
+__attribute__((noinline)) fw::BlobStatus read_calibration(mwd::algo::Calibration<Scalar>& cal,
+                                                          mwd::algo::CalibrationIssue* issue = nullptr) {
+  return fw::deserialize_calibration<Scalar>(mwd::app::table::kCalibBlob, sizeof(mwd::app::table::kCalibBlob), cal,
+                                             issue);
+}
+
+/// The probe for method m in g_probe_storage, and the table's frame period. The setup is the
+/// table's (table_setup.hpp, the defaults otherwise) with a method this image has (the command
+/// line refuses one it has not: fw::method_built), so it is not validated here: fw::validate's
+/// checks and their texts would be 3 KiB of the M0's flash.
+__attribute__((noinline)) ImageProbe* make_probe(fw::Method m, bool calibrated, std::int64_t& frame_ns) {
+  fw::ProbeSetup setup = mwd::app::table::probe_setup(m);
   setup.resets = g_resets;
-  auto* probe = new (g_probe_storage) ImageProbe(bd::kBoard, cal, calibrated, setup);
+  frame_ns = setup.frame_ns;
+  mwd::algo::Calibration<Scalar> cal = mwd::algo::Calibration<Scalar>::identity();
+  if (calibrated) (void)read_calibration(cal);  // the boot's reading: kOk (mwd_firmware_main)
+  return new (g_probe_storage) ImageProbe(bd::kBoard, cal, calibrated, setup);
+}
 
-  const char* name = fw::to_string(m).data();
-  fw::Line<48> path;
+/// Opens frames_<name>.csv, can_<name>.log and raw_<name>.csv on the host.
+__attribute__((noinline)) bool open_outputs(const char* name) {
+  TextLine path;
   path.str("frames_").str(name).str(".csv");
   bool ok = g_frames->open(path.c_str());
   path.clear();
@@ -340,24 +361,83 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
   path.clear();
   path.str("raw_").str(name).str(".csv");
   ok = g_raw->open(path.c_str()) && ok;
-  if (!ok) {
-    say("FATAL: cannot open output files on the host (semihosting target=native?)\n");
-    return false;
-  }
+  return ok;
+}
+
+/// The frames CSV's and the raw log's headers.
+__attribute__((noinline)) void write_headers() {
   g_frames->put(fw::kFramesCsvHeader);
-  static fw::Line<400> l;
-  l.clear();
+  TextLine l;
   fw::format_raw_header(l);
   g_raw->put(l.c_str(), l.size());
+}
+
+/// A frame's text output: its raw row, then what its processing released (outside the timed
+/// work; not in quiet runs).
+__attribute__((noinline)) void write_frame(const fw::RawFrame& raw, Captured& cap) {
+  TextLine l;
+  fw::format_raw_row(raw, l);
+  g_raw->put(l.c_str(), l.size());
+  cap.write_out();
+}
+
+/// What run_method measured of a method.
+struct MethodStats {
+  std::uint64_t counts = 0, tele_counts = 0, frames = 0;  ///< SysTick counts: processing, telemetry
+  std::int64_t frame_ns = 0, worst = 0;                  ///< the budget and the longest frame's work
+  std::uint32_t misses = 0, first_miss = 0, last_miss = 0;
+};
+
+/// A method's summary lines (insns_per_frame, result_hash, frames, deadline; run_image.sh).
+__attribute__((noinline)) void report_method(const char* name, const ImageProbe& probe, const IsrSampler& sampler,
+                                             const Captured& cap, const MethodStats& st, std::uint32_t ipc_x1024) {
+  const std::uint64_t insns = (st.counts * ipc_x1024 + 512u) / 1024u;
+  const std::uint64_t tele = (st.tele_counts * ipc_x1024 + 512u) / 1024u;
+  TextLine l;
+  l.str("insns_per_frame ").str(bd::kCoreName).ch(' ').str(name).ch(' ').u64(st.frames ? insns / st.frames : 0).ch('\n');
+  l.str("insns_per_frame_telemetry ").str(bd::kCoreName).ch(' ').str(name).ch(' ').u64(st.frames ? tele / st.frames : 0).ch('\n');
+  say(l.c_str());
+  l.clear();
+  l.str("result_hash ").str(bd::kCoreName).ch(' ').str(name).ch(' ').hex(probe.hash(), 16).ch('\n');
+  l.str("frames ").str(bd::kCoreName).ch(' ').str(name).ch(' ').u64(probe.frames_out());
+  l.str(" late ").u64(sampler.counters().late).str(" dropped ").u64(sampler.counters().dropped);
+  l.str(" overruns ").u64(sampler.counters().overruns).str(" lost ").u64(cap.lost).ch('\n');
+  say(l.c_str());
+  l.clear();
+  l.str("deadline ").str(bd::kCoreName).ch(' ').str(name).str(" budget_us ").u64(static_cast<std::uint64_t>(st.frame_ns / 1000));
+  l.str(" worst_us ").u64(static_cast<std::uint64_t>(st.worst / 1000)).str(" misses ").u64(st.misses).ch('\n');
+  if (st.misses > 0) {
+    l.str("deadline_misses ").str(bd::kCoreName).ch(' ').str(name).str(" first_frame ").u64(st.first_miss);
+    l.str(" last_frame ").u64(st.last_miss).ch('\n');
+  }
+  say(l.c_str());
+}
+
+__attribute__((noinline)) bool run_method(fw::Method m, bool calibrated, std::uint32_t ipc_x1024) {
+  using namespace mwd::app;
+  std::uint8_t mux_order[table::kOrderLen];
+  for (std::size_t k = 0; k < table::kOrderLen; ++k) mux_order[k] = bd::kBoard.mux_address[table::kOrder[k]];
+  mwd::hal::sim::TableAdc adc(table::kCodes, table::kConversions, mux_order, table::kOrderLen, bd::kBoard.code_max);
+  mwd::hal::cortex_m::SysTickClock clk(bd::kTickCounts, bd::kNsNum, bd::kNsDen);
+  clk.start(g_first_tick);
+  IsrSampler sampler(adc, clk, bd::kBoard, table::poll_sequence(), table::kSlotNs, g_ring);
+
+  MethodStats st;
+  ImageProbe* const probe = make_probe(m, calibrated, st.frame_ns);
+
+  const char* name = fw::to_string(m).data();
+  if (!open_outputs(name)) {
+    say("FATAL: cannot open output files on the host (semihosting target=native?)\n");
+    probe->~Probe();
+    return false;
+  }
+  write_headers();
 
   static Captured cap;  // static: keeps the main path's stack small (stack_budget.py)
   cap = Captured{};
   cap.clock = &clk;
-  std::uint64_t counts = 0, tele_counts = 0, frames = 0;
   // The budget: one frame period from the frame's last conversion (ns on the SysTick clock).
-  const std::int64_t budget = setup.frame_ns;
-  std::int64_t worst = 0;
-  std::uint32_t misses = 0, first_miss = 0, last_miss = 0;
+  const std::int64_t budget = st.frame_ns;
   fw::RawFrame raw;
   // What the Probe sees of the sampler, as the host replay rebuilds it from the raw log: the
   // frames taken so far, and one overrun for each frame that carries OVERRUN.
@@ -390,30 +470,27 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
     const std::uint64_t c1 = clk.counts();
     if (n == g_slow_frame || n == g_hang_frame) inject_fault(n, clk);
     const std::uint64_t split = cap.nframes > 0 ? cap.first_result_counts : c1;
-    counts += split - c0;
-    tele_counts += c1 - split;
-    ++frames;
+    st.counts += split - c0;
+    st.tele_counts += c1 - split;
+    ++st.frames;
     if (g_quiet) {
       cap.discard();
     } else {
-      l.clear();
-      fw::format_raw_row(raw, l);
-      g_raw->put(l.c_str(), l.size());
-      cap.write_out();
+      write_frame(raw, cap);
     }
     // From the frame's last conversion (a frame with none converted is not timed).
     std::int64_t last = std::numeric_limits<std::int64_t>::min();
     for (std::size_t c = 0; c < mwd::algo::kNumChannels; ++c)
       if (((raw.present >> c) & 1u) && raw.t_ns[c] > last) last = raw.t_ns[c];
     const std::int64_t took = last == std::numeric_limits<std::int64_t>::min() ? 0 : clk.now_ns() - last;
-    if (took > worst) worst = took;
+    if (took > st.worst) st.worst = took;
     if (took > budget) {
       const IrqMask off;
       sampler.count_deadline_miss();
       overrun_next = true;
-      if (misses == 0) first_miss = n;
-      last_miss = n;
-      ++misses;
+      if (st.misses == 0) st.first_miss = n;
+      st.last_miss = n;
+      ++st.misses;
     }
     const std::uint32_t gap = wdt::kick();
     if (gap > g_max_kick_gap_us) g_max_kick_gap_us = gap;
@@ -426,22 +503,7 @@ bool run_method(fw::Method m, const mwd::algo::Calibration<Scalar>& cal, bool ca
   g_can->close();
   g_raw->close();
 
-  const std::uint64_t insns = (counts * ipc_x1024 + 512u) / 1024u;
-  const std::uint64_t tele = (tele_counts * ipc_x1024 + 512u) / 1024u;
-  l.clear();
-  l.str("insns_per_frame ").str(bd::kCoreName).ch(' ').str(name).ch(' ').u64(frames ? insns / frames : 0).ch('\n');
-  l.str("insns_per_frame_telemetry ").str(bd::kCoreName).ch(' ').str(name).ch(' ').u64(frames ? tele / frames : 0).ch('\n');
-  l.str("result_hash ").str(bd::kCoreName).ch(' ').str(name).ch(' ').hex(probe->hash(), 16).ch('\n');
-  l.str("frames ").str(bd::kCoreName).ch(' ').str(name).ch(' ').u64(probe->frames_out());
-  l.str(" late ").u64(sampler.counters().late).str(" dropped ").u64(sampler.counters().dropped);
-  l.str(" overruns ").u64(sampler.counters().overruns).str(" lost ").u64(cap.lost).ch('\n');
-  l.str("deadline ").str(bd::kCoreName).ch(' ').str(name).str(" budget_us ").u64(static_cast<std::uint64_t>(setup.frame_ns / 1000));
-  l.str(" worst_us ").u64(static_cast<std::uint64_t>(worst / 1000)).str(" misses ").u64(misses).ch('\n');
-  if (misses > 0) {
-    l.str("deadline_misses ").str(bd::kCoreName).ch(' ').str(name).str(" first_frame ").u64(first_miss);
-    l.str(" last_frame ").u64(last_miss).ch('\n');
-  }
-  say(l.c_str());
+  report_method(name, *probe, sampler, cap, st, ipc_x1024);
   // Clean: no overrun but the one slow=N asks for.
   const std::uint64_t expected_overruns = g_slow_frame != kNoFrame ? 1u : 0u;
   const bool clean = probe->frames_out() == g_frames_to_run && sampler.counters().dropped == 0 &&
@@ -543,67 +605,66 @@ __attribute__((noinline)) FixedSelfTest fixed_self_test(std::uint32_t pairs) {
 }
 #endif
 
-extern "C" int mwd_firmware_main() {
-  paint_stack();
-  g_console.construct();
-  g_frames.construct();
-  g_can.construct();
-  g_raw.construct();
-  g_console->open(":tt");
+namespace {
+
+/// The boot's first line: `reset_cause <core> power_on`, or the watchdog's record.
+__attribute__((noinline)) void report_reset_cause() {
   std::uint32_t wd_frame = 0, wd_pc = 0;
   const bool after_watchdog = read_reset_record(wd_frame, wd_pc);
-  {
-    fw::Line<96> r;
-    r.str("reset_cause ").str(bd::kCoreName);
-    if (after_watchdog) {
-      r.str(" watchdog frame=").u64(wd_frame).str(" pc=0x").hex(wd_pc, 8).str(" resets ").u64(g_resets).ch('\n');
-    } else {
-      r.str(" power_on\n");
-    }
-    say(r.c_str());
+  g_after_watchdog = after_watchdog;
+  TextLine r;
+  r.str("reset_cause ").str(bd::kCoreName);
+  if (after_watchdog) {
+    r.str(" watchdog frame=").u64(wd_frame).str(" pc=0x").hex(wd_pc, 8).str(" resets ").u64(g_resets).ch('\n');
+  } else {
+    r.str(" power_on\n");
   }
-  mwd::hal::cortex_m::SysTickClock clk(bd::kTickCounts, bd::kNsNum, bd::kNsDen);
-  clk.start();
+  say(r.c_str());
+}
+
+/// Instructions per SysTick count ×1024 (calibrate), said; then the clock's monotonicity check:
+/// it must never read backwards (the sampler would flag TIME_ORDER): 20 000 reads across ~10
+/// SysTick wraps; run_image.sh requires "backwards 0".
+__attribute__((noinline)) std::uint32_t report_clock(mwd::hal::cortex_m::SysTickClock& clk) {
   std::uint64_t cal_counts = 0;
   const std::uint32_t ipc_x1024 = calibrate(clk, cal_counts);
-  fw::Line<160> l;
+  TextLine l;
   l.str("mwd-probe ").str(bd::kCoreName).str(": calibration loop 2000000 instructions = ").u64(cal_counts);
   l.str(" SysTick counts; instructions per count x1024 = ").u64(ipc_x1024).ch('\n');
   say(l.c_str());
-  // The clock must never read backwards (the sampler would flag TIME_ORDER): 20 000 reads across
-  // ~10 SysTick wraps; run_image.sh requires "backwards 0".
-  {
-    std::int64_t prev = clk.now_ns();
-    std::uint32_t back = 0;
-    for (int i = 0; i < 20000; ++i) {
-      const std::int64_t t = clk.now_ns();
-      back += t < prev ? 1u : 0u;
-      prev = t;
-    }
-    l.clear();
-    l.str("clock_check ").str(bd::kCoreName).str(" reads 20000 backwards ").u64(back).ch('\n');
-    say(l.c_str());
+  std::int64_t prev = clk.now_ns();
+  std::uint32_t back = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const std::int64_t t = clk.now_ns();
+    back += t < prev ? 1u : 0u;
+    prev = t;
   }
+  l.clear();
+  l.str("clock_check ").str(bd::kCoreName).str(" reads 20000 backwards ").u64(back).ch('\n');
+  say(l.c_str());
+  return ipc_x1024;
+}
 
 #if defined(MWD_FIXED_THUMB1_ASM)
-  // The fixed-point kernels' Thumb-1 assembly against their C++ (fixed.hpp): every operand pair
-  // the assembly takes must give the C++'s bits; run_image.sh requires "mismatches 0" and both
-  // fast counts > 0.
-  {
-    const FixedSelfTest t = fixed_self_test(kSelfTestPairs);
-    l.clear();
-    l.str("fixed_selftest ").str(bd::kCoreName).str(" pairs ").u64(kSelfTestPairs).str(" add_fast ").u64(t.add_fast);
-    l.str(" mul_fast ").u64(t.mul_fast).str(" mismatches ").u64(t.mismatches).ch('\n');
-    say(l.c_str());
-  }
+/// The fixed-point kernels' Thumb-1 assembly against their C++ (fixed.hpp): every operand pair
+/// the assembly takes must give the C++'s bits; run_image.sh requires "mismatches 0" and both
+/// fast counts > 0.
+__attribute__((noinline)) void report_fixed_self_test() {
+  const FixedSelfTest t = fixed_self_test(kSelfTestPairs);
+  TextLine l;
+  l.str("fixed_selftest ").str(bd::kCoreName).str(" pairs ").u64(kSelfTestPairs).str(" add_fast ").u64(t.add_fast);
+  l.str(" mul_fast ").u64(t.mul_fast).str(" mismatches ").u64(t.mismatches).ch('\n');
+  say(l.c_str());
+}
 #endif
+
+/// The table's calibration blob, checked and said (`calibration blob: ok`); true if it is good
+/// (each method's probe reads it again: make_probe).
+__attribute__((noinline)) bool report_calibration() {
   mwd::algo::Calibration<Scalar> cal = mwd::algo::Calibration<Scalar>::identity();
   mwd::algo::CalibrationIssue issue;
-  const fw::BlobStatus st = fw::deserialize_calibration<Scalar>(mwd::app::table::kCalibBlob,
-                                                                sizeof(mwd::app::table::kCalibBlob), cal, &issue);
-  const bool calibrated = st == fw::BlobStatus::kOk;
-  if (!calibrated) cal = mwd::algo::Calibration<Scalar>::identity();
-  l.clear();
+  const fw::BlobStatus st = read_calibration(cal, &issue);
+  TextLine l;
   l.str("calibration blob: ").str(fw::to_string(st));
   if (st == fw::BlobStatus::kBadValue) {
     char what[96];
@@ -612,11 +673,14 @@ extern "C" int mwd_firmware_main() {
   }
   l.ch('\n');
   say(l.c_str());
+  return st == fw::BlobStatus::kOk;
+}
 
-  // Methods to run: the words of the semihosting command line after the program name (QEMU:
-  // -append "none auto"), else all of kDefaultMethods.
-  fw::Method methods[8];
-  std::size_t nmethods = 0;
+/// The methods to run and the other words of the semihosting command line after the program
+/// name (QEMU: -append "none auto"), else all of kDefaultMethods; false (and a FATAL line) on a
+/// word it does not take.
+__attribute__((noinline)) bool parse_command_line(fw::Method (&methods)[8], std::size_t& nmethods) {
+  nmethods = 0;
   char cmdline[96] = {};
   if (sh::command_line(cmdline, sizeof cmdline)) {
     const char* p = cmdline;
@@ -640,7 +704,7 @@ extern "C" int mwd_firmware_main() {
       if (word_value(w, len, "frames=", 7, v)) {
         if (v == 0 || v > mwd::app::table::kFrames) {
           say("FATAL: frames=N must be 1..the table's frames\n");
-          return 1;
+          return false;
         }
         g_frames_to_run = v;
         continue;
@@ -651,16 +715,24 @@ extern "C" int mwd_firmware_main() {
       if (fault != nullptr) {
         if (v >= mwd::app::table::kFrames) {
           say("FATAL: slow=N / hang=N must be 0..frames-1\n");
-          return 1;
+          return false;
         }
         *fault = v;
         continue;
       }
       if (fw::method_from_name(std::string_view(w, static_cast<std::size_t>(p - w)), m)) {
+        if (!fw::method_built(m)) {
+          // MWD_PIPELINE_NO_RESAMPLE (the M0): refused here, before any frame runs.
+          say("FATAL: method resample is not built into this image (methods: none seed track auto)\n");
+          return false;
+        }
         methods[nmethods++] = m;
       } else {
-        say("FATAL: unknown word on the command line (methods: none seed resample track auto; frames=N slow=N hang=N quiet tickwrap)\n");
-        return 1;
+        say(fw::kResampleBuilt ? "FATAL: unknown word on the command line (methods: none seed resample track auto; "
+                                 "frames=N slow=N hang=N quiet tickwrap)\n"
+                               : "FATAL: unknown word on the command line (methods: none seed track auto; "
+                                 "frames=N slow=N hang=N quiet tickwrap)\n");
+        return false;
       }
     }
   }
@@ -670,19 +742,19 @@ extern "C" int mwd_firmware_main() {
   for (const std::uint32_t f : {g_slow_frame, g_hang_frame}) {
     if (f != kNoFrame && f >= g_frames_to_run) {
       say("FATAL: slow=N / hang=N must be 0..frames-1\n");
-      return 1;
+      return false;
     }
   }
-  if (after_watchdog && (g_slow_frame != kNoFrame || g_hang_frame != kNoFrame)) {
+  if (g_after_watchdog && (g_slow_frame != kNoFrame || g_hang_frame != kNoFrame)) {
     // A fault word is a one-shot test: after the reset it caused, the run goes through (QEMU
     // passes the same command line again).
     g_slow_frame = g_hang_frame = kNoFrame;
     say("fault words ignored after a watchdog reset\n");
   }
   if (g_quiet) say("quiet: no per-frame output (the CSVs and the CAN log keep their headers only)\n");
+  TextLine l;
   if (g_first_tick != 0) {
     constexpr std::uint64_t kTickNs = std::uint64_t{bd::kTickCounts} * bd::kNsNum / bd::kNsDen;
-    l.clear();
     l.str("tickwrap: the clock starts ").u64(kTickWrapLead).str(" ticks before its 32-bit tick count wraps, at ns ")
         .u64((std::uint64_t{1} << 32) * kTickNs).ch('\n');
     say(l.c_str());
@@ -693,10 +765,12 @@ extern "C" int mwd_firmware_main() {
     if (g_hang_frame != kNoFrame) l.str("fault hang frame=").u64(g_hang_frame).ch('\n');
     say(l.c_str());
   }
-  wdt::start(kWatchdogTimeoutUs);
-  bool ok = true;
-  for (std::size_t i = 0; i < nmethods; ++i) ok = run_method(methods[i], cal, calibrated, ipc_x1024) && ok;
-  l.clear();
+  return true;
+}
+
+/// The run's last lines: the stack's high-water mark, the watchdog's figures, done or FAILED.
+__attribute__((noinline)) void report_end(bool ok) {
+  TextLine l;
   l.str("stack_used ").str(bd::kCoreName).ch(' ').u64(stack_high_water()).str(" of ")
       .u64(static_cast<std::uint64_t>(reinterpret_cast<std::uintptr_t>(__stack_top) - reinterpret_cast<std::uintptr_t>(__stack_bottom)))
       .ch('\n');
@@ -706,6 +780,32 @@ extern "C" int mwd_firmware_main() {
   l.str(" max_kick_gap_us ").u64(g_max_kick_gap_us).ch('\n');
   say(l.c_str());
   say(ok ? "mwd-probe: done\n" : "mwd-probe: FAILED\n");
+}
+
+}  // namespace
+
+extern "C" int mwd_firmware_main() {
+  paint_stack();
+  g_console.construct();
+  g_frames.construct();
+  g_can.construct();
+  g_raw.construct();
+  g_console->open(":tt");
+  report_reset_cause();
+  mwd::hal::cortex_m::SysTickClock clk(bd::kTickCounts, bd::kNsNum, bd::kNsDen);
+  clk.start();
+  const std::uint32_t ipc_x1024 = report_clock(clk);
+#if defined(MWD_FIXED_THUMB1_ASM)
+  report_fixed_self_test();
+#endif
+  const bool calibrated = report_calibration();
+  fw::Method methods[8];
+  std::size_t nmethods = 0;
+  if (!parse_command_line(methods, nmethods)) return 1;
+  wdt::start(kWatchdogTimeoutUs);
+  bool ok = true;
+  for (std::size_t i = 0; i < nmethods; ++i) ok = run_method(methods[i], calibrated, ipc_x1024) && ok;
+  report_end(ok);
   g_console->close();
   return ok ? 0 : 1;
 }

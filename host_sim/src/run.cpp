@@ -142,7 +142,10 @@ const char* run_typed(const RunConfig& cfg, RunResult& out, const FrameObserver&
             sat = true;
           }
         }
-        dir.push_samples(cf.s, fw::Flow::kNoInput, sat, t_sat);
+        // The flow input at the frame's first conversion (a timeline that sets `flow`), else none.
+        fw::Flow flow = fw::Flow::kNoInput;
+        if (probe.has_flow()) flow = probe.flow_at(1e-9 * static_cast<double>(raw.t_ns[0])) ? fw::Flow::kOn : fw::Flow::kOff;
+        dir.push_samples(cf.s, flow, sat, t_sat);
       }
       if (cfg.raw_out) {
         raw_line.clear();
@@ -163,6 +166,7 @@ const char* run_typed(const RunConfig& cfg, RunResult& out, const FrameObserver&
   pipe.finish(emit);
   out.counters = sampler.counters();
   out.dir.counters = dir.counters();
+  out.vib_truth = probe.vibration_periods();
   return nullptr;
 }
 

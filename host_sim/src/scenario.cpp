@@ -107,10 +107,7 @@ double profile_phi_rad(Profile profile, double phi0, double amp_deg, double freq
 }  // namespace
 
 double Scenario::phi_rad(double t) const {
-  if (!timeline.empty()) {
-    const std::vector<SegmentState> segs = segments();
-    return segs[segment_index_at(segs, t)].phi_rad(t);
-  }
+  if (!timeline.empty()) return segment_state_at(t).phi_rad(t);
   return profile_phi_rad(profile, phi0_deg * kD2R, amp_deg, freq_hz, amp2_deg, freq2_hz, rps, t);
 }
 
@@ -134,42 +131,52 @@ std::uint64_t Scenario::timeline_frames(double frame_period_s) const {
   return static_cast<std::uint64_t>(n);
 }
 
+SegmentState Scenario::next_segment(const SegmentState* prev) const {
+  const std::size_t i = prev ? prev->index + 1 : 0;
+  const Segment& g = timeline[i];
+  SegmentState st;
+  st.index = i;
+  st.start_s = prev ? prev->end_s : 0.0;
+  st.end_s = st.start_s + g.duration_s;
+  st.profile = g.profile.value_or(profile);
+  st.phi0_deg = g.phi0_deg.value_or(phi0_deg);
+  st.amp_deg = g.amp_deg.value_or(amp_deg);
+  st.freq_hz = g.freq_hz.value_or(freq_hz);
+  st.amp2_deg = g.amp2_deg.value_or(amp2_deg);
+  st.freq2_hz = g.freq2_hz.value_or(freq2_hz);
+  st.rps = g.rps.value_or(rps);
+  st.vib_lat_g = g.vib_lat_g.value_or(0.0);
+  st.vib_ax_g = g.vib_ax_g.value_or(0.0);
+  st.shock_g = g.shock_g.value_or(0.0);
+  st.shock_rate_hz = g.shock_rate_hz.value_or(0.0);
+  if (g.flow) {
+    st.flow = *g.flow;
+  } else if (prev) {
+    st.flow = prev->flow;
+  } else {  // before the first segment that sets flow: that first value
+    for (const Segment& h : timeline)
+      if (h.flow) {
+        st.flow = *h.flow;
+        break;
+      }
+  }
+  // Continuity: the first segment starts at phi0, every later one where the previous one ends
+  // (every profile's formula is exactly φ0 at its own t = 0).
+  st.phi_start_rad = prev ? prev->phi_rad(st.start_s) : st.phi0_deg * kD2R;
+  return st;
+}
+
+SegmentState Scenario::segment_state_at(double t) const {
+  // Walks the segments (no allocation): the last one whose start is <= t, the first for t < 0.
+  SegmentState st = next_segment(nullptr);
+  while (st.index + 1 < timeline.size() && !(t < st.end_s)) st = next_segment(&st);
+  return st;
+}
+
 std::vector<SegmentState> Scenario::segments() const {
   std::vector<SegmentState> out;
   out.reserve(timeline.size());
-  // Flow before the first segment that sets it: that first value.
-  bool flow = false;
-  for (const Segment& g : timeline)
-    if (g.flow) {
-      flow = *g.flow;
-      break;
-    }
-  double start = 0;
-  for (std::size_t i = 0; i < timeline.size(); ++i) {
-    const Segment& g = timeline[i];
-    SegmentState st;
-    st.index = i;
-    st.start_s = start;
-    st.end_s = start + g.duration_s;
-    st.profile = g.profile.value_or(profile);
-    st.phi0_deg = g.phi0_deg.value_or(phi0_deg);
-    st.amp_deg = g.amp_deg.value_or(amp_deg);
-    st.freq_hz = g.freq_hz.value_or(freq_hz);
-    st.amp2_deg = g.amp2_deg.value_or(amp2_deg);
-    st.freq2_hz = g.freq2_hz.value_or(freq2_hz);
-    st.rps = g.rps.value_or(rps);
-    st.vib_lat_g = g.vib_lat_g.value_or(0.0);
-    st.vib_ax_g = g.vib_ax_g.value_or(0.0);
-    st.shock_g = g.shock_g.value_or(0.0);
-    st.shock_rate_hz = g.shock_rate_hz.value_or(0.0);
-    if (g.flow) flow = *g.flow;
-    st.flow = flow;
-    // Continuity: the first segment starts at phi0, every later one where the previous one ends
-    // (every profile's formula is exactly φ0 at its own t = 0).
-    st.phi_start_rad = i == 0 ? st.phi0_deg * kD2R : out.back().phi_rad(st.start_s);
-    out.push_back(st);
-    start = st.end_s;
-  }
+  for (std::size_t i = 0; i < timeline.size(); ++i) out.push_back(next_segment(i ? &out.back() : nullptr));
   return out;
 }
 
@@ -179,11 +186,7 @@ bool Scenario::has_flow() const {
   return false;
 }
 
-bool Scenario::flow_at(double t) const {
-  if (!has_flow()) return false;
-  const std::vector<SegmentState> segs = segments();
-  return segs[segment_index_at(segs, t)].flow;
-}
+bool Scenario::flow_at(double t) const { return has_flow() && segment_state_at(t).flow; }
 
 std::size_t segment_index_at(const std::vector<SegmentState>& segs, double t) {
   if (segs.empty()) return 0;

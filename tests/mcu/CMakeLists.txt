@@ -53,9 +53,17 @@ add_test(NAME mcu_${MWD_MCU_CORE}_reset_record
           --elf ${_bin}/mwd-probe.elf --core ${MWD_MCU_CORE} --timeout 120
           --workdir ${CMAKE_CURRENT_BINARY_DIR}/qemu_reset_record)
 set_tests_properties(mcu_${MWD_MCU_CORE}_reset_record PROPERTIES LABELS mcu TIMEOUT 300)
+# The methods an image is built without (boards/<core>/board.cmake: MWD_PIPELINE_NO_RESAMPLE) are
+# refused on its command line like a bad word.
+if("MWD_PIPELINE_NO_RESAMPLE" IN_LIST MWD_MCU_DEFINES)
+  set(_refused "resample")
+else()
+  set(_refused "")
+endif()
 add_test(NAME mcu_${MWD_MCU_CORE}_fault_words
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_faults.py words --machine ${MWD_MCU_QEMU_MACHINE}
-          --elf ${_bin}/mwd-probe.elf --timeout 120 --workdir ${CMAKE_CURRENT_BINARY_DIR}/qemu_words)
+          --elf ${_bin}/mwd-probe.elf --timeout 120 --workdir ${CMAKE_CURRENT_BINARY_DIR}/qemu_words
+          --refused-methods "${_refused}")
 set_tests_properties(mcu_${MWD_MCU_CORE}_fault_words PROPERTIES LABELS mcu TIMEOUT 300)
 
 # Real time at 15.6 M instructions a second (-icount shift=6: the M0's 16 MHz at one instruction

@@ -24,9 +24,10 @@
         The methods run with the word quiet at -icount shift=S (2^S ns an instruction; 6: 15.6 M
         instructions a second, the M0's 16 MHz): 240 frames each, no late conversion, no lost frame,
         no missed deadline.
-    check_faults.py words --machine M --elf ELF --workdir DIR [--timeout S]
-        Malformed or unknown words are refused (FATAL, exit status 1) before any frame runs;
-        `none frames=20 quiet` runs clean and leaves the outputs with their headers only.
+    check_faults.py words --machine M --elf ELF --workdir DIR [--timeout S] [--refused-methods "resample"]
+        Malformed or unknown words, and the methods the image is built without, are refused (FATAL,
+        exit status 1) before any frame runs; `none frames=20 quiet` runs clean and leaves the
+        outputs with their headers only.
     check_faults.py tickwrap --dir DIR --core C
         After `run_image.sh --append "none auto tickwrap"` ran in DIR (so the image completed,
         matched the host replay and flagged no frame TIME_ORDER): the image started its clock just
@@ -220,7 +221,10 @@ def check_record(a):
 
 
 def check_words(a):
-    for words in ["slow=", "slow=x1", "hang=99999", "frames=3 hang=3", "slowly=3", "bogus"]:
+    # --refused-methods: the methods this image is built without (the M0: resample), refused at
+    # configuration like any bad word, also after one it has.
+    refused = [f"none {m}" for m in a.refused_methods.split()]
+    for words in ["slow=", "slow=x1", "hang=99999", "frames=3 hang=3", "slowly=3", "bogus"] + refused:
         rc, console = qemu(a.machine, a.elf, words, a.workdir, a.timeout)
         if rc != 1 or "FATAL" not in console or "insns_per_frame" in console:
             fail(f"'{words}' was not refused (exit status {rc})")
@@ -258,6 +262,7 @@ def main():
     ap.add_argument("mode", choices=["overrun", "watchdog", "record", "words", "realtime", "tickwrap"])
     ap.add_argument("--shift", type=int, default=6)
     ap.add_argument("--methods", default="none")
+    ap.add_argument("--refused-methods", default="")
     ap.add_argument("--dir")
     ap.add_argument("--core")
     ap.add_argument("--frame", type=int)

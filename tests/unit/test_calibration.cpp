@@ -175,6 +175,24 @@ TEST(Crc, AutosarVectors) {
   }
 }
 
+static_assert(mwd::fw::crc32_ieee_bitwise(kCheckInput, 9) == 0xCBF43926u, "CRC-32 check value, bitwise");
+
+// The MCU images' CRC-32 without the table (MWD_CRC32_BITWISE): the same value for every input.
+TEST(Crc, Crc32BitwiseEqualsTable) {
+  std::mt19937_64 rng(20261225);
+  std::vector<std::uint8_t> b(600);
+  for (int k = 0; k < 2000; ++k) {
+    const std::size_t n = static_cast<std::size_t>(rng() % b.size());
+    for (std::size_t i = 0; i < n; ++i) b[i] = static_cast<std::uint8_t>(rng());
+    const auto init = static_cast<std::uint32_t>(k % 3 == 0 ? 0 : rng());
+    ASSERT_EQ(mwd::fw::crc32_ieee_bitwise(b.data(), n, init), mwd::fw::crc32_ieee_table(b.data(), n, init)) << k;
+  }
+  for (unsigned v = 0; v < 256; ++v) {
+    const auto byte = static_cast<std::uint8_t>(v);
+    EXPECT_EQ(mwd::fw::crc32_ieee_bitwise(&byte, 1), mwd::fw::crc32_ieee_table(&byte, 1)) << v;
+  }
+}
+
 TEST(Crc, Crc32Chains) {
   for (std::size_t split = 0; split <= sizeof kCheckInput; ++split) {
     const std::uint32_t a = crc32_ieee(kCheckInput, split);
@@ -359,6 +377,39 @@ TYPED_TEST(CalibrationTest, NoNanFromFiniteInputs) {
     apply_calibration(cal, g, m, temp, n % 3 != 0, vsup, n % 2 == 0);
     EXPECT_TRUE(all_finite(g));
     EXPECT_TRUE(all_finite(m));
+  }
+}
+
+// The Cortex-M0's check of a float calibration in double (MWD_CALIB_CHECK_IN_DOUBLE): its
+// determinant is det3<float>'s, bit for bit, so the |det| check decides as in float, at the
+// thresholds too.
+TEST(CalibrationChecks, DeterminantFloatInDoubleIsFloats) {
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  auto check = [](const Mat3<float>& a) {
+    const float f = det3(a);
+    const double d = det3_float_in_double(a);
+    ASSERT_EQ(d, static_cast<double>(f)) << a;
+  };
+  for (int k = 0; k < 200000; ++k) {
+    Mat3<float> a;
+    const int kind = k % 4;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) {
+        double v = 0;
+        if (kind == 0) v = (i == j ? 1.0 : 0.0) + 1e-3 * n(rng);  // a misalignment
+        if (kind == 1) v = u(rng);
+        if (kind == 2) v = std::ldexp(u(rng), static_cast<int>(rng() % 40) - 20);  // wide exponents
+        if (kind == 3) v = 1e6 * u(rng);
+        a(i, j) = static_cast<float>(v);
+      }
+    if (kind == 0) {  // scaled so that |det| lies at 0.8 or 1.25, give or take a few ulp
+      const float target = (k & 4) ? 0.8f : 1.25f;
+      const double c = std::cbrt(static_cast<double>(target) / static_cast<double>(det3(a)));
+      a *= static_cast<float>(c);
+    }
+    check(a);
   }
 }
 

@@ -96,7 +96,8 @@ TEST(Directional, SteadyRotationGivesItsRpmAndRotating) {
     EXPECT_NEAR(d.rpm_max, 120.0, 0.05) << k;
     EXPECT_EQ(d.state, fw::MotionState::kRotating) << k;
     EXPECT_LT(d.stick_slip, 0.01) << k;
-    EXPECT_LT(d.lat_vib_g, 1e-6) << k;
+    EXPECT_LT(d.lat_vib_g, 2e-4) << k << ": noise-free: what remains of the magnetometers' skew";
+    EXPECT_LT(d.ax_vib_g, 1e-6) << k;
     EXPECT_EQ(d.t_end_ns, static_cast<std::int64_t>(k + 1) * 1'000'000'000) << k;
   }
   EXPECT_TRUE(rig.out.surveys.empty());

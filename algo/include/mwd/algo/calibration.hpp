@@ -237,12 +237,62 @@ struct CalibrationIssue {
 /// beyond that would sit at the fixed-point probe's rail.
 inline constexpr double kCalibMaxAbs = 1e6;
 
+/// det3 of a float matrix in double arithmetic, every product, difference and sum rounded to float:
+/// det3<float>'s value, bit for bit, without float arithmetic. A product of two floats is exact in
+/// double, and a double sum or difference of two floats rounded to float is the float operation's
+/// correctly rounded result (53 ≥ 2·24 + 2 bits: rounding twice is innocuous).
 namespace detail {
+/// v, through an empty asm: GCC knows the theorem below and would turn (float)(double op double),
+/// or a comparison of two widened floats, back into the float operation (on the M0 a soft-float
+/// call, the very code this is meant to keep out; on the host the test would compare float with
+/// float).
+inline double opaque_double(double v) {
+#if defined(__GNUC__) && defined(__arm__)
+  __asm__("" : "+r"(v));
+#elif defined(__GNUC__)
+  __asm__("" : "+m"(v));
+#endif
+  return v;
+}
+}  // namespace detail
+
+inline double det3_float_in_double(const Mat3<float>& a) {
+  auto f = [](double v) { return static_cast<double>(static_cast<float>(detail::opaque_double(v))); };
+  auto e = [&a](int i, int j) { return static_cast<double>(a(i, j)); };
+  const double m0 = f(f(e(1, 1) * e(2, 2)) - f(e(1, 2) * e(2, 1)));
+  const double m1 = f(f(e(1, 0) * e(2, 2)) - f(e(1, 2) * e(2, 0)));
+  const double m2 = f(f(e(1, 0) * e(2, 1)) - f(e(1, 1) * e(2, 0)));
+  return f(f(f(e(0, 0) * m0) - f(e(0, 1) * m1)) + f(e(0, 2) * m2));
+}
+
+namespace detail {
+/// The arithmetic of the value checks: T's own. With MWD_CALIB_CHECK_IN_DOUBLE (the Cortex-M0: no
+/// float unit, and double is in its image anyway) a float calibration is checked in double with
+/// float's results: every float is a double, so each comparison decides as in float, and the
+/// determinant is det3_float_in_double. The same decisions, and no soft-float arithmetic in the
+/// image (2 KiB of flash; docs/directional-mcu.md).
+template <class T>
+struct CheckArith {
+  using V = T;
+  static V of(T v) { return v; }
+  static V det(const Mat3<T>& a) { return det3(a); }
+};
+#if defined(MWD_CALIB_CHECK_IN_DOUBLE)
+template <>
+struct CheckArith<float> {
+  using V = double;
+  static V of(float v) { return opaque_double(static_cast<double>(v)); }
+  static V det(const Mat3<float>& a) { return det3_float_in_double(a); }
+};
+#endif
+
 /// Empty if v is finite and within ±kCalibMaxAbs; else what is wrong with it.
 template <class T>
 const char* calib_number_issue(const T& v) {
-  if (!isfinite_(v)) return "not a finite number";
-  if (!(abs_(v) <= k<T>(kCalibMaxAbs))) return "magnitude beyond 1e6 (no calibration is that large)";
+  using V = typename CheckArith<T>::V;
+  const V x = CheckArith<T>::of(v);
+  if (!isfinite_(x)) return "not a finite number";
+  if (!(abs_(x) <= k<V>(kCalibMaxAbs))) return "magnitude beyond 1e6 (no calibration is that large)";
   return nullptr;
 }
 
@@ -264,12 +314,15 @@ CalibrationIssue check_triad_finite(const TriadCal<T>& t, const char* bias_key, 
 
 template <class T>
 CalibrationIssue check_triad_values(const TriadCal<T>& t, const char* scale_key, const char* mis_key) {
+  using A = CheckArith<T>;
+  using V = typename A::V;
   for (int i = 0; i < 3; ++i) {
-    const T c0 = t.scale[static_cast<std::size_t>(i)].c[0];
-    if (!(c0 >= k<T>(0.5) && c0 <= k<T>(2.0))) return {scale_key, i, 0, "scale must be within [0.5, 2]"};
+    const V c0 = A::of(t.scale[static_cast<std::size_t>(i)].c[0]);
+    if (!(c0 >= A::of(k<T>(0.5)) && c0 <= A::of(k<T>(2.0)))) return {scale_key, i, 0, "scale must be within [0.5, 2]"};
   }
-  const T d = abs_(det3(t.misalignment));
-  if (!(d >= k<T>(0.8) && d <= k<T>(1.25))) return {mis_key, -1, -1, "|determinant| must be within [0.8, 1.25]"};
+  const V d = abs_(A::det(t.misalignment));
+  if (!(d >= A::of(k<T>(0.8)) && d <= A::of(k<T>(1.25))))
+    return {mis_key, -1, -1, "|determinant| must be within [0.8, 1.25]"};
   return {};
 }
 }  // namespace detail
@@ -287,8 +340,9 @@ CalibrationIssue check_calibration(const Calibration<T>& c) {
   if (!r.ok()) return r;
   r = detail::check_triad_finite(c.mag, "mag.bias_nT", "mag.scale", "mag.misalignment");
   if (!r.ok()) return r;
-  if (!(c.temp_min_c < c.temp_max_c)) return {"temp_max_c", -1, -1, "must be greater than temp_min_c"};
-  if (!(c.vsup_nominal_v > T(0))) return {"vsup_nominal_v", -1, -1, "must be > 0"};
+  using A = detail::CheckArith<T>;
+  if (!(A::of(c.temp_min_c) < A::of(c.temp_max_c))) return {"temp_max_c", -1, -1, "must be greater than temp_min_c"};
+  if (!(A::of(c.vsup_nominal_v) > A::of(T(0)))) return {"vsup_nominal_v", -1, -1, "must be > 0"};
   r = detail::check_triad_values(c.accel, "accel.scale", "accel.misalignment");
   if (!r.ok()) return r;
   return detail::check_triad_values(c.mag, "mag.scale", "mag.misalignment");

@@ -155,7 +155,7 @@ struct DirectionalSamples {
   std::uint32_t seq = 0;
   algo::Vec3<T> g = algo::Vec3<T>::Zero(), m = algo::Vec3<T>::Zero();  ///< g in g, m in B_ref units
   T temp_c = T(0);
-  std::int64_t t_gx = 0, t_gy = 0;
+  std::int64_t t_gx = 0, t_gy = 0, t_mx = 0, t_my = 0;
   bool accel_saturated = false;
   std::int64_t t_sat_ns = 0;  ///< first saturated accelerometer conversion
   Flow flow = Flow::kNoInput;
@@ -217,6 +217,8 @@ class Directional {
     d.temp_c = s.has(Channel::temp) ? s[Channel::temp] : T(0);
     d.t_gx = s.t(Channel::gx);
     d.t_gy = s.t(Channel::gy);
+    d.t_mx = s.t(Channel::mx);
+    d.t_my = s.t(Channel::my);
     d.accel_saturated = accel_saturated;
     d.used = true;
     d.t_sat_ns = t_sat_ns;
@@ -301,7 +303,7 @@ class Directional {
     }
     update_state(have_rate, rate, have_resid, resid2, fault);
     survey_step(r, sol, d, fault, out);
-    vibration_step(r, sol, d, fault, have_rate);
+    vibration_step(r, d, fault);
   }
 
   MotionState state() const {
@@ -332,22 +334,24 @@ class Directional {
     T rate_min = T(0), rate_max = T(0);
     bool have_rate = false;
     std::uint32_t shocks = 0;
-    // Vibration sums over the frames whose residuals were formed in the period.
-    std::uint32_t nx = 0, ny = 0, nz = 0, ninc = 0;
-    T sxx = T(0), sxc = T(0), scc = T(0);  // Σgx², Σgx·cos φ̂, Σcos² φ̂
-    T syy = T(0), sys = T(0), sss = T(0);  // Σgy², Σgy·sin φ̂, Σsin² φ̂
-    T szz = T(0), sz = T(0);               // Σgz², Σgz
-    T sinc = T(0);                         // Σ inclination (rad)
+    // Vibration sums over the frames whose residuals were formed in the period; ψ̂ the smoothed
+    // magnetic toolface at the gx (x) and gy (y) instants.
+    std::uint32_t nv = 0;
+    T sxx = T(0), sxc = T(0), sxs = T(0);    // Σgx², Σgx·cos ψ̂x, Σgx·sin ψ̂x
+    T cxx = T(0), sxx_s = T(0), pxx = T(0);  // Σcos² ψ̂x, Σsin² ψ̂x, Σsin ψ̂x cos ψ̂x
+    T syy = T(0), syc = T(0), sys = T(0);
+    T cyy = T(0), syy_s = T(0), pyy = T(0);
+    T szz = T(0), sz = T(0);  // Σgz², Σgz
   };
   struct WindowEntry {
     T sum_dphi = T(0), sum_dt = T(0), rate_min = T(0), rate_max = T(0);
     bool have_rate = false;
   };
   struct RingEntry {
-    T u = T(0);  ///< unwrapped toolface (rad), re-based by whole turns
+    T u = T(0);  ///< unwrapped magnetic toolface (rad), re-based by whole turns
     T gx = T(0), gy = T(0), gz = T(0);
-    std::int64_t t_gx = 0;
-    std::int32_t dt_gy_ns = 0;
+    std::int64_t t_psi = 0;                ///< its instant
+    std::int32_t dt_gx_ns = 0, dt_gy_ns = 0;  ///< the gx and gy conversions relative to it
   };
 
   /// Seconds from nanoseconds below 2^31 in T: a product with an exact integer, as every target does it.
@@ -525,30 +529,40 @@ class Directional {
   }
 
   // ---- vibration -------------------------------------------------------------------------------
-  void vibration_step(const FrameResult& r, const algo::Solution<T>& sol, const DirectionalSamples<T>* d, bool fault,
-                      bool continues) {
-    // The smoothing window restarts after a frame without a usable toolface or rate.
-    const bool ok = !fault && d && !(r.flags & kNoRateFlags);
-    if (!ok || !continues) ring_n_ = 0;
-    if (!ok) return;
-    // Keep the unwrapped toolface within a few turns (whole turns: the angles are unchanged).
+  void vibration_step(const FrameResult& r, const DirectionalSamples<T>* d, bool fault) {
+    // The smoothing window follows the magnetic toolface ψ = atan2(−my, mx): vibration does not
+    // move it (it moves the gravity toolface by up to the vibration over the transverse gravity).
+    // It restarts after a frame with a fault or without a transverse field.
+    const bool ok = !fault && d && !(r.flags & (algo::kFlagMInvalid | algo::kFlagAziUndefined));
+    constexpr T kMinTransverse = algo::k<T>(0.05);  // of B_ref: the field within 3° of the axis
+    if (!ok || !algo::hypot_exceeds_(d->m.x(), d->m.y(), kMinTransverse)) {
+      ring_n_ = 0;
+      w_ = T(0);
+      return;
+    }
+    // my is converted after mx: brought back to the mx instant with the last window's rate
+    // (−my = A sin ψ, mx = A cos ψ: d(−my)/dt = ω·mx), so that ψ is the phase at t_mx.
+    const T dt_m = seconds(d->t_my - d->t_mx);
+    const T psi = algo::atan2_fast_(-d->m.y() - w_ * dt_m * d->m.x(), d->m.x());
+    psi_u_ = ring_n_ == 0 ? psi : psi_u_ + algo::wrap_pi<T>(psi - psi_prev_);
+    psi_prev_ = psi;
+    // Keep the unwrapped angle within a few turns (whole turns: the angles are unchanged).
     constexpr T kFourPi = algo::k<T>(12.566370614359172954);
-    if (unwrapped_ > kFourPi || unwrapped_ < -kFourPi) {
-      const T shift = unwrapped_ > T(0) ? kFourPi : -kFourPi;
-      unwrapped_ -= shift;
+    if (psi_u_ > kFourPi || psi_u_ < -kFourPi) {
+      const T shift = psi_u_ > T(0) ? kFourPi : -kFourPi;
+      psi_u_ -= shift;
       for (auto& e : ring_) e.u -= shift;
     }
     RingEntry& e = ring_[ring_head_];
     ring_head_ = (ring_head_ + 1) % kRing;
-    e.u = unwrapped_;
+    e.u = psi_u_;
     e.gx = d->g.x();
     e.gy = d->g.y();
     e.gz = d->g.z();
-    e.t_gx = d->t_gx;
-    e.dt_gy_ns = static_cast<std::int32_t>(clamp_i32(d->t_gy - d->t_gx));
-    // The period's mean inclination: over the frames that enter the window.
-    cur_.sinc += sol.inc_rad;
-    ++cur_.ninc;
+    // ψ's instant: the mx conversion; the accelerometers' relative to it.
+    e.t_psi = d->t_mx;
+    e.dt_gx_ns = static_cast<std::int32_t>(clamp_i32(d->t_gx - e.t_psi));
+    e.dt_gy_ns = static_cast<std::int32_t>(clamp_i32(d->t_gy - e.t_psi));
     const std::size_t n = static_cast<std::size_t>(2 * half_ + 1);
     if (ring_n_ < n) ++ring_n_;
     if (ring_n_ < n) return;
@@ -562,18 +576,21 @@ class Directional {
       const RingEntry& x = ring_[(oldest + j) % kRing];
       acc += sg_c_[j] * (x.u - c.u);
     }
-    const T phi = c.u + acc * sg_inv_d_;
-    const std::int64_t span_ns = ring_[newest].t_gx - ring_[oldest].t_gx;
+    const T psi_c = c.u + acc * sg_inv_d_;
+    const std::int64_t span_ns = ring_[newest].t_psi - ring_[oldest].t_psi;
     if (span_ns <= 0 || span_ns >= kMaxRateGapNs) return;
     const T w = algo::quot_(ring_[newest].u - ring_[oldest].u, seconds(span_ns));
+    w_ = w;
     T sx = T(0), cx = T(1), sy = T(0), cy = T(1);
-    algo::sincos_fast_(algo::wrap_pi<T>(phi), sx, cx);
-    algo::sincos_fast_(algo::wrap_pi<T>(phi + w * seconds(c.dt_gy_ns)), sy, cy);
+    algo::sincos_fast_(algo::wrap_pi<T>(psi_c + w * seconds(c.dt_gx_ns)), sx, cx);
+    algo::sincos_fast_(algo::wrap_pi<T>(psi_c + w * seconds(c.dt_gy_ns)), sy, cy);
     Period& p = cur_;
-    p.sxx += c.gx * c.gx, p.sxc += c.gx * cx, p.scc += cx * cx, ++p.nx;
-    p.syy += c.gy * c.gy, p.sys += c.gy * sy, p.sss += sy * sy, ++p.ny;
-    p.szz += c.gz * c.gz, p.sz += c.gz, ++p.nz;
-    (void)cy;
+    p.sxx += c.gx * c.gx, p.sxc += c.gx * cx, p.sxs += c.gx * sx;
+    p.cxx += cx * cx, p.sxx_s += sx * sx, p.pxx += sx * cx;
+    p.syy += c.gy * c.gy, p.syc += c.gy * cy, p.sys += c.gy * sy;
+    p.cyy += cy * cy, p.syy_s += sy * sy, p.pyy += sy * cy;
+    p.szz += c.gz * c.gz, p.sz += c.gz;
+    ++p.nv;
   }
 
   static std::int64_t clamp_i32(std::int64_t v) {
@@ -616,20 +633,31 @@ class Directional {
       const T wmean = algo::abs_(algo::quot_(wdphi, wdt));
       if (wmean > rot_enter_) rec.stick_slip = static_cast<double>(algo::quot_(wmax - wmin, wmean + wmean));
     }
-    // Vibration: the residuals against the period's mean inclination, from the sums.
-    if (p.ninc > 0 && p.nx > 0) {
-      const T inc = algo::quot_(p.sinc, T(static_cast<std::int32_t>(p.ninc)));
-      T si = T(0), ci = T(1);
-      algo::sincos_fast_(inc, si, ci);
-      T rx = p.sxx + T(2) * si * p.sxc + si * si * p.scc;  // Σ(gx + cos φ̂ sin θ̄)²
-      T ry = p.syy - T(2) * si * p.sys + si * si * p.sss;  // Σ(gy − sin φ̂ sin θ̄)²
-      T rz = p.szz - T(2) * ci * p.sz + T(static_cast<std::int32_t>(p.nz)) * ci * ci;
+    // Vibration: the residuals against the period's mean gravity, from the sums. The transverse
+    // gravity is s·(−cos(ψ̂ + c), sin(ψ̂ + c)): the correlation Z = Σ(−gx)e^{−iψ̂x} + Σ i·gy e^{−iψ̂y}
+    // ≈ n·s·e^{ic} gives both the offset c of the gravity toolface from the magnetic one and the
+    // transverse gravity s (vibration averages out of it, not out of the frames' inclination);
+    // the axial residual is against the period's mean gz. Then, with cos(ψ + c) expanded,
+    // Σrx² = Σ(gx + s cos(ψ̂x + c))², Σry² = Σ(gy − s sin(ψ̂y + c))², Σrz² = Σ(gz − mean gz)².
+    if (p.nv > 0) {
+      const T inv_n = algo::recip_(T(static_cast<std::int32_t>(p.nv)));
+      const T zr = (p.sys - p.sxc) * inv_n, zi = (p.sxs + p.syc) * inv_n;
+      const T sg = algo::hypot_(zr, zi);  // s: each of the x and y terms carries s/2
+      T cc = T(1), sc = T(0);
+      if (sg > T(0)) algo::divide_both(zr, zi, sg, cc, sc);
+      const T gxc = cc * p.sxc - sc * p.sxs;                                   // Σgx cos(ψ̂x + c)
+      const T cos2 = cc * cc * p.cxx - T(2) * sc * cc * p.pxx + sc * sc * p.sxx_s;  // Σcos²(ψ̂x + c)
+      const T gys = cc * p.sys + sc * p.syc;                                   // Σgy sin(ψ̂y + c)
+      const T sin2 = cc * cc * p.syy_s + T(2) * sc * cc * p.pyy + sc * sc * p.cyy;  // Σsin²(ψ̂y + c)
+      T rx = p.sxx + T(2) * sg * gxc + sg * sg * cos2;
+      T ry = p.syy - T(2) * sg * gys + sg * sg * sin2;
+      const T mz = p.sz * inv_n;
+      T rz = p.szz * inv_n - mz * mz;
       if (rx < T(0)) rx = T(0);
       if (ry < T(0)) ry = T(0);
       if (rz < T(0)) rz = T(0);
-      const T lat = algo::quot_(rx, T(static_cast<std::int32_t>(p.nx))) + algo::quot_(ry, T(static_cast<std::int32_t>(p.ny)));
-      rec.lat_vib_g = static_cast<double>(algo::sqrt_(lat));
-      rec.ax_vib_g = static_cast<double>(algo::sqrt_(algo::quot_(rz, T(static_cast<std::int32_t>(p.nz)))));
+      rec.lat_vib_g = static_cast<double>(algo::sqrt_((rx + ry) * inv_n));
+      rec.ax_vib_g = static_cast<double>(algo::sqrt_(rz));
     }
     rec.shocks = p.shocks;
     rec.flow = flow_;
@@ -677,6 +705,8 @@ class Directional {
   // smoothing ring
   std::array<RingEntry, kRing> ring_{};
   std::size_t ring_head_ = 0, ring_n_ = 0;
+  T psi_u_ = T(0), psi_prev_ = T(0);
+  T w_ = T(0);  ///< the last smoothing window's mean rate (rad/s)
   // survey
   Phase phase_ = Phase::kIdle;
   std::int64_t static_t0_ = 0;

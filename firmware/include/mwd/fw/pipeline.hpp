@@ -29,6 +29,8 @@ using algo::Channel;
 ///   auto:     the best of ours (the firmware default): `track` in incremental mode (each
 ///             conversion linearised once; same accuracy in mwd-bench dynamic, a quarter of the
 ///             cost on an MCU; TrackConfig::incremental). Latency two frames.
+/// A build with MWD_PIPELINE_NO_RESAMPLE (the Cortex-M0 image: 3 KiB of flash and 856 B of RAM it
+/// has not got; docs/directional-mcu.md) has no `resample`: validate() refuses it (method_built).
 enum class Method : std::uint8_t { kNone = 0, kSeed = 1, kResample = 2, kAuto = 3, kTrack = 4 };
 
 inline constexpr struct {
@@ -36,6 +38,17 @@ inline constexpr struct {
   std::string_view name;
 } kMethodNames[] = {{Method::kNone, "none"}, {Method::kSeed, "seed"}, {Method::kResample, "resample"},
                     {Method::kTrack, "track"},  {Method::kAuto, "auto"}};
+
+#if defined(MWD_PIPELINE_NO_RESAMPLE)
+inline constexpr bool kResampleBuilt = false;
+#else
+inline constexpr bool kResampleBuilt = true;
+#endif
+
+/// Whether this build has method m (validate() refuses one it has not).
+constexpr bool method_built(Method m) {
+  return m != Method::kResample || kResampleBuilt;
+}
 
 /// Frames a method holds back before its result comes out.
 constexpr int latency_frames(Method m) {
@@ -130,6 +143,7 @@ inline const char* validate(const PipelineConfig& c) {
   if ((c.expected_mask & algo::kSensorMask) != algo::kSensorMask) return "the poll sequence lacks a sensor channel";
   if (!finite(c.mtf_threshold_deg) || c.mtf_threshold_deg < 0 || c.mtf_threshold_deg > 90)
     return "MTF threshold must be within 0..90 deg";
+  if (!method_built(c.method)) return "method resample is not built into this image";
   return nullptr;
 }
 
@@ -141,12 +155,10 @@ class Pipeline {
         solver_(make_solver_config<T>(cfg)),
         inv_b_ref_(static_cast<T>(1.0 / cfg.ref.btotal_nT)),
         btotal_ref_(static_cast<T>(cfg.ref.btotal_nT)),
-        vsup_min_(static_cast<T>(cfg.vsup_min_v)) {
+        vsup_min_(static_cast<T>(cfg.vsup_min_v)),
+        tracker_(track_config(cfg.method)) {
     seed_.gtotal_ref = static_cast<T>(cfg.ref.gtotal_g);
     seed_.btotal_ref = T(1);
-    algo::TrackConfig<T> tc;
-    tc.incremental = cfg.method == Method::kAuto;
-    tracker_ = algo::ConversionTracker<T>(tc);
   }
 
   const PipelineConfig& config() const { return cfg_; }
@@ -161,9 +173,16 @@ class Pipeline {
       case Method::kNone: emit(solve(algo::uncorrected(tf))); break;
       case Method::kSeed: emit(solve(algo::correct_seed<T>(tf, seed_))); break;
       case Method::kResample: {
+#if defined(MWD_PIPELINE_NO_RESAMPLE)
+        // Not built in (validate() refuses it): should one get here, the frame passes through
+        // uncorrected and says so, as across a break in time.
+        tf.flags |= algo::kFlagCorrection;
+        emit(solve(algo::uncorrected(tf)));
+#else
         resampler_.push(tf);
         algo::CorrectedFrame<T> c;
         while (resampler_.pop(c)) emit(solve(c));
+#endif
         break;
       }
       case Method::kTrack:
@@ -179,10 +198,12 @@ class Pipeline {
   /// End of input: emits the frames still held back.
   template <class Emit>
   void finish(Emit&& emit) {
-    resampler_.finish();
-    tracker_.finish();
     algo::CorrectedFrame<T> c;
+#if !defined(MWD_PIPELINE_NO_RESAMPLE)
+    resampler_.finish();
     while (resampler_.pop(c)) emit(solve(c));
+#endif
+    tracker_.finish();
     while (tracker_.pop(c)) emit(solve(c));
   }
 
@@ -216,6 +237,14 @@ class Pipeline {
       tf.usable = false;
       tf.flags |= algo::kFlagCorrection;
     }
+  }
+
+  /// The tracker's configuration, for its construction in place (a temporary tracker and its copy
+  /// would be 3.2 KiB of stack on the M0).
+  static algo::TrackConfig<T> track_config(Method m) {
+    algo::TrackConfig<T> tc;
+    tc.incremental = m == Method::kAuto;
+    return tc;
   }
 
   static constexpr bool is_dynamic(Method m) {
@@ -298,7 +327,9 @@ class Pipeline {
   T btotal_ref_;  ///< reference B-total, nT
   T vsup_min_;
   algo::SeedConfig<T> seed_{};
+#if !defined(MWD_PIPELINE_NO_RESAMPLE)
   algo::PhaseResampler<T> resampler_{};
+#endif
   algo::ConversionTracker<T> tracker_{};
   mutable algo::Solution<T> last_sol_{};
   std::int64_t prev_t_ref_ns_ = 0;

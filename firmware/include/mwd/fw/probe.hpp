@@ -63,15 +63,18 @@ class ResultHash {
 };
 
 /// NSurveys: survey records kept for REQUEST_SURVEY; NWindow: the longest stick-slip window in
-/// dynamics periods; NRing: the longest toolface smoothing window in frames (fw/directional.hpp).
-/// None changes a result.
-template <class T, std::size_t NSurveys = 16, std::size_t NWindow = 60, std::size_t NRing = 31>
+/// dynamics periods; NRing: the longest toolface smoothing window in frames (fw/directional.hpp);
+/// NTx: the CAN transmit queue's frames, emptied after every result (one result releases at most
+/// 17: 9 of the schedule, 2 of a dynamics period's end, 6 of a survey; a REQUEST_SURVEY adds 6
+/// before the next result). None changes a result.
+template <class T, std::size_t NSurveys = 16, std::size_t NWindow = 60, std::size_t NRing = 31, std::size_t NTx = 32>
 class Probe {
  public:
   using DirectionalT = Directional<T, NSurveys, NWindow, NRing>;
 
   Probe(const BoardConfig& board, const algo::Calibration<T>& cal, bool calibrated, const ProbeSetup& setup)
-      : setup_(setup),
+      : frame_ns_(setup.frame_ns),
+        resets_(setup.resets),
         calibrated_(calibrated),
         front_(board, cal, calibrated, setup.front),
         pipe_(setup.pipe),
@@ -148,11 +151,11 @@ class Probe {
     out.frame(r);
     hash_.add(r);  // after the sink: the hash is the tests' check, not the probe's work
     // The frame's data is complete one frame after its reference instant.
-    const std::int64_t now_ns = r.t_ref_ns_bounded() + setup_.frame_ns;
+    const std::int64_t now_ns = r.t_ref_ns_bounded() + frame_ns_;
     can::Health h;
     h.state = can::ProbeState::kSampling;
     h.calibrated = calibrated_;
-    h.resets = setup_.resets;
+    h.resets = resets_;
     h.supply_v = supply_v_;
     h.temp_c = temp_c_;
     h.overruns = counters_.overruns;
@@ -180,14 +183,17 @@ class Probe {
     }
   }
 
-  ProbeSetup setup_;
+  // Of the setup, what emit() reads (the parts keep their own configurations): a copy of the whole
+  // ProbeSetup was 248 B of the M0's 16 KiB of RAM.
+  std::int64_t frame_ns_;
+  std::uint32_t resets_;
   bool calibrated_;
   FrontEnd<T> front_;
   Pipeline<T> pipe_;
   DirectionalT dir_;
   Flow flow_ = Flow::kNoInput;
-  can::TxQueue<32> q_;
-  can::Scheduler<32> sched_;
+  can::TxQueue<NTx> q_;
+  can::Scheduler<NTx> sched_;
   CalibratedFrame<T> cf_{};
   can::RawCodes raw_codes_{};
   SamplerCounters counters_{};

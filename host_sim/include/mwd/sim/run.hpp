@@ -76,6 +76,7 @@ struct RunResult {
   std::string calib_status = "lab";  ///< "lab", "blob ok", or why the blob was refused
   bool calibrated = true;
   DirectionalResult dir;  ///< every survey and dynamics record, and the survey counters
+  std::vector<VibPeriod> vib_truth;  ///< the vibration and shocks the model applied, per dynamics period
 };
 
 /// Per-frame observer: the frame and the truth at its instant.

@@ -106,10 +106,17 @@ struct Scenario {
   std::uint64_t timeline_frames(double frame_period_s) const;
   /// The segments with their effective values, start and end (empty without a timeline).
   std::vector<SegmentState> segments() const;
+  /// The segment t falls in ([start_s, end_s); before 0 the first, after the end the last), without
+  /// allocating; needs a timeline.
+  SegmentState segment_state_at(double t_s) const;
   /// Whether the scenario has a flow input at all: some segment sets `flow`.
   bool has_flow() const;
   /// Mud flow at t (false when !has_flow()); before 0 the first segment's, after the end the last one's.
   bool flow_at(double t_s) const;
+
+ private:
+  /// The effective state of the segment after `prev` (the first one for nullptr).
+  SegmentState next_segment(const SegmentState* prev) const;
 };
 
 /// The segment of `segs` that t falls in ([start_s, end_s); clamped to the first and the last).

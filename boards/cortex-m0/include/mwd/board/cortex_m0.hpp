@@ -21,11 +21,17 @@ inline constexpr std::uint32_t kCoreHz = 16'000'000;
 inline constexpr std::uint32_t kNsNum = 125, kNsDen = 2;
 /// Scheduling tick of the sampling loop: 50 µs.
 inline constexpr std::uint32_t kTickCounts = kCoreHz / 20'000;
-/// The directional module's records kept (fw::Probe's NSurveys, NWindow): survey records for
-/// REQUEST_SURVEY and the longest stick-slip window in dynamics periods; RAM only, no result
-/// changes. 10 periods: the default 10 s window at the default 1 s period; 4 surveys: 120 B each
-/// in 16 KiB of RAM (docs/directional-mcu.md).
-inline constexpr std::size_t kSurveysKept = 4, kWindowPeriods = 10;
+/// The directional module's records kept (fw::Probe's NSurveys, NWindow, NRing): survey records
+/// for REQUEST_SURVEY, the longest stick-slip window in dynamics periods and the longest toolface
+/// smoothing window in frames; RAM only, no result changes (a configuration that needs more is
+/// refused by fw::validate). 10 periods: the default 10 s window at the default 1 s period;
+/// 25 frames: the default vib_smooth_frames; 1 survey (the least: the latest), 120 B each in
+/// 16 KiB of RAM: the image takes no commands, so no REQUEST_SURVEY could ask for an older one
+/// (docs/directional-mcu.md).
+inline constexpr std::size_t kSurveysKept = 1, kWindowPeriods = 10, kSmoothFrames = 25;
+/// fw::Probe's CAN transmit queue (NTx): one result releases at most 17 frames, and the image takes
+/// no REQUEST_SURVEY; 24 B a frame.
+inline constexpr std::size_t kTxQueueFrames = 24;
 /// Memory limits of the image (checked by the linker script), bytes.
 inline constexpr std::uint32_t kFlashLimit = 96u * 1024u, kRamLimit = 12u * 1024u;
 

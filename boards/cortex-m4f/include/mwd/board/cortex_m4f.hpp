@@ -20,10 +20,13 @@ inline constexpr std::uint32_t kCoreHz = 25'000'000;
 inline constexpr std::uint32_t kNsNum = 40, kNsDen = 1;
 /// Scheduling tick of the sampling loop: 50 µs (the loop sleeps between ticks).
 inline constexpr std::uint32_t kTickCounts = kCoreHz / 20'000;
-/// The directional module's records kept (fw::Probe's NSurveys, NWindow): survey records for
-/// REQUEST_SURVEY and the longest stick-slip window in dynamics periods; RAM only, no result
-/// changes (fw::Probe's defaults, as on the host; docs/directional-mcu.md).
-inline constexpr std::size_t kSurveysKept = 16, kWindowPeriods = 60;
+/// The directional module's records kept (fw::Probe's NSurveys, NWindow, NRing): survey records
+/// for REQUEST_SURVEY, the longest stick-slip window in dynamics periods and the longest toolface
+/// smoothing window in frames; RAM only, no result changes (fw::Probe's defaults, as on the host;
+/// docs/directional-mcu.md).
+inline constexpr std::size_t kSurveysKept = 16, kWindowPeriods = 60, kSmoothFrames = 31;
+/// fw::Probe's CAN transmit queue (NTx): fw::Probe's default, as on the host.
+inline constexpr std::size_t kTxQueueFrames = 32;
 /// Memory limits of the image (checked by the linker script), bytes.
 inline constexpr std::uint32_t kFlashLimit = 128u * 1024u, kRamLimit = 32u * 1024u;
 

@@ -53,6 +53,10 @@ struct CommandOutcome {
   ProbeConfig config{};  ///< the configuration after the command (== input unless applied)
 };
 
+#if !defined(MWD_CAN_NO_TEXT) && !defined(MWD_CAN_NO_COMMANDS)
+/// Reads a command's parameters by their signal names (signal_index): not on a build without the
+/// table's texts or the command messages' signals (MWD_CAN_NO_TEXT, MWD_CAN_NO_COMMANDS: the MCU
+/// images, which take no commands; messages.hpp).
 class CommandProcessor {
  public:
   explicit CommandProcessor(std::uint8_t node) : node_(static_cast<std::uint8_t>(node & 0x0Fu)) {}
@@ -203,5 +207,6 @@ inline Frame make_command(std::uint8_t node, std::uint8_t counter, CommandCode c
     if (d.sig[i].mux == static_cast<std::int16_t>(code) && k < nparams) v[i] = params[k++];
   return pack(Msg::kCommand, node, counter, v.data(), v.size());
 }
+#endif  // !MWD_CAN_NO_TEXT && !MWD_CAN_NO_COMMANDS
 
 }  // namespace mwd::fw::can

@@ -49,39 +49,53 @@ enum class Msg : std::uint8_t {
 };
 inline constexpr std::size_t kNumMsgs = 19;
 
+/// A text of the table: a signal's or message's name, a unit, a comment, a value's text. The host
+/// (DBC writer, decoder, tests) reads them. An MCU image packs by index and never does, so with
+/// MWD_CAN_NO_TEXT (the MCU boards' cmake) a text is an empty object: the literal is taken and
+/// dropped at compile time, and neither its characters nor a pointer to them are in the image.
+/// Reading a text there does not compile (no conversion), nor does looking a signal up by name
+/// (signal_index) or the command processor that does (command.hpp).
+#if defined(MWD_CAN_NO_TEXT)
+struct Text {
+  constexpr Text(const char*) {}  // NOLINT(google-explicit-constructor): the table's literals
+};
+#else
+using Text = const char*;
+#endif
+
 enum class Ecu : std::uint8_t { kProbe, kSurface };
-inline constexpr const char* kEcuNames[] = {"MWD_PROBE", "SURFACE"};
+inline constexpr Text kEcuNames[] = {"MWD_PROBE", "SURFACE"};
 
 struct ValueDesc {
   std::int32_t value;
-  const char* text;
+  Text text;
 };
 
 inline constexpr std::int16_t kNoMux = -1;  ///< signal always present
 inline constexpr std::int16_t kMuxer = -2;  ///< the multiplexer switch itself
 
 struct SignalDef {
-  const char* name;
+  Text name;
   std::uint8_t start, len;
   bool is_signed;
   double factor, offset, min, max;
-  const char* unit;
+  Text unit;
   std::int16_t mux;  ///< kNoMux, kMuxer, or the multiplexer value this signal belongs to
   const ValueDesc* values;
   std::uint8_t nvalues;
-  const char* comment;
+  Text comment;
 };
 
 struct MessageDef {
   Msg msg;
-  const char* name;
+  Text name;
   std::uint8_t function;  ///< bits 4..11 of the id
   std::uint8_t dlc;
   Ecu tx;
   std::uint32_t period_ms;  ///< default cycle time; 0 = on event / on request
   const SignalDef* sig;
   std::uint8_t nsig;
-  const char* comment;
+  Text comment;
 };
 
 // ---- value tables ------------------------------------------------------------------------------
@@ -367,10 +381,19 @@ inline constexpr SignalDef kSigDynamicsVib[] = {
 };
 
 #define MWD_SIGS(s) s, static_cast<std::uint8_t>(std::size(s))
+// The command messages' signals (the surface's MWD_Command, the probe's MWD_CommandAck): an image
+// that takes no commands (MWD_CAN_NO_COMMANDS, the MCU boards' cmake) needs neither, and keeps both
+// messages without them (ids, lookup and the transmit priorities unchanged; command.hpp's
+// processor and make_command are not built there).
+#if defined(MWD_CAN_NO_COMMANDS)
+#define MWD_CMD_SIGS(s) nullptr, 0
+#else
+#define MWD_CMD_SIGS(s) MWD_SIGS(s)
+#endif
 inline constexpr MessageDef kMessages[kNumMsgs] = {
-    {Msg::kCommand, "MWD_Command", 0x01, 8, Ecu::kSurface, 0, MWD_SIGS(kSigCommand),
+    {Msg::kCommand, "MWD_Command", 0x01, 8, Ecu::kSurface, 0, MWD_CMD_SIGS(kSigCommand),
      "Configuration command from the surface; applied only when valid (and, for configuration, in IDLE)"},
-    {Msg::kCommandAck, "MWD_CommandAck", 0x02, 8, Ecu::kProbe, 0, MWD_SIGS(kSigCommandAck),
+    {Msg::kCommandAck, "MWD_CommandAck", 0x02, 8, Ecu::kProbe, 0, MWD_CMD_SIGS(kSigCommandAck),
      "Acknowledgement of every command received, positive or negative"},
     {Msg::kFastToolface, "MWD_FastToolface", 0x03, 8, Ecu::kProbe, 10, MWD_SIGS(kSigFastToolface),
      "Toolface for steering while sliding"},
@@ -405,6 +428,7 @@ inline constexpr MessageDef kMessages[kNumMsgs] = {
     {Msg::kDynamicsVib, "MWD_DynamicsVib", 0x19, 8, Ecu::kProbe, 1000, MWD_SIGS(kSigDynamicsVib),
      "Drilling dynamics 2/2: stick-slip index, vibration, shocks; closes the period"},
 };
+#undef MWD_CMD_SIGS
 #undef MWD_SIGS
 #undef MWD_VT
 #undef MWD_E2E
@@ -430,12 +454,14 @@ constexpr const MessageDef* lookup(std::uint32_t id, bool extended, std::uint8_t
   return nullptr;
 }
 
+#if !defined(MWD_CAN_NO_TEXT)
 /// Index of a signal by name within a message, or -1.
 constexpr int signal_index(const MessageDef& m, std::string_view name) {
   for (std::uint8_t i = 0; i < m.nsig; ++i)
     if (name == m.sig[i].name) return i;
   return -1;
 }
+#endif
 
 // ---- physical ↔ raw ----------------------------------------------------------------------------
 /// Raw bits (masked to the signal's length) for a physical value: clamped to [min, max], rounded.
