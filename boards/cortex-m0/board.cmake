@@ -12,12 +12,14 @@ set(MWD_MCU_RAM_SIZE 16K)            # the whole RAM: data + bss + stack
 set(MWD_MCU_DATA_BSS_LIMIT 12K)      # issue S6: ≤ 12 KiB RAM (data + bss)
 set(MWD_MCU_STACK_SIZE 0x1720)       # 5 920 B; the checked worst case must fit (stack_budget.py); with data + bss the 16 KiB
 set(MWD_MCU_WATCHDOG nrf51_timer0)    # nRF51 TIMER0 as the watchdog: QEMU microbit has no nRF51 WDT (hal/cortex_m/include/mwd/hal/cortex_m/watchdog.hpp)
-# Feature macros of the image (firmware/app/CMakeLists.txt; docs/directional-mcu.md): MWD_CAN_NO_TEXT,
-# the CAN table without its names, units, comments and value texts (fw/can/messages.hpp: the image
-# packs by index and never reads them), and MWD_CAN_NO_COMMANDS, without the signals of the command
-# messages (the image takes no commands: no CAN receive, no command processor); MWD_CRC32_BITWISE, the blob's CRC-32
-# without its 1 KiB table (fw/crc.hpp: the same CRC); MWD_PIPELINE_NO_RESAMPLE, no `resample` method
-# (fw/pipeline.hpp: refused at configuration; the image runs none, seed and auto);
-# MWD_CALIB_CHECK_IN_DOUBLE, the blob's float checks in double with float's results (algo/calibration.hpp:
-# the same decisions, no soft-float arithmetic).
-set(MWD_MCU_DEFINES MWD_CAN_NO_TEXT MWD_CAN_NO_COMMANDS MWD_CRC32_BITWISE MWD_PIPELINE_NO_RESAMPLE MWD_CALIB_CHECK_IN_DOUBLE)
+# Feature macros of the image (firmware/app/CMakeLists.txt; docs/directional-mcu.md):
+#   MWD_CAN_NO_TEXT            the CAN table without its names, units, comments and value texts
+#                              (fw/can/messages.hpp: the image packs by index, never reads them)
+#   MWD_CAN_NO_COMMANDS        without the command messages' signals (the image takes no commands)
+#   MWD_CRC32_BITWISE          the blob's CRC-32 without its 1 KiB table (fw/crc.hpp: the same CRC)
+#   MWD_PIPELINE_NO_RESAMPLE   no `resample` method (fw/pipeline.hpp: refused on the command line;
+#                              the image runs none, seed, track and auto)
+#   MWD_CALIB_CHECK_IN_DOUBLE  the blob's float checks in double with float's results
+#                              (algo/calibration.hpp: the same decisions, no soft float linked)
+set(MWD_MCU_DEFINES MWD_CAN_NO_TEXT MWD_CAN_NO_COMMANDS MWD_CRC32_BITWISE MWD_PIPELINE_NO_RESAMPLE
+    MWD_CALIB_CHECK_IN_DOUBLE)

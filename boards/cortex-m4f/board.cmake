@@ -12,9 +12,10 @@ set(MWD_MCU_RAM_SIZE 40K)            # data + bss (≤ 32 KiB) + the stack
 set(MWD_MCU_DATA_BSS_LIMIT 32K)      # issue S6: ≤ 32 KiB RAM (data + bss)
 set(MWD_MCU_STACK_SIZE 0x1800)       # 6 KiB; the checked worst case must fit (stack_budget.py)
 set(MWD_MCU_WATCHDOG cmsdk_apb)    # the CMSDK APB watchdog (NMI), modelled by QEMU mps2-an386 (hal/cortex_m/include/mwd/hal/cortex_m/watchdog.hpp)
-# Feature macros of the image (firmware/app/CMakeLists.txt; docs/directional-mcu.md): MWD_CAN_NO_TEXT,
-# the CAN table without its names, units, comments and value texts (fw/can/messages.hpp: the image
-# packs by index and never reads them), and MWD_CAN_NO_COMMANDS, without the signals of the command
-# messages (the image takes no commands: no CAN receive, no command processor); MWD_CRC32_BITWISE, the blob's CRC-32
-# without its 1 KiB table (fw/crc.hpp: the same CRC).
+# Feature macros of the image (firmware/app/CMakeLists.txt; docs/directional-mcu.md):
+#   MWD_CAN_NO_TEXT      the CAN table without its names, units, comments and value texts
+#                        (fw/can/messages.hpp: the image packs by index, never reads them)
+#   MWD_CAN_NO_COMMANDS  without the command messages' signals (the image takes no commands)
+#   MWD_CRC32_BITWISE    the blob's CRC-32 without its 1 KiB table (fw/crc.hpp: the same CRC)
+# The M4F keeps every method (resample and track included) and its float checks.
 set(MWD_MCU_DEFINES MWD_CAN_NO_TEXT MWD_CAN_NO_COMMANDS MWD_CRC32_BITWISE)

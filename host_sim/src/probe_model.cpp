@@ -156,7 +156,9 @@ void ProbeModel::apply_dynamics(int axis, std::int64_t t_ns, algo::Vec3<double>&
   v -= a;  // the accelerometer reads g − a
   // The accounting, per dynamics period [k·P, (k+1)·P) of conversion instants.
   const auto period_ns = static_cast<std::int64_t>(std::llround(dyn_period_s_ * 1e9));
-  if (t_ns >= 0 && period_ns >= 1'000'000) {
+  // Only with a timeline (the only source of vibration and shocks): a plain run, a soak of 1e8
+  // frames among them, keeps no record that grows with the run.
+  if (sc_.has_timeline() && t_ns >= 0 && period_ns >= 1'000'000) {
     const auto n = static_cast<std::size_t>(t_ns / period_ns);
     while (periods_.size() <= n) {
       VibPeriod p;

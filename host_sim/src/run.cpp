@@ -91,7 +91,7 @@ const char* run_typed(const RunConfig& cfg, RunResult& out, const FrameObserver&
       files.dynamics(d);
       if (cfg.on_dynamics) cfg.on_dynamics(d);
     }
-  } sink{DirectionalSink{cfg.surveys_out, cfg.dynamics_out, &out.dir}, cfg};
+  } sink{DirectionalSink{cfg.surveys_out, cfg.dynamics_out, cfg.keep_records ? &out.dir : nullptr}, cfg};
   if (cfg.surveys_out) std::fputs(kSurveysCsvHeader, cfg.surveys_out);
   if (cfg.dynamics_out) std::fputs(kDynamicsCsvHeader, cfg.dynamics_out);
 
@@ -166,7 +166,7 @@ const char* run_typed(const RunConfig& cfg, RunResult& out, const FrameObserver&
   pipe.finish(emit);
   out.counters = sampler.counters();
   out.dir.counters = dir.counters();
-  out.vib_truth = probe.vibration_periods();
+  if (cfg.keep_records) out.vib_truth = probe.vibration_periods();
   return nullptr;
 }
 

@@ -147,6 +147,7 @@ int soak_main(int argc, char** argv) {
   }
 
   sim::RunConfig cfg;
+  cfg.keep_records = false;  // the records would grow a vector in the frame loop
   if (!fw::method_from_name(o.method, cfg.pipe.method)) {
     std::fprintf(stderr, "mwd-soak: unknown --method '%s' (see --help)\n", o.method.c_str());
     return 2;

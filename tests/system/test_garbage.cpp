@@ -223,8 +223,12 @@ TEST(GarbageDecode, GoodFramesBeforeGarbageAreKept) {
   const Proc p = decode(write_file("numbers_all.log", good + numbers + rest), "jsonl");
   for (int line = 101; line <= 107; ++line)
     EXPECT_NE(p.err.find("mwd-decode: line " + std::to_string(line) + ": "), std::string::npos) << line << p.err;
-  // Every good line after the bad ones decoded too.
-  EXPECT_EQ(count_lines(p.out), count_lines(good) + count_lines(rest)) << p.err;
+  // Every good line after the bad ones decoded too (one jsonl line each; the survey and dynamics
+  // records the frames close are lines of their own, not counted here).
+  std::size_t records = 0;
+  for (std::size_t at = p.out.find("\"record\":"); at != std::string::npos; at = p.out.find("\"record\":", at + 1))
+    ++records;
+  EXPECT_EQ(count_lines(p.out) - records, count_lines(good) + count_lines(rest)) << p.err;
 }
 
 TEST(GarbageDecode, EmptyMissingAndDirectoryInputs) {

@@ -40,6 +40,7 @@ struct RunConfig {
   // The directional module (surveys, dynamics; fw/directional.hpp); its dynamics period is
   // dir.dynamics_period_s (run_scenario keeps dynamics_period_s equal to it).
   fw::DirectionalConfig dir{};
+  bool keep_records = true;  ///< RunResult::dir collects every record (a soak turns it off: no allocation)
   std::FILE* surveys_out = nullptr;   ///< surveys CSV
   std::FILE* dynamics_out = nullptr;  ///< dynamics CSV
   std::function<void(const fw::SurveyRecord&)> on_survey;      ///< e.g. the CAN log
