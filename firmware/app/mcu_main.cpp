@@ -140,8 +140,8 @@ struct Captured {
     else ++lost;
   }
   // Surveys and dynamics leave through their CAN frames (the CAN log).
-  void survey(const fw::SurveyRecord&) {}
-  void dynamics(const fw::DynamicsRecord&) {}
+  void survey(const fw::SurveyRecord& /*s*/) {}
+  void dynamics(const fw::DynamicsRecord& /*d*/) {}
   void can(std::int64_t t_ns, const mwd::fw::can::Frame& f) {
     if (ncan < kMaxCan) {
       can_t_ns[ncan] = t_ns;

@@ -367,8 +367,8 @@ struct App {
   }
   void can(std::int64_t, const can::Frame& f) { queue(f); }
   // Surveys and dynamics leave through their CAN frames.
-  void survey(const fw::SurveyRecord&) { ++n.surveys; }
-  void dynamics(const fw::DynamicsRecord&) {}
+  void survey(const fw::SurveyRecord& /*s*/) { ++n.surveys; }
+  void dynamics(const fw::DynamicsRecord& /*d*/) {}
 
   void queue(const can::Frame& f) {
     std::uint8_t node = 0;

@@ -39,8 +39,8 @@ struct FileOut {
     if (std::fputs(l.c_str(), can_file) < 0) write_failed = true;
   }
   // Surveys and dynamics reach the files through their CAN frames.
-  void survey(const fw::SurveyRecord&) {}
-  void dynamics(const fw::DynamicsRecord&) {}
+  void survey(const fw::SurveyRecord& /*s*/) {}
+  void dynamics(const fw::DynamicsRecord& /*d*/) {}
 };
 
 /// Sets `why` and returns false (a refused row).

@@ -83,6 +83,12 @@ struct DirectionalConfig {
   std::uint8_t vib_smooth_frames = 25;  ///< toolface smoothing window for the residuals (odd, 5..31)
 };
 
+/// The nearest integer of a value ≥ 0 (no libm: this header runs on every target).
+constexpr std::int64_t round_nonneg(double v) {
+  const auto i = static_cast<std::int64_t>(v);
+  return v - static_cast<double>(i) >= 0.5 ? i + 1 : i;
+}
+
 /// nullptr if usable with a window of `max_window_periods` periods and a smoothing window of
 /// `max_smooth_frames` frames, else what is wrong.
 inline const char* validate(const DirectionalConfig& c, std::size_t max_window_periods,
@@ -96,7 +102,7 @@ inline const char* validate(const DirectionalConfig& c, std::size_t max_window_p
   if (!finite(c.ss_window_s) || c.ss_window_s < c.dynamics_period_s * 0.999999)
     return "stick-slip window must be at least one dynamics period";
   const double n = c.ss_window_s / c.dynamics_period_s;
-  const double r = static_cast<double>(static_cast<long long>(n + 0.5));
+  const auto r = static_cast<double>(round_nonneg(n));
   if (n - r > 1e-6 || r - n > 1e-6) return "stick-slip window must be a whole number of dynamics periods";
   if (r > static_cast<double>(max_window_periods)) {
     return "stick-slip window longer than this board keeps (see docs/directional.md)";
@@ -179,10 +185,10 @@ class Directional {
         solver_(make_solver_config<T>(pc)),
         btotal_ref_(static_cast<T>(pc.ref.btotal_nT)),
         inv_b_ref_(static_cast<T>(1.0 / pc.ref.btotal_nT)),
-        period_ns_(static_cast<std::int64_t>(c.dynamics_period_s * 1e9 + 0.5)),
-        settle_ns_(static_cast<std::int64_t>(c.settle_s * 1e9 + 0.5)),
-        average_ns_(static_cast<std::int64_t>(c.average_s * 1e9 + 0.5)),
-        window_periods_(static_cast<std::size_t>(c.ss_window_s / c.dynamics_period_s + 0.5)),
+        period_ns_(round_nonneg(c.dynamics_period_s * 1e9)),
+        settle_ns_(round_nonneg(c.settle_s * 1e9)),
+        average_ns_(round_nonneg(c.average_s * 1e9)),
+        window_periods_(static_cast<std::size_t>(round_nonneg(c.ss_window_s / c.dynamics_period_s))),
         static_rate_(static_cast<T>(c.static_rate_rpm * kRadPerSPerRpm)),
         static_exit_rate_(static_cast<T>(c.static_exit_rate_rpm * kRadPerSPerRpm)),
         resid2_(static_cast<T>(c.static_resid_g * c.static_resid_g)),
@@ -199,7 +205,10 @@ class Directional {
     if (window_periods_ < 1) window_periods_ = 1;
     if (window_periods_ > NWindow) window_periods_ = NWindow;
     const double M = half_, a = 3.0 * (3.0 * M * M + 3.0 * M - 1.0);
-    for (int j = -half_; j <= half_; ++j) sg_c_[static_cast<std::size_t>(j + half_)] = static_cast<T>(a - 15.0 * j * j);
+    for (int j = -half_; j <= half_; ++j) {
+      const int k = j + half_;
+      sg_c_[static_cast<std::size_t>(k)] = static_cast<T>(a - 15.0 * j * j);
+    }
   }
 
   /// A frame as it enters the pipeline: its calibrated samples (and the flow input then).
@@ -563,7 +572,7 @@ class Directional {
     e.t_psi = d->t_mx;
     e.dt_gx_ns = static_cast<std::int32_t>(clamp_i32(d->t_gx - e.t_psi));
     e.dt_gy_ns = static_cast<std::int32_t>(clamp_i32(d->t_gy - e.t_psi));
-    const std::size_t n = static_cast<std::size_t>(2 * half_ + 1);
+    const auto n = static_cast<std::size_t>(half_) * 2 + 1;
     if (ring_n_ < n) ++ring_n_;
     if (ring_n_ < n) return;
     // The window: entries newest−2M .. newest; its centre is the frame M back.

@@ -36,11 +36,11 @@ struct DirectionalSink {
   std::FILE* surveys_out = nullptr;
   std::FILE* dynamics_out = nullptr;
   DirectionalResult* result = nullptr;
-  void survey(const fw::SurveyRecord& s) {
+  void survey(const fw::SurveyRecord& s) const {
     if (surveys_out) write_survey_row(surveys_out, s);
     if (result) result->surveys.push_back(s);
   }
-  void dynamics(const fw::DynamicsRecord& d) {
+  void dynamics(const fw::DynamicsRecord& d) const {
     if (dynamics_out) write_dynamics_row(dynamics_out, d);
     if (result) result->dynamics.push_back(d);
   }
