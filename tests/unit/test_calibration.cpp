@@ -384,6 +384,11 @@ TYPED_TEST(CalibrationTest, NoNanFromFiniteInputs) {
 // determinant is det3<float>'s, bit for bit, so the |det| check decides as in float, at the
 // thresholds too.
 TEST(CalibrationChecks, DeterminantFloatInDoubleIsFloats) {
+#if defined(__aarch64__)
+  // GCC contracts float a*b+c into fused multiply-adds on aarch64 (-ffp-contract=fast), so the
+  // float determinant here is not the one the MCU builds (-ffp-contract=off) compute.
+  GTEST_SKIP() << "float products are contracted into FMA on this target";
+#endif
   std::mt19937_64 rng(7);
   std::normal_distribution<double> n(0.0, 1.0);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
