@@ -14,7 +14,6 @@
 
 namespace algo = mwd::algo;
 namespace fw = mwd::fw;
-using algo::Channel;
 
 namespace {
 
@@ -133,8 +132,8 @@ TEST(Directional, OneSurveyPerQuietPeriodAfterSettleAndAverage) {
   const fw::SurveyRecord& s = rig.out.surveys[0];
   EXPECT_EQ(s.number, 1u);
   // The first STATIC frame is the second result (a rate needs two frames): settle from 8 ms.
-  EXPECT_GE(s.t_start_ns, 5'000'000'000 + 8'000'000);
-  EXPECT_LT(s.t_start_ns, 5'000'000'000 + 3 * 8'000'000);
+  EXPECT_GE(s.t_start_ns, 5'000'000'000 + kFrameNs);
+  EXPECT_LT(s.t_start_ns, 5'000'000'000 + 3 * kFrameNs);
   EXPECT_GE(s.t_end_ns - s.t_start_ns, 2'000'000'000 - 2 * kFrameNs);
   EXPECT_LT(s.t_end_ns - s.t_start_ns, 2'000'000'000);
   EXPECT_EQ(s.frames, 250u);
