@@ -367,8 +367,8 @@ TEST(CanSchedule, SurveyRecordAndDynamicsPackWithinOneLsb) {
   // The value first, then its LSB (the arguments of one call are evaluated in any order).
 #define MWD_NEAR_LSB(i, name, want)         \
   do {                                      \
-    const double got_ = val(i, name, lsb);  \
-    EXPECT_NEAR(got_, want, lsb) << name;   \
+    const double got_ = val((i), (name), lsb); \
+    EXPECT_NEAR(got_, (want), lsb) << (name); \
   } while (0)
   for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(val(i, "SurveyNumber", lsb), 42.0) << i;
   MWD_NEAR_LSB(0, "Inclination", rec.inc_deg);
