@@ -15,7 +15,7 @@ case $target in
   command|calib_blob) ;;
   dbc) sources+=("$src/surface/src/dbc.cpp") ;;
   sample_log) sources+=("$src/host_sim/src/sample_log.cpp") ;;
-  replay) sources+=("$src/host_sim/src/replay.cpp" "$src/host_sim/src/sample_log.cpp") ;;
+  replay) sources+=("$src/host_sim/src/replay.cpp" "$src/host_sim/src/sample_log.cpp" "$src/host_sim/src/directional_out.cpp") ;;
   calib_json) sources+=("$src/host_sim/src/calib_json.cpp") ;;
   cli_values) sources+=("$src/host_sim/src/scenario.cpp") ;;
   raw_log) ;;  # header only: host_sim/src/probe_host_run.hpp, what mwd-probe-host runs
