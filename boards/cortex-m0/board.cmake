@@ -10,7 +10,7 @@ set(MWD_MCU_FLASH_LIMIT 96K)         # issue S6: ≤ 96 KiB flash
 set(MWD_MCU_RAM_ORIGIN 0x20000000)
 set(MWD_MCU_RAM_SIZE 16K)            # the whole RAM: data + bss + stack
 set(MWD_MCU_DATA_BSS_LIMIT 12K)      # issue S6: ≤ 12 KiB RAM (data + bss)
-set(MWD_MCU_STACK_SIZE 0x1720)       # 5 920 B; the checked worst case must fit (stack_budget.py); with data + bss the 16 KiB
+set(MWD_MCU_STACK_SIZE 0x1720)       # 5 920 B: the checked worst case (stack_budget.py) must fit, and data + bss + stack the 16 KiB
 set(MWD_MCU_WATCHDOG nrf51_timer0)    # nRF51 TIMER0 as the watchdog: QEMU microbit has no nRF51 WDT (hal/cortex_m/include/mwd/hal/cortex_m/watchdog.hpp)
 # Feature macros of the image (firmware/app/CMakeLists.txt; docs/directional-mcu.md):
 #   MWD_CAN_NO_TEXT            the CAN table without its names, units, comments and value texts

@@ -111,7 +111,8 @@ using TextLine = fw::Line<400>;
 /// fw::Probe on this board: the survey records it keeps (REQUEST_SURVEY), its longest stick-slip
 /// window in dynamics periods, its longest toolface smoothing window in frames and its CAN
 /// transmit queue (boards/<core>: RAM only, no result changes).
-using ImageProbe = fw::Probe<Scalar, bd::kSurveysKept, bd::kWindowPeriods, bd::kSmoothFrames, bd::kTxQueueFrames>;
+using ImageProbe =
+    fw::Probe<Scalar, bd::kSurveysKept, bd::kWindowPeriods, bd::kSmoothFrames, bd::kTxQueueFrames>;
 // The table's setup (table_setup.hpp) leaves the directional settings at their defaults, whose
 // stick-slip window and smoothing window must fit the board's (else validate_setup refuses them).
 static_assert(fw::DirectionalConfig{}.ss_window_s / fw::DirectionalConfig{}.dynamics_period_s <=

@@ -185,7 +185,8 @@ TEST(Crc, Crc32BitwiseEqualsTable) {
     const std::size_t n = static_cast<std::size_t>(rng() % b.size());
     for (std::size_t i = 0; i < n; ++i) b[i] = static_cast<std::uint8_t>(rng());
     const auto init = static_cast<std::uint32_t>(k % 3 == 0 ? 0 : rng());
-    ASSERT_EQ(mwd::fw::crc32_ieee_bitwise(b.data(), n, init), mwd::fw::crc32_ieee_table(b.data(), n, init)) << k;
+    ASSERT_EQ(mwd::fw::crc32_ieee_bitwise(b.data(), n, init), mwd::fw::crc32_ieee_table(b.data(), n, init))
+        << k;
   }
   for (unsigned v = 0; v < 256; ++v) {
     const auto byte = static_cast<std::uint8_t>(v);

@@ -318,7 +318,8 @@ CalibrationIssue check_triad_values(const TriadCal<T>& t, const char* scale_key,
   using V = typename A::V;
   for (int i = 0; i < 3; ++i) {
     const V c0 = A::of(t.scale[static_cast<std::size_t>(i)].c[0]);
-    if (!(c0 >= A::of(k<T>(0.5)) && c0 <= A::of(k<T>(2.0)))) return {scale_key, i, 0, "scale must be within [0.5, 2]"};
+    if (!(c0 >= A::of(k<T>(0.5)) && c0 <= A::of(k<T>(2.0))))
+      return {scale_key, i, 0, "scale must be within [0.5, 2]"};
   }
   const V d = abs_(A::det(t.misalignment));
   if (!(d >= A::of(k<T>(0.8)) && d <= A::of(k<T>(1.25))))
@@ -341,7 +342,8 @@ CalibrationIssue check_calibration(const Calibration<T>& c) {
   r = detail::check_triad_finite(c.mag, "mag.bias_nT", "mag.scale", "mag.misalignment");
   if (!r.ok()) return r;
   using A = detail::CheckArith<T>;
-  if (!(A::of(c.temp_min_c) < A::of(c.temp_max_c))) return {"temp_max_c", -1, -1, "must be greater than temp_min_c"};
+  if (!(A::of(c.temp_min_c) < A::of(c.temp_max_c)))
+    return {"temp_max_c", -1, -1, "must be greater than temp_min_c"};
   if (!(A::of(c.vsup_nominal_v) > A::of(T(0)))) return {"vsup_nominal_v", -1, -1, "must be > 0"};
   r = detail::check_triad_values(c.accel, "accel.scale", "accel.misalignment");
   if (!r.ok()) return r;

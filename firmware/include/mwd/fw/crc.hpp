@@ -26,7 +26,8 @@ inline constexpr std::array<std::uint32_t, 256> kCrc32Table = make_crc32_table()
 /// CRC-32/IEEE 802.3 (zlib, PNG): reflected polynomial 0xEDB88320, initial value ~0, final xor ~0.
 /// `init` is the CRC of the data before this chunk (0 for none), so that
 /// crc32_ieee(b, nb, crc32_ieee(a, na)) == crc32_ieee(a‖b). Check value: "123456789" → 0xCBF43926.
-constexpr std::uint32_t crc32_ieee_table(const std::uint8_t* data, std::size_t len, std::uint32_t init = 0) {
+constexpr std::uint32_t crc32_ieee_table(const std::uint8_t* data, std::size_t len,
+                                         std::uint32_t init = 0) {
   std::uint32_t c = ~init;
   for (std::size_t i = 0; i < len; ++i) c = detail::kCrc32Table[(c ^ data[i]) & 0xFFu] ^ (c >> 8);
   return ~c;
@@ -34,7 +35,8 @@ constexpr std::uint32_t crc32_ieee_table(const std::uint8_t* data, std::size_t l
 
 /// The same CRC a bit at a time: a table entry is these eight steps on the byte (make_crc32_table),
 /// so both give the same value for every input (tests/unit/test_calibration.cpp compares them).
-constexpr std::uint32_t crc32_ieee_bitwise(const std::uint8_t* data, std::size_t len, std::uint32_t init = 0) {
+constexpr std::uint32_t crc32_ieee_bitwise(const std::uint8_t* data, std::size_t len,
+                                           std::uint32_t init = 0) {
   std::uint32_t c = ~init;
   for (std::size_t i = 0; i < len; ++i) {
     c ^= data[i];

@@ -67,7 +67,8 @@ class ResultHash {
 /// NTx: the CAN transmit queue's frames, emptied after every result (one result releases at most
 /// 17: 9 of the schedule, 2 of a dynamics period's end, 6 of a survey; a REQUEST_SURVEY adds 6
 /// before the next result). None changes a result.
-template <class T, std::size_t NSurveys = 16, std::size_t NWindow = 60, std::size_t NRing = 31, std::size_t NTx = 32>
+template <class T, std::size_t NSurveys = 16, std::size_t NWindow = 60, std::size_t NRing = 31,
+          std::size_t NTx = 32>
 class Probe {
  public:
   using DirectionalT = Directional<T, NSurveys, NWindow, NRing>;

@@ -23,11 +23,11 @@ inline constexpr std::uint32_t kNsNum = 125, kNsDen = 2;
 inline constexpr std::uint32_t kTickCounts = kCoreHz / 20'000;
 /// The directional module's records kept (fw::Probe's NSurveys, NWindow, NRing): survey records
 /// for REQUEST_SURVEY, the longest stick-slip window in dynamics periods and the longest toolface
-/// smoothing window in frames; RAM only, no result changes (a configuration that needs more is
-/// refused by fw::validate). 10 periods: the default 10 s window at the default 1 s period;
-/// 25 frames: the default vib_smooth_frames; 1 survey (the least: the latest), 120 B each in
-/// 16 KiB of RAM: the image takes no commands, so no REQUEST_SURVEY could ask for an older one
-/// (docs/directional-mcu.md).
+/// smoothing window in frames; RAM only, no result changes (fw::validate refuses a configuration
+/// that needs more; mcu_main.cpp checks that the defaults fit). 10 periods: the default 10 s
+/// window at the default 1 s period; 25 frames: the default vib_smooth_frames; 1 survey (the
+/// least, the latest; 120 B a record): the image takes no commands, so no REQUEST_SURVEY could ask
+/// for an older one (docs/directional-mcu.md).
 inline constexpr std::size_t kSurveysKept = 1, kWindowPeriods = 10, kSmoothFrames = 25;
 /// fw::Probe's CAN transmit queue (NTx): one result releases at most 17 frames, and the image takes
 /// no REQUEST_SURVEY; 24 B a frame.
