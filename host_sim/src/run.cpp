@@ -137,7 +137,7 @@ const char* run_typed(const RunConfig& cfg, RunResult& out, const FrameObserver&
         bool sat = false;
         std::int64_t t_sat = 0;
         for (std::size_t i = 0; i < 3; ++i) {
-          if (((cf.s.present >> i) & 1u) && (cf.ch_flags[i] & algo::kFlagSaturated) && (!sat || cf.s.t_ns[i] < t_sat)) {
+          if (((static_cast<unsigned>(cf.s.present) >> i) & 1u) && (cf.ch_flags[i] & algo::kFlagSaturated) && (!sat || cf.s.t_ns[i] < t_sat)) {
             t_sat = cf.s.t_ns[i];
             sat = true;
           }

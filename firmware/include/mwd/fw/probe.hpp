@@ -99,7 +99,7 @@ class Probe {
       bool sat = false;
       std::int64_t t_sat = 0;
       for (std::size_t i = 0; i < 3; ++i) {
-        if ((cf_.s.present >> i) & 1u && (cf_.ch_flags[i] & algo::kFlagSaturated) &&
+        if (((static_cast<unsigned>(cf_.s.present) >> i) & 1u) && (cf_.ch_flags[i] & algo::kFlagSaturated) &&
             (!sat || cf_.s.t_ns[i] < t_sat)) {
           t_sat = cf_.s.t_ns[i];
           sat = true;
