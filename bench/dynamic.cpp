@@ -27,6 +27,10 @@ struct Motion {
   std::string label;
   sim::Profile profile;
   double amp_deg, freq_hz, rps;
+  double amp2_deg = 10, freq2_hz = 5.3;  ///< two_sine's second component
+  /// The highest frequency in the motion (Hz) and, for stick-slip, its peak rate (rpm).
+  double top_hz() const { return profile == sim::Profile::kTwoSine ? std::max(freq_hz, freq2_hz) : freq_hz; }
+  double peak_rpm() const { return rps * 60.0 * 8.0 / 3.0; }
 };
 
 struct Case {
@@ -41,8 +45,8 @@ struct Outcome {
   bool ok = false;
 };
 
-const char* kMethods[] = {"none", "seed", "resample", "track", "auto"};
-constexpr int kNumMethods = 5;
+const char* kMethods[] = {"none", "seed", "resample", "track", "smooth", "auto"};
+constexpr int kNumMethods = 6;
 constexpr int kAutoIndex = kNumMethods - 1;  // "auto" is last: the acceptance lines judge it
 
 std::vector<Motion> motions(bool quick) {
@@ -54,6 +58,9 @@ std::vector<Motion> motions(bool quick) {
       m.push_back({"sine " + std::to_string(static_cast<int>(a)) + "deg " + std::to_string(f).substr(0, 3) + "Hz",
                    sim::Profile::kSine, a, f, 0});
   m.push_back({"two_sine 30deg 2Hz + 10deg 5.3Hz", sim::Profile::kTwoSine, 30, 2, 0});
+  // The slow slots' ranges (5 ms: components <= 5 Hz; 10 ms: <= 2 Hz).
+  m.push_back({"two_sine 30deg 2Hz + 10deg 5Hz", sim::Profile::kTwoSine, 30, 2, 0, 10, 5});
+  m.push_back({"two_sine 30deg 1Hz + 10deg 2Hz", sim::Profile::kTwoSine, 30, 1, 0, 10, 2});
   for (double r : quick ? std::vector<double>{3} : std::vector<double>{0.5, 1, 3})
     m.push_back({"rotate " + std::to_string(r).substr(0, 3) + "rev/s", sim::Profile::kRotate, 0, 0, r});
   // stick-slip: peaks at 8/3 of the mean; 300 and 600 rpm peaks, 0.5 Hz.
@@ -69,6 +76,8 @@ Outcome run_one(const Case& c, const char* method, bool simultaneous, std::uint6
   cfg.sc.amp_deg = c.motion.amp_deg;
   cfg.sc.freq_hz = c.motion.freq_hz;
   cfg.sc.rps = c.motion.rps;
+  cfg.sc.amp2_deg = c.motion.amp2_deg;
+  cfg.sc.freq2_hz = c.motion.freq2_hz;
   cfg.sc.phi0_deg = 17.0;
   cfg.sc.inc_deg = 45;
   cfg.sc.azi_deg = 120;
@@ -97,6 +106,22 @@ Outcome run_one(const Case& c, const char* method, bool simultaneous, std::uint6
 }
 
 double ratio(double a, double b) { return b > 1e-12 ? a / b : (a > 1e-12 ? 1e9 : 1.0); }
+
+/// The slow slots' acceptance range: at 5 ms sine <= 5 Hz at <= 45 deg, two_sine with both
+/// components <= 5 Hz, rotate <= 3 rev/s, stick-slip peaks <= 600 rpm; at 10 ms the same with
+/// 2 Hz and 300 rpm.
+bool in_slow_range(const Motion& m, double slot_s) {
+  if (slot_s < 0.0049) return false;
+  const bool ten = slot_s > 0.0099;
+  const double top_hz = ten ? 2.01 : 5.01;
+  switch (m.profile) {
+    case sim::Profile::kSine: return m.freq_hz <= top_hz && m.amp_deg <= 45.5;
+    case sim::Profile::kTwoSine: return m.top_hz() <= top_hz;
+    case sim::Profile::kRotate: return m.rps <= 3.01;
+    case sim::Profile::kStickSlip: return m.peak_rpm() <= (ten ? 300.5 : 600.5);
+    default: return true;
+  }
+}
 
 }  // namespace
 
@@ -127,7 +152,7 @@ int dynamic_main(int argc, char** argv) {
       return 2;
     }
   }
-  const std::vector<double> slots = quick ? std::vector<double>{0.001, 0.002} : std::vector<double>{0.0001, 0.0005, 0.001, 0.002, 0.005};
+  const std::vector<double> slots = quick ? std::vector<double>{0.001, 0.002, 0.005, 0.01} : std::vector<double>{0.0001, 0.0005, 0.001, 0.002, 0.005, 0.01};
   std::vector<Case> cases;
   for (bool noise : {false, true})
     for (const Motion& m : motions(quick))
@@ -285,37 +310,97 @@ int dynamic_main(int argc, char** argv) {
     std::sort(v.begin(), v.end());
     return v.empty() ? 0.0 : v[v.size() / 2];
   };
-  std::printf("\n## Median reduction of RMS error against `none`, all dynamic cases, slots 0.1-5 ms (thesis claims 10-15%% for its method)\n\n");
+  std::printf("\n## Median reduction of RMS error against `none`, all dynamic cases, slots 0.1-10 ms (thesis claims 10-15%% for its method)\n\n");
   std::printf("| method | noise-free inc | noise-free tf | noise-free azi | noisy inc | noisy tf | noisy azi |\n|---|---:|---:|---:|---:|---:|---:|\n");
   for (int k = 1; k < kNumMethods; ++k)
     std::printf("| %s | %.1f%% | %.1f%% | %.1f%% | %.1f%% | %.1f%% | %.1f%% |\n", kMethods[k], median_cut(k, false, 0),
                 median_cut(k, false, 1), median_cut(k, false, 2), median_cut(k, true, 0), median_cut(k, true, 1),
                 median_cut(k, true, 2));
 
-  // Beyond the acceptance range: the longest slots (5 ms), with noise.
-  double worst5 = 0;
-  std::string worst5_case;
-  for (std::size_t i = 0; i < cases.size(); ++i) {
-    if (!cases[i].noise || cases[i].slot_s < 0.0049) continue;
-    const auto& a = res[i][kAutoIndex].e;
-    const auto& sim = res[i][kNumMethods].e;
-    for (double r : {ratio(a.inc.rms(), sim.inc.rms()), ratio(a.tf.rms(), sim.tf.rms()), ratio(a.azi.rms(), sim.azi.rms())})
-      if (r > worst5) {
-        worst5 = r;
-        worst5_case = cases[i].motion.label + " v" + std::to_string(cases[i].variant);
+  // 4. Slow converters (5 and 10 ms slots) over their acceptance range: noise-free cut against
+  // none, and with noise the ratio to the simultaneous-sampling ADC.
+  bool pass_slow_cut = true, pass_slow_noise = true, pass_slow_tf = true;
+  std::vector<std::string> open_cases;
+  std::printf("\n## Slow converters, slots 5 and 10 ms, all four variants: worst case per motion in range\n\n");
+  std::printf("Cells: noise-free RMS tf / azi as %% of `none`; with noise RMS inc / tf / azi as a multiple of the\n"
+              "simultaneous-sampling ADC's. Ranges: 5 ms sine <= 5 Hz at <= 45 deg, two_sine <= 5 Hz, rotate <= 3 rev/s,\n"
+              "stick-slip peaks <= 600 rpm; 10 ms the same at 2 Hz and 300 rpm (a dash: out of range).\n\n");
+  std::printf("| motion | slot | track noise-free | smooth noise-free | auto noise-free | track noisy | smooth noisy | auto noisy |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|\n");
+  const int kTrackIndex = 3, kSmoothIndex = 4;
+  for (const Motion& m : motions(quick))
+    for (double slot : {0.005, 0.01}) {
+      if (!in_slow_range(m, slot)) continue;
+      std::array<double, kNumMethods> ftf{}, fazi{}, ninc{}, ntf{}, nazi{};
+      bool any = false;
+      for (std::size_t i = 0; i < cases.size(); ++i) {
+        const Case& c = cases[i];
+        if (c.motion.label != m.label || std::fabs(c.slot_s - slot) > 1e-6) continue;
+        any = true;
+        const auto& none = res[i][0].e;
+        const auto& sim = res[i][kNumMethods].e;
+        for (int k = 0; k < kNumMethods; ++k) {
+          const auto ks = static_cast<std::size_t>(k);
+          const auto& e = res[i][ks].e;
+          if (e.non_finite) pass_nan = false;
+          if (!c.noise) {
+            if (m.profile == sim::Profile::kStatic) continue;
+            ftf[ks] = std::max(ftf[ks], ratio(e.tf.rms(), none.tf.rms()));
+            fazi[ks] = std::max(fazi[ks], ratio(e.azi.rms(), none.azi.rms()));
+          } else {
+            ninc[ks] = std::max(ninc[ks], ratio(e.inc.rms(), sim.inc.rms()));
+            ntf[ks] = std::max(ntf[ks], ratio(e.tf.rms(), sim.tf.rms()));
+            nazi[ks] = std::max(nazi[ks], ratio(e.azi.rms(), sim.azi.rms()));
+          }
+        }
+        const auto& a = res[i][kAutoIndex].e;
+        const std::string where = m.label + " v" + std::to_string(c.variant) + " slot " + std::to_string(c.slot_s);
+        if (!c.noise && m.profile != sim::Profile::kStatic &&
+            (ratio(a.tf.rms(), none.tf.rms()) > 0.02 || ratio(a.azi.rms(), none.azi.rms()) > 0.02)) {
+          pass_slow_cut = false;
+          fails.push_back("slow " + where);
+        }
+        if (c.noise && (ratio(a.inc.rms(), sim.inc.rms()) > 1.1 || ratio(a.azi.rms(), sim.azi.rms()) > 1.1)) {
+          pass_slow_noise = false;
+          open_cases.push_back("slow noise inc/azi " + where);
+        }
+        if (c.noise && ratio(a.tf.rms(), sim.tf.rms()) > 1.5) {
+          pass_slow_tf = false;
+          open_cases.push_back("slow noise tf " + where + " (" + std::to_string(ratio(a.tf.rms(), sim.tf.rms())).substr(0, 4) + "x)");
+        }
       }
-  }
+      if (!any) continue;
+      std::printf("| %s | %g ms |", m.label.c_str(), slot * 1e3);
+      for (int k : {kTrackIndex, kSmoothIndex, kAutoIndex}) {
+        const auto ks = static_cast<std::size_t>(k);
+        if (m.profile == sim::Profile::kStatic)
+          std::printf(" - |");
+        else
+          std::printf(" %.2f / %.2f |", 100 * ftf[ks], 100 * fazi[ks]);
+      }
+      for (int k : {kTrackIndex, kSmoothIndex, kAutoIndex}) {
+        const auto ks = static_cast<std::size_t>(k);
+        std::printf(" %.2f / %.2f / %.2f |", ninc[ks], ntf[ks], nazi[ks]);
+      }
+      std::printf("\n");
+    }
+
   std::printf("\n## Acceptance (auto)\n\n");
   std::printf("- noise-free, >= 98%% cut of RMS tf and azi (sine <= 5 Hz at <= 30 deg, two_sine, rotate <= 3 rev/s, stick_slip; slots <= 2 ms; all variants): %s\n", pass_cut ? "PASS" : "FAIL");
   std::printf("- inclination never worse than none (noise-free): %s\n", pass_inc ? "PASS" : "FAIL");
   std::printf("- with noise, RMS inc/tf/azi <= 1.1 x simultaneous sampling (slots <= 2 ms): %s\n", pass_noise ? "PASS" : "FAIL");
   std::printf("- static scenario changed by <= 0.01 deg (RMS, noise-free and noisy): %s\n", pass_static ? "PASS" : "FAIL");
-  if (!worst5_case.empty())
-    std::printf("- (beyond the range) with noise at 5 ms slots, worst RMS ratio to simultaneous: %.2f (%s)\n", worst5,
-                worst5_case.c_str());
+  std::printf("- slow slots (5 and 10 ms, in range), noise-free, >= 98%% cut of RMS tf and azi: %s\n", pass_slow_cut ? "PASS" : "FAIL");
+  // Not yet met everywhere (docs/performance.md): printed, not part of the exit status.
+  std::printf("- (open) slow slots (5 and 10 ms, in range), with noise, RMS inc and azi <= 1.1 x simultaneous sampling: %s\n",
+              pass_slow_noise ? "PASS" : "FAIL");
+  std::printf("- (open) slow slots, with noise, RMS tf <= 1.5 x simultaneous sampling: %s\n", pass_slow_tf ? "PASS" : "FAIL");
+  for (std::size_t i = 0; i < open_cases.size() && i < 20; ++i) std::printf("  - open: %s\n", open_cases[i].c_str());
   std::printf("- no non-finite frame: %s\n", pass_nan ? "PASS" : "FAIL");
   for (std::size_t i = 0; i < fails.size() && i < 40; ++i) std::printf("  - failing: %s\n", fails[i].c_str());
-  js["acceptance"] = {{"cut_98", pass_cut}, {"inc_not_worse", pass_inc}, {"noise_1p1", pass_noise}, {"static", pass_static}, {"no_nan", pass_nan}};
+  js["acceptance"] = {{"cut_98", pass_cut}, {"inc_not_worse", pass_inc}, {"noise_1p1", pass_noise}, {"static", pass_static}, {"no_nan", pass_nan},
+                     {"slow_cut_98", pass_slow_cut}, {"slow_noise_inc_azi", pass_slow_noise},
+                     {"slow_noise_tf_open", pass_slow_tf}};
   if (std::FILE* f = std::fopen(out_json.c_str(), "w")) {
     const std::string t = js.dump(1);
     const bool written = std::fputs(t.c_str(), f) >= 0;
@@ -326,7 +411,7 @@ int dynamic_main(int argc, char** argv) {
     std::printf("\nall figures: %s (%zu cases x %d methods + simultaneous)\n", out_json.c_str(), cases.size(), kNumMethods);
   }
   // A failed acceptance line is a failed run (ctest bench_dynamic_acceptance relies on it).
-  return pass_cut && pass_inc && pass_noise && pass_static && pass_nan ? 0 : 3;
+  return pass_cut && pass_inc && pass_noise && pass_static && pass_nan && pass_slow_cut ? 0 : 3;
 }
 
 }  // namespace mwd::bench

@@ -17,5 +17,7 @@ set(MWD_MCU_WATCHDOG cmsdk_apb)    # the CMSDK APB watchdog (NMI), modelled by Q
 #                        (fw/can/messages.hpp: the image packs by index, never reads them)
 #   MWD_CAN_NO_COMMANDS  without the command messages' signals (the image takes no commands)
 #   MWD_CRC32_BITWISE    the blob's CRC-32 without its 1 KiB table (fw/crc.hpp: the same CRC)
-# The M4F keeps every method (resample and track included) and its float checks.
-set(MWD_MCU_DEFINES MWD_CAN_NO_TEXT MWD_CAN_NO_COMMANDS MWD_CRC32_BITWISE)
+#   MWD_PIPELINE_NO_SMOOTH  without the phase smoother (algo/phase_smoother.hpp: `auto` keeps the
+#                        tracker at every slot; the smoother's state and cost on the MCU are open)
+# The M4F keeps the other methods (resample and track included) and its float checks.
+set(MWD_MCU_DEFINES MWD_CAN_NO_TEXT MWD_CAN_NO_COMMANDS MWD_CRC32_BITWISE MWD_PIPELINE_NO_SMOOTH)

@@ -127,7 +127,7 @@ void usage(FILE* f) {
                "  --sndbuf BYTES       SO_SNDBUF of the CAN socket (default: the kernel's)\n"
                "  --slot-us US         slot time (default 1000 = the board's 1 ms slots)\n"
                "  --variant 1..4       Table 1 poll sequence (default 1)\n"
-               "  --method M           none|seed|resample|track|auto (default auto)\n"
+               "  --method M           none|seed|resample|track|smooth|auto (default auto)\n"
                "  --btotal-nT B --dip-deg D --gtotal-g G   QC reference (default 50000, 60, 1)\n"
                "  --calib-blob FILE    calibration blob (sim default: the code table's blob)\n"
                "  --frames N           stop after N frames (default 0: until SIGTERM)\n"

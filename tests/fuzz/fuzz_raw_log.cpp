@@ -4,6 +4,7 @@
 // exit code is 0 or 2; 2 comes with one message naming the line; 0 prints the hash and the frame
 // count; no NaN/inf in the frames CSV; every row parse_raw_row accepts, written back with
 // format_raw_row, parses to the same frame.
+#include <iterator>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -63,7 +64,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   ++data;
   --size;
   check_rows(data, size);
-  const fw::Method method = fw::kMethodNames[(sel >> 1) % 5].m;
+  const fw::Method method = fw::kMethodNames[(sel >> 1) % std::size(fw::kMethodNames)].m;
   std::vector<std::uint8_t> blob(std::begin(mwd::app::table::kCalibBlob), std::end(mwd::app::table::kCalibBlob));
   std::FILE* in = size ? fmemopen(const_cast<std::uint8_t*>(data), size, "r") : std::tmpfile();
   char *fbuf = nullptr, *sbuf = nullptr, *ebuf = nullptr;

@@ -3,6 +3,7 @@
 // output format. Invariants: the exit code is 0, 2 or 3; 2 comes with a message naming the input
 // and its line and no frame row; 3 with a count of bad lines on stderr; the output never holds a
 // NaN or an infinity; every CSV row has all 11 columns.
+#include <iterator>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -26,7 +27,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   opt.scalar = sel % 3 == 0 ? mwd::sim::ScalarType::kDouble
                : sel % 3 == 1 ? mwd::sim::ScalarType::kFloat
                               : mwd::sim::ScalarType::kFixed;
-  opt.pipeline.method = fw::kMethodNames[(sel / 3) % 5].m;
+  opt.pipeline.method = fw::kMethodNames[(sel / 3) % std::size(fw::kMethodNames)].m;
   opt.table = (sel & 0x80) != 0;
   opt.input_name = "fuzz.csv";
   ++data;

@@ -10,6 +10,9 @@
 
 #include "mwd/algo/channels.hpp"
 #include "mwd/algo/conversion_track.hpp"
+#if !defined(MWD_PIPELINE_NO_SMOOTH)
+#include "mwd/algo/phase_smoother.hpp"
+#endif
 #include "mwd/algo/dynamic.hpp"
 #include "mwd/algo/static_solution.hpp"
 
@@ -31,13 +34,20 @@ using algo::Channel;
 ///             cost on an MCU; TrackConfig::incremental). Latency two frames.
 /// A build with MWD_PIPELINE_NO_RESAMPLE (the Cortex-M0 image: 3 KiB of flash and 856 B of RAM it
 /// has not got; docs/directional-mcu.md) has no `resample`: validate() refuses it (method_built).
-enum class Method : std::uint8_t { kNone = 0, kSeed = 1, kResample = 2, kAuto = 3, kTrack = 4 };
+enum class Method : std::uint8_t { kNone = 0, kSeed = 1, kResample = 2, kAuto = 3, kTrack = 4, kSmooth = 5 };
 
 inline constexpr struct {
   Method m;
   std::string_view name;
 } kMethodNames[] = {{Method::kNone, "none"}, {Method::kSeed, "seed"}, {Method::kResample, "resample"},
-                    {Method::kTrack, "track"},  {Method::kAuto, "auto"}};
+                    {Method::kTrack, "track"},  {Method::kSmooth, "smooth"},
+                    {Method::kAuto, "auto"}};
+
+#if defined(MWD_PIPELINE_NO_SMOOTH)
+inline constexpr bool kSmoothBuilt = false;
+#else
+inline constexpr bool kSmoothBuilt = true;
+#endif
 
 #if defined(MWD_PIPELINE_NO_RESAMPLE)
 inline constexpr bool kResampleBuilt = false;
@@ -47,13 +57,14 @@ inline constexpr bool kResampleBuilt = true;
 
 /// Whether this build has method m (validate() refuses one it has not).
 constexpr bool method_built(Method m) {
-  return m != Method::kResample || kResampleBuilt;
+  return (m != Method::kResample || kResampleBuilt) && (m != Method::kSmooth || kSmoothBuilt);
 }
 
 /// Frames a method holds back before its result comes out.
 constexpr int latency_frames(Method m) {
   return m == Method::kResample                     ? 1
          : (m == Method::kTrack || m == Method::kAuto) ? algo::ConversionTracker<double>::kAhead
+         : m == Method::kSmooth                        ? 2  // algo::PhaseSmoother::kAhead
                                                        : 0;
 }
 
@@ -114,6 +125,14 @@ struct FrameResult {
   std::uint32_t seq = 0;
 };
 
+/// A FrameResult's values in the pipeline's scalar, before their conversion to double: what the
+/// probe's CAN packers read (fw/can/telemetry.hpp), so that no double arithmetic packs them.
+template <class T>
+struct ResultValues {
+  T inc_deg = T(0), azi_deg = T(0), tf_deg = T(0);
+  T gtotal_g = T(0), btotal_nT = T(0), dip_deg = T(0);
+};
+
 template <class T>
 algo::SolverConfig<T> make_solver_config(const PipelineConfig& c) {
   algo::SolverConfig<T> s;
@@ -143,7 +162,7 @@ inline const char* validate(const PipelineConfig& c) {
   if ((c.expected_mask & algo::kSensorMask) != algo::kSensorMask) return "the poll sequence lacks a sensor channel";
   if (!finite(c.mtf_threshold_deg) || c.mtf_threshold_deg < 0 || c.mtf_threshold_deg > 90)
     return "MTF threshold must be within 0..90 deg";
-  if (!method_built(c.method)) return "method resample is not built into this image";
+  if (!method_built(c.method)) return "this method is not built into this image (resample, smooth: docs/directional-mcu.md)";
   return nullptr;
 }
 
@@ -185,8 +204,33 @@ class Pipeline {
 #endif
         break;
       }
-      case Method::kTrack:
-      case Method::kAuto: {
+      case Method::kSmooth: {
+        smoother_.push(tf);
+        algo::CorrectedFrame<T> c;
+        while (smoother_.pop(c)) emit(solve(c));
+        break;
+      }
+      case Method::kAuto:
+        if (kSmoothBuilt && tf.usable && slow_slots(tf) != slow_) {
+          // The converter's pace changed sides: what the other estimator holds goes out first.
+          algo::CorrectedFrame<T> c;
+          if (slow_) {
+            smoother_.finish();
+            while (smoother_.pop(c)) emit(solve(c));
+          } else {
+            tracker_.finish();
+            while (tracker_.pop(c)) emit(solve(c));
+          }
+          slow_ = !slow_;
+        }
+        if (kSmoothBuilt && slow_) {
+          smoother_.push(tf);
+          algo::CorrectedFrame<T> c;
+          while (smoother_.pop(c)) emit(solve(c));
+          break;
+        }
+        [[fallthrough]];
+      case Method::kTrack: {
         tracker_.push(tf);
         algo::CorrectedFrame<T> c;
         while (tracker_.pop(c)) emit(solve(c));
@@ -205,11 +249,16 @@ class Pipeline {
 #endif
     tracker_.finish();
     while (tracker_.pop(c)) emit(solve(c));
+    smoother_.finish();
+    while (smoother_.pop(c)) emit(solve(c));
   }
 
   /// The solution of the frame last emitted (valid inside the emit callback): what the
   /// directional module works on, in T.
   const algo::Solution<T>& last_solution() const { return last_sol_; }
+  /// The values of the frame last emitted in T (valid inside the emit callback): the doubles of
+  /// its FrameResult before their conversion.
+  const ResultValues<T>& last_values() const { return last_val_; }
 
   /// The static solution of one frame on its raw samples (method `none`), whatever the method.
   FrameResult process(const algo::FrameSamples<T>& f) { return solve(algo::uncorrected(timed(f))); }
@@ -247,8 +296,22 @@ class Pipeline {
     return tc;
   }
 
+  /// Slow slots: the six sensor conversions (five slots apart in every Table 1 variant) span
+  /// kSlowSpanNs or more, i.e. slots of 3 ms and up. There `auto` takes the phase smoother, below
+  /// it the conversion tracker (mwd-bench dynamic: the tracker holds the simultaneous-sampling
+  /// limit up to 2 ms and loses it at 5 ms, the smoother holds it at 5 and 10 ms).
+  static constexpr std::int64_t kSlowSpanNs = 15'000'000;
+  static bool slow_slots(const algo::TimedFrame<T>& tf) {
+    std::int64_t lo = tf.t_ns[0], hi = tf.t_ns[0];
+    for (std::int64_t t : tf.t_ns) {
+      lo = t < lo ? t : lo;
+      hi = t > hi ? t : hi;
+    }
+    return hi - lo >= kSlowSpanNs;
+  }
+
   static constexpr bool is_dynamic(Method m) {
-    return m == Method::kResample || m == Method::kTrack || m == Method::kAuto;
+    return m == Method::kResample || m == Method::kTrack || m == Method::kAuto || m == Method::kSmooth;
   }
 
   /// A break in time: the clock went backwards (TIME_ORDER, from the sampler or the sample-log
@@ -310,12 +373,19 @@ class Pipeline {
     // Rounding of a value just below 2π can give 360; keep the documented range.
     if (azi >= full) azi -= full;
     if (tf >= full) tf -= full;
-    r.inc_deg = static_cast<double>(s.inc_rad * r2d);
-    r.azi_deg = static_cast<double>(azi);
-    r.tf_deg = static_cast<double>(tf);
-    r.gtotal_g = static_cast<double>(s.gtotal_g);
-    r.btotal_nT = static_cast<double>(s.btotal_rel * btotal_ref_);
-    r.dip_deg = static_cast<double>(s.dip_rad * r2d);
+    ResultValues<T>& v = last_val_;
+    v.inc_deg = s.inc_rad * r2d;
+    v.azi_deg = azi;
+    v.tf_deg = tf;
+    v.gtotal_g = s.gtotal_g;
+    v.btotal_nT = s.btotal_rel * btotal_ref_;
+    v.dip_deg = s.dip_rad * r2d;
+    r.inc_deg = static_cast<double>(v.inc_deg);
+    r.azi_deg = static_cast<double>(v.azi_deg);
+    r.tf_deg = static_cast<double>(v.tf_deg);
+    r.gtotal_g = static_cast<double>(v.gtotal_g);
+    r.btotal_nT = static_cast<double>(v.btotal_nT);
+    r.dip_deg = static_cast<double>(v.dip_deg);
     r.tf_type = s.tf_type;
     r.flags = s.flags;
     return r;
@@ -331,7 +401,21 @@ class Pipeline {
   algo::PhaseResampler<T> resampler_{};
 #endif
   algo::ConversionTracker<T> tracker_{};
+#if defined(MWD_PIPELINE_NO_SMOOTH)
+  /// Not built in (the MCU images: its bank holds ~16 KiB of float state, and its cost there is
+  /// not measured yet; docs/directional-mcu.md): validate() refuses `smooth`, and
+  /// `auto` keeps the tracker at every slot.
+  struct NoSmoother {
+    void push(const algo::TimedFrame<T>&) {}
+    void finish() {}
+    bool pop(algo::CorrectedFrame<T>&) { return false; }
+  } smoother_{};
+#else
+  algo::PhaseSmoother<T> smoother_{};
+#endif
+  bool slow_ = false;  ///< `auto`: the smoother has the track (slow slots)
   mutable algo::Solution<T> last_sol_{};
+  mutable ResultValues<T> last_val_{};
   std::int64_t prev_t_ref_ns_ = 0;
   std::int64_t prev_dt_ns_ = 0;  ///< spacing of the last two frames; 0 = not known (start, after a break)
   bool have_prev_t_ = false;
