@@ -21,5 +21,8 @@ set(MWD_MCU_WATCHDOG nrf51_timer0)    # nRF51 TIMER0 as the watchdog: QEMU micro
 #                              the image runs none, seed, track and auto)
 #   MWD_CALIB_CHECK_IN_DOUBLE  the blob's float checks in double with float's results
 #                              (algo/calibration.hpp: the same decisions, no soft float linked)
+#   MWD_PIPELINE_NO_SMOOTH     without the phase smoother (as the M4F)
+#   MWD_CALIB_TEMP_SAMPLES=5   the polynomials' ranges checked at 5 temperatures, not 66 (soft
+#                              double at boot; the host tools that write blobs check all 66)
 set(MWD_MCU_DEFINES MWD_CAN_NO_TEXT MWD_CAN_NO_COMMANDS MWD_CRC32_BITWISE MWD_PIPELINE_NO_RESAMPLE
-    MWD_CALIB_CHECK_IN_DOUBLE)
+    MWD_CALIB_CHECK_IN_DOUBLE MWD_CALIB_TEMP_SAMPLES=5 MWD_PIPELINE_NO_SMOOTH)

@@ -17,10 +17,14 @@
 //     fixed_selftest <core> pairs <N> add_fast <A> mul_fast <M> mismatches <K>
 // The instructions per frame are the SysTick counts spent in Probe::process for one frame up to
 // its result (front end, correction, solution, QC), converted with the instructions per count
-// measured at boot on a loop of known length; the CAN packing of the result that follows (and the
-// tests' result hash) is
+// measured at boot on a loop of known length; the rest of the call (the directional module, the
+// CAN packing and queueing) is
 //     insns_per_frame_telemetry <core> <method> <N>
-// and output formatting (semihosting) is outside both.
+// and the whole frame, both together, mean and longest frame:
+//     insns_per_frame_total <core> <method> mean <N> max <M>
+// What the probe does only for the tests and the logs is left out of all three (Probe's untimed
+// windows, Captured::untimed_begin/end: the result's capture, the result hash, the simulated bus
+// that takes the queued CAN frames), and output formatting (semihosting) too.
 //
 // Deadline and watchdog (docs/mcu-watchdog.md): a frame's work (Probe::process and its output)
 // must be done within one frame period of the frame's last conversion, else it counts as an
@@ -134,9 +138,14 @@ struct Captured {
   /// CAN packing of that result): splits the work into processing and telemetry.
   const mwd::hal::cortex_m::SysTickClock* clock = nullptr;
   std::uint64_t first_result_counts = 0;
+  /// The counts of this process() call spent in what the probe does only for the tests and the
+  /// logs (Probe::untimed: this sink, the result hash, the simulated bus), left out of the frame.
+  std::uint64_t untimed_counts = 0, untimed_from = 0;
 
+  void untimed_begin() { untimed_from = clock->counts(); }
+  void untimed_end() { untimed_counts += clock->counts() - untimed_from; }
   void frame(const fw::FrameResult& r) {
-    if (nframes == 0 && clock) first_result_counts = clock->counts();
+    if (nframes == 0) first_result_counts = untimed_from;  // where the sink's untimed window began
     if (nframes < kMaxFrames) frames[nframes++] = r;
     else ++lost;
   }
@@ -385,6 +394,7 @@ __attribute__((noinline)) void write_frame(const fw::RawFrame& raw, Captured& ca
 /// What run_method measured of a method.
 struct MethodStats {
   std::uint64_t counts = 0, tele_counts = 0, frames = 0;  ///< SysTick counts: processing, telemetry
+  std::uint64_t max_total = 0;                            ///< the longest frame's whole work, counts
   std::int64_t frame_ns = 0, worst = 0;                  ///< the budget and the longest frame's work
   std::uint32_t misses = 0, first_miss = 0, last_miss = 0;
 };
@@ -394,9 +404,12 @@ __attribute__((noinline)) void report_method(const char* name, const ImageProbe&
                                              const Captured& cap, const MethodStats& st, std::uint32_t ipc_x1024) {
   const std::uint64_t insns = (st.counts * ipc_x1024 + 512u) / 1024u;
   const std::uint64_t tele = (st.tele_counts * ipc_x1024 + 512u) / 1024u;
+  const std::uint64_t max_total = (st.max_total * ipc_x1024 + 512u) / 1024u;
   TextLine l;
   l.str("insns_per_frame ").str(bd::kCoreName).ch(' ').str(name).ch(' ').u64(st.frames ? insns / st.frames : 0).ch('\n');
   l.str("insns_per_frame_telemetry ").str(bd::kCoreName).ch(' ').str(name).ch(' ').u64(st.frames ? tele / st.frames : 0).ch('\n');
+  l.str("insns_per_frame_total ").str(bd::kCoreName).ch(' ').str(name).str(" mean ");
+  l.u64(st.frames ? (insns + tele) / st.frames : 0).str(" max ").u64(max_total).ch('\n');
   say(l.c_str());
   l.clear();
   l.str("result_hash ").str(bd::kCoreName).ch(' ').str(name).ch(' ').hex(probe.hash(), 16).ch('\n');
@@ -466,13 +479,19 @@ __attribute__((noinline)) bool run_method(fw::Method m, bool calibrated, std::ui
     overrun_next = false;
     ++seen.frames;
     if (raw.flags & mwd::algo::kFlagOverrun) ++seen.overruns;
+    cap.untimed_counts = 0;
     const std::uint64_t c0 = clk.counts();
     probe->process(raw, seen, cap);
     const std::uint64_t c1 = clk.counts();
     if (n == g_slow_frame || n == g_hang_frame) inject_fault(n, clk);
+    // The frame's whole work, less its untimed parts (Captured::untimed_begin): up to the first
+    // result (the front end, correction, solution and QC) and after it (the directional module,
+    // the CAN packing and queueing, and for a method with a lag any further result).
     const std::uint64_t split = cap.nframes > 0 ? cap.first_result_counts : c1;
+    const std::uint64_t total = c1 - c0 - cap.untimed_counts;
     st.counts += split - c0;
-    st.tele_counts += c1 - split;
+    st.tele_counts += total - (split - c0);
+    if (total > st.max_total) st.max_total = total;
     ++st.frames;
     if (g_quiet) {
       cap.discard();

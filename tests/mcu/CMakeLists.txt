@@ -22,6 +22,24 @@ add_test(NAME mcu_${MWD_MCU_CORE}_directional_can
           --require-can-id 18D00180=MWD_Dynamics --require-can-id 18D00190=MWD_DynamicsVib)
 set_tests_properties(mcu_${MWD_MCU_CORE}_directional_can PROPERTIES LABELS mcu FIXTURES_REQUIRED mcu_${MWD_MCU_CORE}_run)
 
+# The frame's whole work at -icount shift=0 (the default run's insns_per_frame_total line: front end,
+# correction, solution, QC, the directional module, CAN packing and queueing; docs/mcu-time-budget.md).
+# S10's budget is a mean of 6 000 (M4F) and 40 000 (M0) with the worst frame within 3x the mean; it
+# is not met yet (docs/performance.md). Until it is, this test holds today's ceiling so that nothing
+# makes the frame dearer: mean 7 500 / 52 000, worst within 5x / 5.5x the mean (measured 7 301 with
+# 4.7x, 51 308 with 5.1x).
+if(MWD_MCU_CORE STREQUAL "cortex-m0")
+  set(_frame_budget 52000)
+  set(_frame_ratio 5.5)
+else()
+  set(_frame_budget 7500)
+  set(_frame_ratio 5)
+endif()
+add_test(NAME mcu_${MWD_MCU_CORE}_frame_budget
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_faults.py budget --dir ${CMAKE_CURRENT_BINARY_DIR}/qemu_run
+          --core ${MWD_MCU_CORE} --methods auto --mean-max ${_frame_budget} --max-ratio ${_frame_ratio})
+set_tests_properties(mcu_${MWD_MCU_CORE}_frame_budget PROPERTIES LABELS mcu FIXTURES_REQUIRED mcu_${MWD_MCU_CORE}_run)
+
 # Deadline and watchdog (docs/mcu-watchdog.md). overrun: frame 100's work is slowed past its
 # deadline (slow=100); the run must still complete and match the host replay, with OVERRUN on frame
 # 101 only. watchdog: frame 37's work hangs (hang=37); the watchdog must fire (WATCHDOG line with

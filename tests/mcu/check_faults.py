@@ -35,6 +35,10 @@
         after 59.65 h of running), every method's run crossed it (first conversion before W, last
         after) with every conversion instant later than the one before, and no raw frame carries
         TIME_ORDER.
+    check_faults.py budget --dir DIR --core C [--methods auto] --mean-max N [--max-ratio 3]
+        After run_image.sh ran in DIR (-icount shift=0: one instruction a ns), the image's
+        `insns_per_frame_total <core> <method> mean <N> max <M>` line (the frame's whole work, CAN
+        packing included; docs/mcu-time-budget.md) of each method: mean ≤ N and max ≤ ratio × mean.
 Exit 1 with a message on the first failed check.
 """
 import argparse
@@ -257,9 +261,28 @@ def check_realtime(a):
     print(f"check_faults: PASS (realtime, {a.core})")
 
 
+def check_budget(a):
+    """The whole frame's instructions of each method, from run_image.sh's console in DIR."""
+    console = open(os.path.join(a.dir, "console.txt"), encoding="utf-8", errors="replace").read()
+    for meth in a.methods.split():
+        m = re.search(rf"^insns_per_frame_total {re.escape(a.core)} {meth} mean (\d+) max (\d+)$", console, re.M)
+        if not m:
+            fail(f"no insns_per_frame_total line for {meth} in {a.dir}/console.txt")
+        mean, worst = int(m.group(1)), int(m.group(2))
+        print(f"check_faults: {a.core} {meth}: whole frame mean {mean} (budget {a.mean_max}), "
+              f"max {worst} ({worst / mean:.2f}x the mean, limit {a.max_ratio}x)")
+        if mean > a.mean_max:
+            fail(f"{meth}: mean {mean} instructions a frame over the budget {a.mean_max}")
+        if worst > a.max_ratio * mean:
+            fail(f"{meth}: worst frame {worst} over {a.max_ratio} x the mean {mean}")
+    print(f"check_faults: PASS (budget, {a.core})")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("mode", choices=["overrun", "watchdog", "record", "words", "realtime", "tickwrap"])
+    ap.add_argument("mode", choices=["overrun", "watchdog", "record", "words", "realtime", "tickwrap", "budget"])
+    ap.add_argument("--mean-max", type=int)
+    ap.add_argument("--max-ratio", type=float, default=3.0)
     ap.add_argument("--shift", type=int, default=6)
     ap.add_argument("--methods", default="none")
     ap.add_argument("--refused-methods", default="")
@@ -272,7 +295,7 @@ def main():
     ap.add_argument("--timeout", type=float, default=120)
     a = ap.parse_args()
     {"overrun": check_overrun, "watchdog": check_watchdog, "record": check_record, "words": check_words,
-     "realtime": check_realtime, "tickwrap": check_tickwrap}[a.mode](a)
+     "realtime": check_realtime, "tickwrap": check_tickwrap, "budget": check_budget}[a.mode](a)
 
 
 if __name__ == "__main__":

@@ -5,7 +5,8 @@
 #                [--stack-report FILE] [--append "none seed auto"] [--timeout S] [--expect-overrun N]
 #                [--expect-tickwrap]
 # The image writes frames_<m>.csv, can_<m>.log, raw_<m>.csv into DIR over semihosting and prints
-# insns_per_frame / result_hash / stack_used lines. For every method the host tool replays the
+# insns_per_frame / insns_per_frame_total / result_hash / stack_used lines (the whole frame's
+# budget: mcu_<core>_frame_budget, check_faults.py budget, on this run's console.txt). For every method the host tool replays the
 # image's raw frames; the results must be bit-identical (result hash over every value's bits,
 # frames CSV, CAN log), which is stronger than the 1e-3 deg asked of float (also printed).
 # --expect-overrun N: the run was given slow=N; check_faults.py then checks the missed deadline and

@@ -34,8 +34,10 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 
 #include "mwd/algo/channels.hpp"
+#include "mwd/algo/fixed.hpp"
 #include "mwd/algo/flags.hpp"
 #include "mwd/algo/scalar.hpp"
 #include "mwd/algo/static_solution.hpp"
@@ -204,10 +206,11 @@ class Directional {
         sg_inv_d_(static_cast<T>(1.0 / ((2.0 * half_ - 1.0) * (2.0 * half_ + 1.0) * (2.0 * half_ + 3.0)))) {
     if (window_periods_ < 1) window_periods_ = 1;
     if (window_periods_ > NWindow) window_periods_ = NWindow;
-    const double M = half_, a = 3.0 * (3.0 * M * M + 3.0 * M - 1.0);
+    // Integers (|c_j| < 2¹² for M ≤ 15): exact in T as they were in double.
+    const int M = half_, a = 3 * (3 * M * M + 3 * M - 1);
     for (int j = -half_; j <= half_; ++j) {
       const int k = j + half_;
-      sg_c_[static_cast<std::size_t>(k)] = static_cast<T>(a - 15.0 * j * j);
+      sg_c_[static_cast<std::size_t>(k)] = static_cast<SgCoef>(a - 15 * j * j);
     }
   }
 
@@ -370,8 +373,9 @@ class Directional {
     const std::uint64_t m = static_cast<std::uint64_t>(c < 0 ? -c : c);
     // m/1000 by a product (no division on a Cortex-M0): within one of the quotient, the
     // remainder taking up the difference, so us·1000 + rem = m exactly.
-    const auto us = static_cast<std::int32_t>((m * 4294968ull) >> 32);
-    const auto rem = static_cast<std::int32_t>(static_cast<std::int64_t>(m) - static_cast<std::int64_t>(us) * 1000);
+    const auto us = static_cast<std::int32_t>(algo::fixed::detail::mul32x32(static_cast<std::uint32_t>(m), 4294968u) >> 32);
+    // us·1000 ≤ m + 1000 < 2³²: the remainder in 32-bit words (no 64-bit product)
+    const auto rem = static_cast<std::int32_t>(static_cast<std::uint32_t>(m) - static_cast<std::uint32_t>(us) * 1000u);
     const T v = (T(us) + T(rem) * kUsPerNs) * kSPerUs;
     return c < 0 ? -v : v;
   }
@@ -563,7 +567,7 @@ class Directional {
       for (auto& e : ring_) e.u -= shift;
     }
     RingEntry& e = ring_[ring_head_];
-    ring_head_ = (ring_head_ + 1) % kRing;
+    ring_head_ = ring_index(ring_head_ + 1);
     e.u = psi_u_;
     e.gx = d->g.x();
     e.gy = d->g.y();
@@ -576,16 +580,11 @@ class Directional {
     if (ring_n_ < n) ++ring_n_;
     if (ring_n_ < n) return;
     // The window: entries newest−2M .. newest; its centre is the frame M back.
-    const std::size_t newest = (ring_head_ + kRing - 1) % kRing;
-    const std::size_t oldest = (newest + kRing - (n - 1)) % kRing;
-    const std::size_t centre = (newest + kRing - static_cast<std::size_t>(half_)) % kRing;
+    const std::size_t newest = ring_index(ring_head_ + kRing - 1);
+    const std::size_t oldest = ring_index(newest + kRing - (n - 1));
+    const std::size_t centre = ring_index(newest + kRing - static_cast<std::size_t>(half_));
     const RingEntry& c = ring_[centre];
-    T acc = T(0);
-    for (std::size_t j = 0; j < n; ++j) {
-      const RingEntry& x = ring_[(oldest + j) % kRing];
-      acc += sg_c_[j] * (x.u - c.u);
-    }
-    const T psi_c = c.u + acc * sg_inv_d_;
+    const T psi_c = c.u + smoothed_offset(oldest, n, c.u) * sg_inv_d_;
     const std::int64_t span_ns = ring_[newest].t_psi - ring_[oldest].t_psi;
     if (span_ns <= 0 || span_ns >= kMaxRateGapNs) return;
     const T w = algo::quot_(ring_[newest].u - ring_[oldest].u, seconds(span_ns));
@@ -601,6 +600,47 @@ class Directional {
     p.szz += c.gz * c.gz, p.sz += c.gz;
     ++p.nv;
   }
+
+  /// i mod kRing for i < 2·kRing (no division: the M0 has none).
+  static std::size_t ring_index(std::size_t i) { return i >= kRing ? i - kRing : i; }
+
+  /// Σ c_j·(u_j − u_c) over the window's n entries from `oldest`, in T. Fixed point: on the raw
+  /// values, which is exact (the Q32 loop's bits: no product rounds, no sum reaches a rail) while
+  /// every |u_j − u_c| < 2⁸ rad (the unwrapped angles of a window: a few turns); else the Q32 loop.
+  T smoothed_offset(std::size_t oldest, std::size_t n, T uc) const {
+    if constexpr (std::is_same_v<T, algo::fixed::Q32>) {
+      const std::int64_t c = uc.raw();
+      std::int64_t acc = 0;
+      bool exact = hi_word(c) < (1u << 29);  // |u_c| < 2⁶¹: no difference below wraps
+      for (std::size_t j = 0, i = oldest; exact && j < n; ++j, i = ring_index(i + 1)) {
+        const auto d = static_cast<std::int64_t>(static_cast<std::uint64_t>(ring_[i].u.raw()) - static_cast<std::uint64_t>(c));
+        const std::uint64_t mag = d < 0 ? 0 - static_cast<std::uint64_t>(d) : static_cast<std::uint64_t>(d);
+        const std::int32_t k = sg_c_[j];
+        const std::uint32_t km = k < 0 ? 0u - static_cast<std::uint32_t>(k) : static_cast<std::uint32_t>(k);
+        const std::uint32_t hi = hi_word(mag);
+        exact = hi < (1u << 8);
+        // |k|·|d| < 2¹²·2⁴⁰: from the words, one 32×32 product
+        const auto p = static_cast<std::int64_t>(algo::fixed::detail::mul32x32(static_cast<std::uint32_t>(mag), km) +
+                                                 (static_cast<std::uint64_t>(hi * km) << 32));
+        acc += (d < 0) != (k < 0) ? -p : p;
+      }
+      if (exact) return T::from_raw(acc);
+      T q = T(0);
+      for (std::size_t j = 0, i = oldest; j < n; ++j, i = ring_index(i + 1)) q += T(sg_c_[j]) * (ring_[i].u - uc);
+      return q;
+    } else {
+      T acc = T(0);
+      for (std::size_t j = 0, i = oldest; j < n; ++j, i = ring_index(i + 1)) acc += sg_c_[j] * (ring_[i].u - uc);
+      return acc;
+    }
+  }
+
+  /// The high word of a 64-bit value's magnitude bits (no 64-bit shift: a library call on the M0).
+  static std::uint32_t hi_word(std::int64_t v) {
+    const std::uint64_t m = v < 0 ? 0 - static_cast<std::uint64_t>(v) : static_cast<std::uint64_t>(v);
+    return static_cast<std::uint32_t>(m >> 32);
+  }
+  static std::uint32_t hi_word(std::uint64_t m) { return static_cast<std::uint32_t>(m >> 32); }
 
   static std::int64_t clamp_i32(std::int64_t v) {
     return v > 2147483647 ? 2147483647 : v < -2147483647 ? -2147483647 : v;
@@ -684,7 +724,9 @@ class Directional {
   T stab_g2_{}, stab_m2_{};
   int half_;
   T sg_inv_d_;
-  std::array<T, kRing> sg_c_{};
+  /// The coefficients: integers, kept as int32 in fixed point (int_times), as T otherwise.
+  using SgCoef = std::conditional_t<std::is_same_v<T, algo::fixed::Q32>, std::int32_t, T>;
+  std::array<SgCoef, kRing> sg_c_{};
 
   std::array<DirectionalSamples<T>, kPending> pending_{};
   std::size_t pend_head_ = 0;

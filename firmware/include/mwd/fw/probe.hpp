@@ -8,12 +8,17 @@
 //     void can(std::int64_t t_ns, const can::Frame&);     // each CAN frame at its bus end time
 //     void survey(const SurveyRecord&);                   // a survey taken (fw/directional.hpp)
 //     void dynamics(const DynamicsRecord&);               // a dynamics period's end
+// and, optionally, void untimed_begin() / untimed_end() around what the probe does only for its
+// tests and logs (the result's sink and hash, the simulated bus), which a harness that times the
+// frame's work leaves out (firmware/app/mcu_main.cpp; docs/mcu-time-budget.md).
 // The directional module (motion state, surveys, dynamics) runs on every frame result.
 // CAN frames are put on a simulated bus of the default bitrate (each taking its worst-case
 // length), at the instant the frame's data is complete (its reference instant + one frame).
 #pragma once
 
 #include <cstdint>
+#include <type_traits>
+#include <utility>
 
 #include "mwd/algo/calibration.hpp"
 #include "mwd/fw/board.hpp"
@@ -61,6 +66,13 @@ class ResultHash {
   }
   std::uint64_t h_ = 0xCBF29CE484222325ull;
 };
+
+namespace detail {
+template <class Out, class = void>
+struct HasUntimed : std::false_type {};
+template <class Out>
+struct HasUntimed<Out, std::void_t<decltype(std::declval<Out&>().untimed_begin())>> : std::true_type {};
+}  // namespace detail
 
 /// NSurveys: survey records kept for REQUEST_SURVEY; NWindow: the longest stick-slip window in
 /// dynamics periods; NRing: the longest toolface smoothing window in frames (fw/directional.hpp);
@@ -110,8 +122,8 @@ class Probe {
     raw_codes_.code = raw.code;  // for the raw diagnostics messages (off unless raw_ms is set)
     raw_codes_.seq = raw.seq;
     using algo::Channel;
-    if (cf_.s.has(Channel::vsup)) supply_v_ = static_cast<double>(cf_.s[Channel::vsup]);
-    if (cf_.s.has(Channel::temp)) temp_c_ = static_cast<double>(cf_.s[Channel::temp]);
+    if (cf_.s.has(Channel::vsup)) supply_v_ = cf_.s[Channel::vsup];
+    if (cf_.s.has(Channel::temp)) temp_c_ = cf_.s[Channel::temp];
     counters_ = counters;
     pipe_.push(cf_.s, [&](const FrameResult& r) { emit(r, out); });
   }
@@ -130,7 +142,7 @@ class Probe {
   bool request_survey(std::uint16_t number) {
     const SurveyRecord* s = dir_.survey(number);
     if (!s) return false;
-    sched_.send_survey(*s, q_);
+    sched_.template send_survey<T>(*s, q_);
     return true;
   }
   /// The survey numbers kept, for the command processor.
@@ -149,11 +161,13 @@ class Probe {
   template <class Out>
   void emit(const FrameResult& r, Out& out) {
     ++frames_out_;
+    untimed(out, true);  // the sink and the hash: the tests' check, not the probe's work
     out.frame(r);
-    hash_.add(r);  // after the sink: the hash is the tests' check, not the probe's work
+    hash_.add(r);
+    untimed(out, false);
     // The frame's data is complete one frame after its reference instant.
     const std::int64_t now_ns = r.t_ref_ns_bounded() + frame_ns_;
-    can::Health h;
+    can::HealthT<T> h;
     h.state = can::ProbeState::kSampling;
     h.calibrated = calibrated_;
     h.resets = resets_;
@@ -161,26 +175,38 @@ class Probe {
     h.temp_c = temp_c_;
     h.overruns = counters_.overruns;
     h.dropped_conversions = counters_.dropped;
-    sched_.tick(now_ns, &r, h, &raw_codes_, q_);
+    sched_.tick(now_ns, &r, &pipe_.last_values(), h, &raw_codes_, q_);
     struct Sink {
       Probe& p;
       Out& o;
       void survey(const SurveyRecord& s) {
-        p.sched_.send_survey(s, p.q_);
+        p.sched_.template send_survey<T>(s, p.q_);
         o.survey(s);
       }
       void dynamics(const DynamicsRecord& d) {
-        p.sched_.send_dynamics(d, p.q_);
+        p.sched_.template send_dynamics<T>(d, p.q_);
         o.dynamics(d);
       }
     } sink{*this, out};
     dir_.on_result(r, pipe_.last_solution(), sink);
+    // The frames are queued: the simulated bus that takes them (for the CAN log) is not the
+    // frame's work.
+    untimed(out, true);
     constexpr std::int64_t kBitNs = 1000000000LL / can::kDefaultBitrate;
     can::Frame f;
     while (q_.pop(f)) {
       const std::int64_t start = bus_free_ns_ > now_ns ? bus_free_ns_ : now_ns;
       bus_free_ns_ = start + static_cast<std::int64_t>(can::frame_bits_worst(f.dlc, f.extended)) * kBitNs;
       out.can(bus_free_ns_, f);
+    }
+    untimed(out, false);
+  }
+
+  template <class Out>
+  static void untimed(Out& out, bool begin) {
+    if constexpr (detail::HasUntimed<Out>::value) {
+      if (begin) out.untimed_begin();
+      else out.untimed_end();
     }
   }
 
@@ -198,7 +224,7 @@ class Probe {
   CalibratedFrame<T> cf_{};
   can::RawCodes raw_codes_{};
   SamplerCounters counters_{};
-  double supply_v_ = 0, temp_c_ = 0;
+  T supply_v_ = T(0), temp_c_ = T(0);
   std::int64_t bus_free_ns_ = 0;
   std::uint64_t frames_out_ = 0;
   ResultHash hash_;

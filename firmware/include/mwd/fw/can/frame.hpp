@@ -75,17 +75,64 @@ constexpr std::uint16_t data_id(std::uint32_t can_id) {
   return static_cast<std::uint16_t>(can_id & 0xFFFFu);
 }
 
+namespace detail {
+/// CRC-8/SAE-J1850 four bits at a time: kCrc8Nibble[n] is the register after shifting the nibble n
+/// out of its top (the bit loop of crc8_j1850 four times), 16 B of table for a quarter of its work.
+struct Crc8Nibbles {
+  std::uint8_t t[16];
+};
+constexpr Crc8Nibbles make_crc8_nibbles() {
+  Crc8Nibbles n{};
+  for (unsigned i = 0; i < 16; ++i) {
+    unsigned c = i << 4;
+    for (int b = 0; b < 4; ++b) c = (c & 0x80u) ? ((c << 1) ^ 0x1Du) & 0xFFu : (c << 1) & 0xFFu;
+    n.t[i] = static_cast<std::uint8_t>(c);
+  }
+  return n;
+}
+inline constexpr Crc8Nibbles kCrc8Nibble = make_crc8_nibbles();
+
+constexpr unsigned crc8_byte(unsigned c, std::uint8_t byte) {
+  c ^= byte;
+  c = ((c << 4) & 0xFFu) ^ kCrc8Nibble.t[c >> 4];
+  return ((c << 4) & 0xFFu) ^ kCrc8Nibble.t[c >> 4];
+}
+}  // namespace detail
+
+/// The E2E CRC of a frame: crc8_j1850 over the data id (low byte first) and data bytes 1..dlc−1.
 constexpr std::uint8_t e2e_crc(const Frame& f) {
-  std::array<std::uint8_t, 2 + kMaxDlc> buf{};
   const std::uint16_t did = data_id(f.id);
-  buf[0] = static_cast<std::uint8_t>(did & 0xFFu);
-  buf[1] = static_cast<std::uint8_t>(did >> 8);
-  std::size_t n = 2;
+  unsigned c = detail::crc8_byte(0xFFu, static_cast<std::uint8_t>(did & 0xFFu));
+  c = detail::crc8_byte(c, static_cast<std::uint8_t>(did >> 8));
   const std::size_t dlc = f.dlc <= kMaxDlc ? f.dlc : kMaxDlc;
   // cppcheck-suppress knownConditionTrueFalse ; false positive: cppcheck 2.10 folds this constexpr function for dlc = 0 only
-  for (std::size_t i = 1; i < dlc; ++i) buf[n++] = f.data[i];
-  return crc8_j1850(buf.data(), n);
+  for (std::size_t i = 1; i < dlc; ++i) c = detail::crc8_byte(c, f.data[i]);
+  return static_cast<std::uint8_t>(c ^ 0xFFu);
 }
+
+namespace detail {
+/// e2e_crc against the bit loop over the same bytes, for a frame at compile time.
+constexpr bool e2e_crc_is_the_bit_loop(const Frame& f) {
+  std::array<std::uint8_t, 2 + kMaxDlc> buf{};
+  buf[0] = static_cast<std::uint8_t>(data_id(f.id) & 0xFFu);
+  buf[1] = static_cast<std::uint8_t>(data_id(f.id) >> 8);
+  std::size_t n = 2;
+  for (std::size_t i = 1; i < f.dlc && i < kMaxDlc; ++i) buf[n++] = f.data[i];
+  return e2e_crc(f) == crc8_j1850(buf.data(), n);
+}
+constexpr Frame crc_test_frame(std::uint32_t id, std::uint8_t dlc, std::uint8_t seed) {
+  Frame f;
+  f.id = id;
+  f.dlc = dlc;
+  for (std::size_t i = 0; i < kMaxDlc; ++i) f.data[i] = static_cast<std::uint8_t>(seed * (i + 1) * 37u + i);
+  return f;
+}
+static_assert(e2e_crc_is_the_bit_loop(crc_test_frame(0x18D00035u, 8, 1)));
+static_assert(e2e_crc_is_the_bit_loop(crc_test_frame(0x18D000F0u, 8, 0xA5)));
+static_assert(e2e_crc_is_the_bit_loop(crc_test_frame(0x18D0019Fu, 8, 0xFF)));
+static_assert(e2e_crc_is_the_bit_loop(crc_test_frame(0x123u, 3, 7)));
+static_assert(e2e_crc_is_the_bit_loop(crc_test_frame(0x7FFu, 0, 0)));
+}  // namespace detail
 
 constexpr std::uint8_t e2e_counter(const Frame& f) {
   return static_cast<std::uint8_t>(f.data[1] & 0x0Fu);

@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <iterator>
 #include <string_view>
+#include <type_traits>
 
 #include "mwd/fw/can/frame.hpp"
 
@@ -519,5 +520,244 @@ inline double unpack(const MessageDef& d, std::size_t i, const Frame& f) {
   const SignalDef& s = d.sig[i];
   return from_raw(s, get_bits(f, s.start, s.len));
 }
+
+// ---- packing from the probe's own scalar -------------------------------------------------------
+// The probe packs with integer arithmetic from its pipeline's scalar (float on the M4F, Q31.32 on
+// the M0): a signal's factor, offset and range become integers at compile time (RawScale), and a
+// value's raw step is the exact rounding of value/factor, to nearest with ties away from zero, as
+// to_raw's llround. to_raw computes (v − offset)/factor in double first; for a float, or a Q31.32
+// value below 2¹⁷, the exact quotient is either a tie (which double keeps a tie: the factors'
+// relative error is below half an ulp) or at least 2⁻³³ from one (the values' grid), far beyond
+// double's error there: the raw steps are to_raw's (ProbePacking tests in test_can_packing.cpp).
+// T = double (the host probe) keeps to_raw itself. No signal table is read at run time, so an
+// image that packs only this way holds none of messages.hpp's tables.
+
+/// A signal's scaling in integers: raw = round(v·num/2^shift) + off, clamped to [rmin, rmax].
+/// Every factor of the table is 1/num (num ≤ 10 000) or 2^shift.
+struct RawScale {
+  std::int32_t rmin, rmax;
+  std::int32_t off;
+  std::uint16_t num;
+  std::uint8_t shift;
+  std::uint8_t start, len;
+};
+
+namespace detail {
+/// Not constexpr: reached only for a table entry RawScale cannot represent, where it stops the
+/// compile-time evaluation of raw_scale.
+inline double unsupported_factor() { return 0; }
+
+constexpr std::int64_t round_ct(double v) {
+  const double a = v < 0 ? -v : v;
+  auto i = static_cast<std::int64_t>(a);
+  if (a - static_cast<double>(i) >= 0.5) ++i;
+  return v < 0 ? -i : i;
+}
+}  // namespace detail
+
+/// The integer scaling of a signal (for compile-time use: an unsupported factor does not compile).
+constexpr RawScale raw_scale(const SignalDef& s) {
+  RawScale k{0, 0, 0, 1, 0, s.start, s.len};
+  if (s.factor >= 1) {
+    while (static_cast<double>(1LL << k.shift) < s.factor) ++k.shift;
+    if (static_cast<double>(1LL << k.shift) != s.factor) detail::unsupported_factor();
+  } else {
+    const std::int64_t n = detail::round_ct(1.0 / s.factor);
+    const double err = static_cast<double>(n) * s.factor - 1.0;
+    if (n <= 0 || n > 16383 || err > 1e-12 || err < -1e-12) detail::unsupported_factor();
+    k.num = static_cast<std::uint16_t>(n);
+  }
+  const double off = -s.offset / s.factor;
+  const std::int64_t o = detail::round_ct(off), lo = detail::round_ct((s.min - s.offset) / s.factor),
+                     hi = detail::round_ct((s.max - s.offset) / s.factor);
+  if (static_cast<double>(o) - off > 1e-9 || off - static_cast<double>(o) > 1e-9) detail::unsupported_factor();
+  constexpr std::int64_t kI32 = 2147483647;
+  if (o > kI32 || o < -kI32 || lo > kI32 || lo < -kI32 || hi > kI32 || hi < -kI32) detail::unsupported_factor();
+  k.off = static_cast<std::int32_t>(o);
+  k.rmin = static_cast<std::int32_t>(lo);
+  k.rmax = static_cast<std::int32_t>(hi);
+  return k;
+}
+
+namespace detail {
+constexpr std::int64_t clamp_raw(std::int64_t r, const RawScale& k) {
+  return r < k.rmin ? k.rmin : r > k.rmax ? k.rmax : r;
+}
+
+/// round(n + f) with an integer n and a fraction 0 ≤ f < 1 given by its comparisons with ½
+/// (fz: f = 0; ge: f ≥ ½; le: f ≤ ½), ties away from zero.
+constexpr std::int64_t round_plus(std::int64_t n, bool fz, bool ge, bool le) {
+  if (n >= 0 || fz) return n + (ge ? 1 : 0);
+  return n + 1 - (le ? 1 : 0);
+}
+
+/// The raw step of ±mag·2^e (mag < 2⁶³): round(±mag·2^e·num/2^shift + off), clamped, exactly
+/// for mag below 2⁴⁹ (more significant bits are folded into a sticky bit first: a tie there is
+/// not seen, which no float and no Q31.32 value below 2¹⁷ has).
+constexpr std::int64_t scale_exact(bool neg, std::uint64_t mag, int e, const RawScale& k) {
+  if (mag == 0) return clamp_raw(k.off, k);
+  while (mag >= (std::uint64_t{1} << 49)) {
+    mag = (mag >> 1) | (mag & 1u);
+    ++e;
+  }
+  std::uint64_t p = mag * k.num;  // < 2⁶³
+  e -= k.shift;
+  std::uint64_t ip = 0;            // the integer part of |value|/factor
+  bool fz = true, ge = false, le = true;
+  if (e >= 0) {
+    if (e >= 24 || (p >> (39 - e)) != 0) return neg ? k.rmin : k.rmax;  // ≥ 2³⁹: beyond every range
+    ip = p << e;
+  } else if (-e >= 64) {
+    fz = false;  // 0 < |value| < 2⁶³·2⁻⁶⁴ = ½
+  } else {
+    const auto s = static_cast<unsigned>(-e);  // 1..63
+    ip = p >> s;
+    const std::uint64_t fr = p & ((std::uint64_t{1} << s) - 1u), half = std::uint64_t{1} << (s - 1u);
+    fz = fr == 0;
+    ge = fr >= half;
+    le = fr <= half;
+    if (ip >= (std::uint64_t{1} << 39)) return neg ? k.rmin : k.rmax;
+  }
+  const auto i = static_cast<std::int64_t>(ip);
+  // +: off + i + f; −: off − i − f = (off − i − 1) + (1 − f), whose fraction compares the other way.
+  const std::int64_t r = !neg ? round_plus(k.off + i, fz, ge, le)
+                         : fz ? k.off - i
+                              : round_plus(k.off - i - 1, false, le, ge);
+  return clamp_raw(r, k);
+}
+
+/// The raw step of a float from its IEEE-754 fields (non-finite: rmin, as to_raw).
+inline std::int64_t scale_float(float v, const RawScale& k) {
+  std::uint32_t b = 0;
+  static_assert(sizeof b == sizeof v, "binary32");
+  __builtin_memcpy(&b, &v, sizeof b);
+  const auto ex = static_cast<int>((b >> 23) & 0xFFu);
+  if (ex == 0xFF) return k.rmin;
+  const std::uint32_t m = b & 0x7FFFFFu;
+  return ex == 0 ? scale_exact((b >> 31) != 0, m, -149, k)
+                 : scale_exact((b >> 31) != 0, m | 0x800000u, ex - 150, k);
+}
+
+/// The raw step of a double from its IEEE-754 fields, integer arithmetic only.
+inline std::int64_t scale_double_bits(double v, const RawScale& k) {
+  std::uint64_t b = 0;
+  static_assert(sizeof b == sizeof v, "binary64");
+  __builtin_memcpy(&b, &v, sizeof b);
+  const auto ex = static_cast<int>((b >> 52) & 0x7FFu);
+  if (ex == 0x7FF) return k.rmin;
+  const std::uint64_t m = b & ((std::uint64_t{1} << 52) - 1u);
+  return ex == 0 ? scale_exact((b >> 63) != 0, m, -1074, k)
+                 : scale_exact((b >> 63) != 0, m | (std::uint64_t{1} << 52), ex - 1075, k);
+}
+
+// Out of line at their call sites (one call each, the scaling a constant object): the packers' code
+// is a call per signal, not the scaling inlined (flash, the M0's).
+inline void put_raw(std::uint64_t& w, std::int64_t r, const RawScale& k) {
+  w |= (static_cast<std::uint64_t>(r) & low_mask(k.len)) << k.start;
+}
+inline void put_q32(std::uint64_t& w, std::int64_t q, const RawScale& k) {
+  const std::uint64_t mag = q < 0 ? 0 - static_cast<std::uint64_t>(q) : static_cast<std::uint64_t>(q);
+  put_raw(w, scale_exact(q < 0, mag, -32, k), k);
+}
+inline void put_float(std::uint64_t& w, float v, const RawScale& k) { put_raw(w, scale_float(v, k), k); }
+inline void put_double_bits(std::uint64_t& w, double v, const RawScale& k) { put_raw(w, scale_double_bits(v, k), k); }
+inline void put_int(std::uint64_t& w, std::int64_t v, const RawScale& k) { put_raw(w, clamp_raw(v, k), k); }
+
+/// Signal I of message M's scaling, one constant object each.
+template <Msg M, std::size_t I>
+inline constexpr RawScale kScaleOf = raw_scale(def(M).sig[I]);
+}  // namespace detail
+
+/// One frame of message M packed by signal index, each signal's scaling a compile-time constant.
+/// Signals are ORed into the data word, so each is set once (none overlaps the E2E bits 0..11).
+template <Msg M>
+class Packer {
+ public:
+  explicit Packer(std::uint8_t node) : node_(node) {}
+
+  /// A raw step already within the signal's range.
+  template <std::size_t I>
+  void raw(std::uint64_t r) {
+    constexpr RawScale k = scale<I>();
+    w_ |= (r & low_mask(k.len)) << k.start;
+  }
+  /// An integer signal (factor 1, offset 0), clamped to its range.
+  template <std::size_t I>
+  void integer(std::int64_t v) {
+    constexpr RawScale k = scale<I>();
+    static_assert(k.num == 1 && k.shift == 0 && k.off == 0, "integer(): a signal of factor 1 and offset 0");
+    detail::put_int(w_, v, detail::kScaleOf<M, I>);
+  }
+  /// A count (factor 1, offset 0), saturating at the signal's maximum.
+  template <std::size_t I>
+  void count(std::uint64_t v) {
+    constexpr RawScale k = scale<I>();
+    static_assert(k.num == 1 && k.shift == 0 && k.off == 0 && k.rmin == 0, "count(): an unsigned integer signal");
+    raw<I>(v < static_cast<std::uint64_t>(k.rmax) ? v : static_cast<std::uint64_t>(k.rmax));
+  }
+  /// A physical value in the probe's scalar (fixed::Q32, float or double).
+  template <std::size_t I, class T>
+  void value(const T& v) {
+    (void)scale<I>();
+    if constexpr (std::is_same_v<T, double>) {
+      raw<I>(to_raw(def(M).sig[I], v));  // the host's double: to_raw itself
+    } else if constexpr (std::is_same_v<T, float>) {
+      detail::put_float(w_, v, detail::kScaleOf<M, I>);
+    } else {
+      static_assert(T::kFracBits == 32, "Q31.32");
+      detail::put_q32(w_, v.raw(), detail::kScaleOf<M, I>);
+    }
+  }
+  /// A value a record carries in double (fw/directional.hpp), on a probe whose scalar is T: with
+  /// T = double to_raw itself, else from the double's bits (such a double holds a T exactly).
+  template <std::size_t I, class T>
+  void record(double v) {
+    if constexpr (std::is_same_v<T, double>) {
+      raw<I>(to_raw(def(M).sig[I], v));
+    } else {
+      (void)scale<I>();
+      detail::put_double_bits(w_, v, detail::kScaleOf<M, I>);
+    }
+  }
+  /// A time signal in seconds from integer ns, on a probe whose scalar is T: T = double as
+  /// to_raw(1e-9·ns), else the exact rounding of ns/(10⁹·factor).
+  template <std::size_t I, class T>
+  void seconds_of_ns(std::int64_t ns) {
+    if constexpr (std::is_same_v<T, double>) {
+      raw<I>(to_raw(def(M).sig[I], 1e-9 * static_cast<double>(ns)));
+    } else {
+      constexpr RawScale k = scale<I>();
+      static_assert(k.shift == 0 && k.off == 0 && 1000000000u % k.num == 0, "a factor of 10⁻ⁿ s");
+      constexpr std::int64_t step = 1000000000 / k.num;  // ns per raw step
+      const std::uint64_t mag = ns < 0 ? 0 - static_cast<std::uint64_t>(ns) : static_cast<std::uint64_t>(ns);
+      const auto r = static_cast<std::int64_t>((mag + step / 2) / step);  // ties away from zero
+      raw<I>(static_cast<std::uint64_t>(detail::clamp_raw(ns < 0 ? -r : r, k)));
+    }
+  }
+
+  Frame finish(std::uint8_t counter) const {
+    constexpr std::uint32_t kId = make_id(M, 0);  // constants: no table read at run time
+    constexpr std::uint8_t kDlc = def(M).dlc;
+    Frame f;
+    f.id = kId | (node_ & 0x0Fu);
+    f.extended = true;
+    f.dlc = kDlc;
+    for (std::size_t i = 0; i < kMaxDlc; ++i) f.data[i] = static_cast<std::uint8_t>(w_ >> (8u * i));
+    e2e_protect(f, counter);
+    return f;
+  }
+
+  template <std::size_t I>
+  static constexpr RawScale scale() {
+    static_assert(I >= 2 && I < def(M).nsig, "a signal of the message after its E2E fields");
+    static_assert(def(M).sig[I].mux == kNoMux, "Packer does not take multiplexed signals");
+    constexpr RawScale k = raw_scale(def(M).sig[I]);
+    return k;
+  }
+
+ private:
+  std::uint64_t w_ = 0;
+  std::uint8_t node_;
+};
 
 }  // namespace mwd::fw::can

@@ -91,39 +91,52 @@ class Scheduler {
   std::uint16_t stream_count() const { return stream_count_; }
 
   /// Queues whatever is due at `now_ns`. `frame` is the latest frame (nullptr: none yet, so
-  /// nothing frame-based is sent). Never blocks; a full queue drops per TxQueue's rule.
-  void tick(std::int64_t now_ns, const FrameResult* frame, const Health& health, const RawCodes* raw,
-            TxQueue<N>& q) {
+  /// nothing frame-based is sent) and `values` its values in the probe's scalar T, which the
+  /// packers read (fw/can/telemetry.hpp). Never blocks; a full queue drops per TxQueue's rule.
+  template <class T>
+  void tick(std::int64_t now_ns, const FrameResult* frame, const ResultValues<T>* values, const HealthT<T>& health,
+            const RawCodes* raw, TxQueue<N>& q) {
     if (!started_) {
       next_fast_ = next_survey_ = next_health_ = next_raw_ = now_ns;
       started_ = true;
     }
+    if (frame && !values) frame = nullptr;
     if (frame && rates_.fast_tf_ms && due(now_ns, next_fast_, ms(rates_.fast_tf_ms)))
-      push(q, pack_fast_toolface(node_, bump(Msg::kFastToolface), *frame));
+      push<Msg::kFastToolface>(q, pack_fast_toolface(node_, bump(Msg::kFastToolface), *frame, *values));
     const bool periodic_stream = rates_.stream_ms && due(now_ns, next_survey_, ms(rates_.stream_ms));
     if (frame && periodic_stream) {
-      push(q, pack_stream_angles(node_, bump(Msg::kStreamAngles), *frame));
-      push(q, pack_stream_field(node_, bump(Msg::kStreamField), *frame));
-      push(q, pack_stream_qc(node_, bump(Msg::kStreamQc), *frame, stream_count_++, health.temp_c));
+      push<Msg::kStreamAngles>(q, pack_stream_angles(node_, bump(Msg::kStreamAngles), *frame, *values));
+      push<Msg::kStreamField>(q, pack_stream_field(node_, bump(Msg::kStreamField), *values));
+      push<Msg::kStreamQc>(q, pack_stream_qc(node_, bump(Msg::kStreamQc), *frame, stream_count_++, health.temp_c));
     }
     if (rates_.health_s && due(now_ns, next_health_, ms(1000u * rates_.health_s))) {
-      Health h = health;
+      HealthT<T> h = health;
       h.tx_dropped = q.dropped();
-      push(q, pack_health(node_, bump(Msg::kHealth), h));
-      push(q, pack_health_counters(node_, bump(Msg::kHealthCounters), h));
+      push<Msg::kHealth>(q, pack_health(node_, bump(Msg::kHealth), h));
+      push<Msg::kHealthCounters>(q, pack_health_counters(node_, bump(Msg::kHealthCounters), h));
     }
     if (raw && rates_.raw_ms && due(now_ns, next_raw_, ms(rates_.raw_ms))) {
-      for (Msg m : {Msg::kRawG, Msg::kRawM, Msg::kRawAux}) push(q, pack_raw(m, node_, bump(m), *raw));
+      push<Msg::kRawG>(q, pack_raw(Msg::kRawG, node_, bump(Msg::kRawG), *raw));
+      push<Msg::kRawM>(q, pack_raw(Msg::kRawM, node_, bump(Msg::kRawM), *raw));
+      push<Msg::kRawAux>(q, pack_raw(Msg::kRawAux, node_, bump(Msg::kRawAux), *raw));
     }
   }
+  /// The same from a FrameResult's doubles (the host tools).
+  void tick(std::int64_t now_ns, const FrameResult* frame, const Health& health, const RawCodes* raw, TxQueue<N>& q) {
+    const ResultValues<double> v = frame ? values_of(*frame) : ResultValues<double>{};
+    tick<double>(now_ns, frame, frame ? &v : nullptr, health, raw, q);
+  }
 
-  /// Queues the six frames of a survey record (when taken, or resent on request).
+  /// Queues the six frames of a survey record (when taken, or resent on request), packed as a
+  /// probe whose scalar is T does.
+  template <class T = double>
   void send_survey(const SurveyRecord& rec, TxQueue<N>& q) {
-    pack_survey_record(node_, rec, [&](Msg m) { return bump(m); }, [&](const Frame& f) { push(q, f); });
+    pack_survey_record<T>(node_, rec, [&](Msg m) { return bump(m); }, [&](const Frame& f) { push_any(q, f); });
   }
   /// Queues the two frames of a dynamics period.
+  template <class T = double>
   void send_dynamics(const DynamicsRecord& rec, TxQueue<N>& q) {
-    pack_dynamics(node_, rec, [&](Msg m) { return bump(m); }, [&](const Frame& f) { push(q, f); });
+    pack_dynamics<T>(node_, rec, [&](Msg m) { return bump(m); }, [&](const Frame& f) { push_any(q, f); });
   }
 
  private:
@@ -145,10 +158,15 @@ class Scheduler {
     return v;
   }
 
+  /// A frame of message M, queued at its function code's priority (a drop is counted by the queue).
+  template <Msg M>
   static void push(TxQueue<N>& q, const Frame& f) {
-    std::uint8_t node = 0;
-    const MessageDef* d = lookup(f.id, f.extended, node);
-    (void)q.push(f, d ? d->function : 0xFF);  // a drop is counted by the queue
+    constexpr std::uint8_t kPrio = def(M).function;
+    (void)q.push(f, kPrio);
+  }
+  /// A frame of ours, its priority from its id (the function code: bits 4..11).
+  static void push_any(TxQueue<N>& q, const Frame& f) {
+    (void)q.push(f, static_cast<std::uint8_t>((f.id >> 4) & 0xFFu));
   }
 
   std::uint8_t node_;
