@@ -2,7 +2,7 @@ include(GoogleTest)
 
 add_executable(mwd_unit_tests unit/test_static_solution.cpp unit/test_sample_log.cpp unit/test_calibration.cpp
   unit/test_sampler.cpp unit/test_dynamic.cpp unit/test_conversion_track.cpp unit/test_fixed.cpp
-  unit/test_float_math.cpp unit/test_directional.cpp)
+  unit/test_float_math.cpp unit/test_directional.cpp unit/test_phase_smoother.cpp)
 target_link_libraries(mwd_unit_tests PRIVATE mwd_hostsim GTest::gtest_main mwd_warnings)
 target_compile_definitions(mwd_unit_tests PRIVATE MWD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(mwd_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
@@ -67,7 +67,7 @@ add_dependencies(mwd_fixed_scalar_tests mwd-sim)
 gtest_discover_tests(mwd_fixed_scalar_tests PROPERTIES LABELS system DISCOVERY_TIMEOUT 60)
 
 # CAN protocol (S5): the firmware's packers, queue, schedule and command handler; the surface decoder.
-add_executable(mwd_can_tests unit/test_can.cpp unit/test_can_edges.cpp unit/test_text.cpp)
+add_executable(mwd_can_tests unit/test_can.cpp unit/test_can_edges.cpp unit/test_can_packing.cpp unit/test_text.cpp)
 target_link_libraries(mwd_can_tests PRIVATE mwd_surface GTest::gtest_main mwd_warnings)
 target_compile_definitions(mwd_can_tests PRIVATE MWD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(mwd_can_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
@@ -84,6 +84,21 @@ target_compile_definitions(mwd_decode_tests PRIVATE MWD_SIM_EXE="$<TARGET_FILE:m
 add_dependencies(mwd_decode_tests mwd-sim mwd-decode)
 gtest_discover_tests(mwd_decode_tests PROPERTIES LABELS system DISCOVERY_TIMEOUT 60)
 
+# The decoder against hostile input (S12): number formatting byte-identical to printf, the bus
+# clock's outlier rule, error frames, the line reader's BOM and stop flag.
+add_executable(mwd_decode_robust_tests unit/test_decode_robust.cpp)
+target_link_libraries(mwd_decode_robust_tests PRIVATE mwd_surface GTest::gtest_main mwd_warnings)
+gtest_discover_tests(mwd_decode_robust_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# mwd-decode as a careless user and a hostile input meet it (S12): signals while blocked, output
+# files replaced only when the run is done, refused runs touching nothing, bounded memory,
+# timestamp outliers, BOM, error frames, --wits-tcp without --format wits.
+add_executable(mwd_decode_fault_tests system/test_decode_faults.cpp)
+target_link_libraries(mwd_decode_fault_tests PRIVATE mwd_surface nlohmann_json::nlohmann_json GTest::gtest_main mwd_warnings)
+target_compile_definitions(mwd_decode_fault_tests PRIVATE MWD_DECODE_EXE="$<TARGET_FILE:mwd-decode>")
+add_dependencies(mwd_decode_fault_tests mwd-decode)
+gtest_discover_tests(mwd_decode_fault_tests PROPERTIES LABELS system DISCOVERY_TIMEOUT 60)
+
 # mwd-probe-host (the MCU images' processing on the host) against mwd-sim and mwd-decode, and its
 # error paths: the MCU tests compare the images with it under QEMU.
 add_executable(mwd_probe_host_tests system/test_probe_host.cpp)
@@ -92,6 +107,14 @@ target_compile_definitions(mwd_probe_host_tests PRIVATE MWD_SIM_EXE="$<TARGET_FI
   MWD_PROBE_HOST_EXE="$<TARGET_FILE:mwd-probe-host>" MWD_DECODE_EXE="$<TARGET_FILE:mwd-decode>")
 add_dependencies(mwd_probe_host_tests mwd-sim mwd-probe-host mwd-decode)
 gtest_discover_tests(mwd_probe_host_tests PROPERTIES LABELS system DISCOVERY_TIMEOUT 60)
+
+# The host tools' output files, option bounds and stop signals (S12): mwd-sim, mwd-probe-host, mwd-soak.
+add_executable(mwd_host_output_tests system/test_host_outputs.cpp)
+target_link_libraries(mwd_host_output_tests PRIVATE GTest::gtest_main mwd_warnings)
+target_compile_definitions(mwd_host_output_tests PRIVATE MWD_SIM_EXE="$<TARGET_FILE:mwd-sim>"
+  MWD_PROBE_HOST_EXE="$<TARGET_FILE:mwd-probe-host>" MWD_SOAK_EXE="$<TARGET_FILE:mwd-soak>")
+add_dependencies(mwd_host_output_tests mwd-sim mwd-probe-host mwd-soak)
+gtest_discover_tests(mwd_host_output_tests PROPERTIES LABELS system DISCOVERY_TIMEOUT 60)
 
 # Garbage into the real binaries (S8): mwd-decode, mwd-sim replay, mwd-probe-host never crash or hang.
 add_executable(mwd_garbage_tests system/test_garbage.cpp)

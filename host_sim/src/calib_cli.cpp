@@ -17,6 +17,7 @@
 #include "mwd/fw/calib_blob.hpp"
 #include "mwd/sim/calib_json.hpp"
 #include "mwd/sim/cli.hpp"
+#include "mwd/sim/out_file.hpp"
 
 namespace mwd::sim {
 
@@ -257,6 +258,15 @@ int calib_main(const CalibCli& cc) {
     return fail(kUsage, "--json-out goes with --blob-in", "to turn JSON into a blob use --blob-out");
   if (cc.app->count("--blob-out") > 0 && cc.blob_out == "-")
     return fail(kUsage, "--blob-out - : the blob is binary", "give a file name");
+  PathCheck paths;
+  paths.input("--json-in", cc.json_in);
+  paths.input("--blob-in", cc.blob_in);
+  paths.output("--blob-out", cc.blob_out);
+  paths.output("--json-out", cc.json_out);
+  if (const std::string clash = paths.conflict(); !clash.empty()) {
+    std::fprintf(stderr, "%s: %s\n", kMe, clash.c_str());
+    return kUsage;
+  }
   return json_in ? from_json(cc) : from_blob(cc);
 }
 

@@ -4,6 +4,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <exception>
 #include <string>
 #include <vector>
@@ -218,7 +219,13 @@ class Reader {
       std::string p = issue.key;
       if (issue.row >= 0) p = index_path(p, static_cast<std::size_t>(issue.row));
       if (issue.col >= 0) p = index_path(p, static_cast<std::size_t>(issue.col));
-      return fail(p, issue.what);
+      std::string what = issue.what;
+      if (issue.at_temp) {
+        char t[48];
+        static_cast<void>(std::snprintf(t, sizeof t, " at %.1f C", issue.temp_tenths / 10.0));  // fits
+        what += t;
+      }
+      return fail(p, what);
     }
     out = c;
     return true;
@@ -268,6 +275,10 @@ void write_triad(std::string& s, const char* name, const char* bias_key, const a
 }  // namespace
 
 bool calibration_from_json(const std::string& text, algo::Calibration<double>& out, std::string& error) {
+  if (text.size() > kMaxCalibJsonBytes) {
+    error = "(top level): larger than 1 MiB (a calibration file is a few kB)";
+    return false;
+  }
   try {
     PathTracker tracker;
     json doc;

@@ -10,16 +10,15 @@
 #include <unistd.h>  // environ (_GNU_SOURCE, which g++ and clang++ define for C++)
 
 #include <cmath>
-#include <fstream>
 #include <memory>
 #include <optional>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "mwd/fw/calib_blob.hpp"
 #include "mwd/sim/calib_json.hpp"
 #include "mwd/sim/can_log.hpp"
+#include "mwd/sim/out_file.hpp"
 #include "mwd/sim/replay.hpp"
 #include "mwd/sim/sample_log.hpp"
 
@@ -90,31 +89,35 @@ CLI::Option* add_method_option(CLI::App* app, std::string& method) {
 
 namespace {
 
-/// Scenario numbers settable by flag and by scenario file (key = flag without "--", '-' → '_').
+/// Scenario numbers settable by flag and by scenario file (key = flag without "--", '-' → '_'),
+/// with their bounds (docs/input-handling.md, "Options").
 struct NumField {
   const char* flag;
   double Scenario::*field;
   const char* help;
+  double lo, hi;
 };
 const NumField kNumFields[] = {
-    {"--phi0-deg", &Scenario::phi0_deg, "Toolface at t = 0 (deg)"},
-    {"--amp-deg", &Scenario::amp_deg, "sine/two_sine: amplitude (deg)"},
-    {"--freq-hz", &Scenario::freq_hz, "sine/two_sine: frequency; stick_slip: stick-slip frequency (Hz)"},
-    {"--amp2-deg", &Scenario::amp2_deg, "two_sine: second amplitude (deg)"},
-    {"--freq2-hz", &Scenario::freq2_hz, "two_sine: second frequency (Hz)"},
-    {"--rps", &Scenario::rps, "rotate: rev/s; stick_slip: mean rev/s (peaks at 8/3 of it)"},
-    {"--inc-deg", &Scenario::inc_deg, "True inclination (deg)"},
-    {"--azi-deg", &Scenario::azi_deg, "True magnetic azimuth (deg)"},
-    {"--inc-rate-deg-s", &Scenario::inc_rate_deg_s, "Inclination change rate (deg/s)"},
-    {"--azi-rate-deg-s", &Scenario::azi_rate_deg_s, "Azimuth change rate (deg/s)"},
-    {"--dip-deg", &Scenario::dip_deg, "Earth field dip (deg); also the QC reference"},
-    {"--btotal-nT", &Scenario::btotal_nT, "Earth field B-total (nT); also the QC reference"},
-    {"--temp-c", &Scenario::temp_c, "Sensor temperature at t = 0 (C)"},
-    {"--temp-rate-c-s", &Scenario::temp_rate_c_s, "Temperature drift (C/s)"},
-    {"--vsup-V", &Scenario::vsup_v, "Supply voltage (V)"},
-    {"--noise-g", &Scenario::noise_g, "Accelerometer white noise per conversion, 1 sigma (g)"},
-    {"--noise-nT", &Scenario::noise_nT, "Magnetometer white noise per conversion, 1 sigma (nT)"},
+    {"--phi0-deg", &Scenario::phi0_deg, "Toolface at t = 0 (deg)", -360, 360},
+    {"--amp-deg", &Scenario::amp_deg, "sine/two_sine: amplitude (deg)", -360, 360},
+    {"--freq-hz", &Scenario::freq_hz, "sine/two_sine: frequency; stick_slip: stick-slip frequency (Hz)", 0, 100},
+    {"--amp2-deg", &Scenario::amp2_deg, "two_sine: second amplitude (deg)", -360, 360},
+    {"--freq2-hz", &Scenario::freq2_hz, "two_sine: second frequency (Hz)", 0, 100},
+    {"--rps", &Scenario::rps, "rotate: rev/s; stick_slip: mean rev/s (peaks at 8/3 of it)", -20, 20},
+    {"--inc-deg", &Scenario::inc_deg, "True inclination (deg)", 0, 180},
+    {"--azi-deg", &Scenario::azi_deg, "True magnetic azimuth (deg)", -360, 360},
+    {"--inc-rate-deg-s", &Scenario::inc_rate_deg_s, "Inclination change rate (deg/s)", -10, 10},
+    {"--azi-rate-deg-s", &Scenario::azi_rate_deg_s, "Azimuth change rate (deg/s)", -10, 10},
+    {"--dip-deg", &Scenario::dip_deg, "Earth field dip (deg); also the QC reference", -90, 90},
+    {"--btotal-nT", &Scenario::btotal_nT, "Earth field B-total (nT); also the QC reference", 1000, 100000},
+    {"--temp-c", &Scenario::temp_c, "Sensor temperature at t = 0 (C)", -60, 250},
+    {"--temp-rate-c-s", &Scenario::temp_rate_c_s, "Temperature drift (C/s)", -10, 10},
+    {"--vsup-V", &Scenario::vsup_v, "Supply voltage (V)", 0, 60},
+    {"--noise-g", &Scenario::noise_g, "Accelerometer white noise per conversion, 1 sigma (g)", 0, 0.1},
+    {"--noise-nT", &Scenario::noise_nT, "Magnetometer white noise per conversion, 1 sigma (nT)", 0, 5000},
 };
+/// --ref-btotal-error-nT: within the B-total range's width, as mwd-soak.
+constexpr double kMaxRefBtotalErrorNt = 20000;
 
 std::string json_key(const char* flag) {
   std::string k(flag + 2);
@@ -123,21 +126,44 @@ std::string json_key(const char* flag) {
   return k;
 }
 
+/// Reads at most `max` bytes of `path` ("-" = stdin) into `out`; `more` is set if the file holds
+/// more (a device such as /dev/zero never ends: the bound keeps the memory). False if unreadable.
+bool read_bounded(const std::string& path, std::size_t max, std::string& out, bool& more) {
+  FileHandle in;
+  if (!in.open_in(path)) return false;
+  out.clear();
+  more = false;
+  char buf[4096];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, in.f)) > 0) {
+    if (out.size() + n > max) {
+      out.append(buf, max - out.size());
+      more = true;
+      break;
+    }
+    out.append(buf, n);
+  }
+  return std::ferror(in.f) == 0;
+}
+
+constexpr std::size_t kMaxInputFile = std::size_t{1} << 20;
+
+/// A calibration blob file: its first 1 MiB (the probe reads the first 300 bytes and their CRC).
 bool read_bytes(const std::string& path, std::vector<std::uint8_t>& out) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return false;
-  out.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-  if (out.size() > (1u << 20)) out.resize(1u << 20);
+  std::string text;
+  bool more = false;
+  if (!read_bounded(path, kMaxInputFile, text, more)) return false;
+  out.assign(text.begin(), text.end());
   return true;
 }
 
 /// Applies a scenario JSON file over `sc`. "" or the error.
 std::string load_scenario_file(const std::string& path, RunCli& rc) {
-  std::ifstream f(path);
-  if (!f) return "cannot open scenario file '" + path + "'";
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return apply_scenario_json(ss.str(), path, rc);
+  std::string text;
+  bool more = false;
+  if (!read_bounded(path, kMaxInputFile, text, more)) return "cannot open scenario file '" + path + "'";
+  if (more) return path + ": larger than 1 MiB; not a scenario file";
+  return apply_scenario_json(text, path, rc);
 }
 
 void print_summary(std::FILE* out, const RunCli& rc, const RunResult& r) {
@@ -247,6 +273,7 @@ std::string apply_scenario_json(const std::string& text, const std::string& path
       rc.variant = it->get<int>();
     } else if (key == "order" && it->is_string()) {
       rc.order = it->get<std::string>();
+      if (rc.order.empty()) return path + ": order: \"\" names no channel (give e.g. \"gx,mx,gy,my,gz,mz\")";
     } else if (key == "slot_s" && it->is_number()) {
       rc.cfg.slot_s = it->get<double>();
     } else if (key == "frames" && it->is_number_unsigned()) {
@@ -322,12 +349,16 @@ CLI::App* add_run_subcommand(CLI::App& app, RunCli& rc) {
   run->add_option("--btotal-tol-nT", rc.cfg.pipe.btotal_tol_nT, "QC tolerance on B-total (nT)")->capture_default_str();
   run->add_option("--dip-tol-deg", rc.cfg.pipe.dip_tol_deg, "QC tolerance on dip (deg)")->capture_default_str();
   run->footer("Time t = 0 is the first conversion; slot k of frame n is sampled at n*T_frame + k*slot_s.\n"
-              "Exit status: 0 ok, 2 usage error.");
+              "Exit status: 0 ok, 2 usage error or a failed write (outputs left as they were);\n"
+              "130/143 stopped by SIGINT/SIGTERM (each output holds the frames run).");
   return run;
 }
 
-int run_main(RunCli& rc) {
-  const char* me = "mwd-sim run";
+namespace {
+
+/// Applies the scenario file and checks every option: 0, or 2 (reported). Opens no output.
+int prepare_run(RunCli& rc, const char* me) {
+  auto explicit_flag = [&](const char* name) { return rc.app && rc.app->get_option(name)->count() > 0; };
   if (!rc.scenario_file.empty()) {
     // The file is applied first; flags given explicitly win. CLI11 already stored the flags, so
     // remember them, apply the file, then put the explicit ones back.
@@ -337,7 +368,6 @@ int run_main(RunCli& rc) {
       std::fprintf(stderr, "%s: %s\n", me, err.c_str());
       return 2;
     }
-    auto explicit_flag = [&](const char* name) { return rc.app && rc.app->get_option(name)->count() > 0; };
     for (const NumField& nf : kNumFields)
       if (explicit_flag(nf.flag)) rc.cfg.sc.*(nf.field) = given.cfg.sc.*(nf.field);
     if (explicit_flag("--profile")) rc.profile = given.profile;
@@ -354,6 +384,19 @@ int run_main(RunCli& rc) {
     if (explicit_flag("--method")) rc.method = given.method;
     if (explicit_flag("--ideal")) rc.cfg.sc.ideal = given.cfg.sc.ideal;
   }
+  for (const NumField& nf : kNumFields) {
+    const double v = rc.cfg.sc.*(nf.field);
+    if (!(v >= nf.lo && v <= nf.hi)) {  // also NaN
+      std::fprintf(stderr, "%s: %s (scenario key %s) must be within %g..%g, got %g\n", me, nf.flag,
+                   json_key(nf.flag).c_str(), nf.lo, nf.hi, v);
+      return 2;
+    }
+  }
+  if (!(std::fabs(rc.cfg.ref_btotal_error_nT) <= kMaxRefBtotalErrorNt)) {
+    std::fprintf(stderr, "%s: --ref-btotal-error-nT must be within -%g..%g\n", me, kMaxRefBtotalErrorNt,
+                 kMaxRefBtotalErrorNt);
+    return 2;
+  }
   if (!profile_from_name(rc.profile, rc.cfg.sc.profile)) {
     std::fprintf(stderr, "%s: unknown --profile '%s'\n", me, rc.profile.c_str());
     return 2;
@@ -365,6 +408,10 @@ int run_main(RunCli& rc) {
   rc.cfg.scalar = rc.scalar == "float"   ? ScalarType::kFloat
                   : rc.scalar == "fixed" ? ScalarType::kFixed
                                          : ScalarType::kDouble;
+  if (explicit_flag("--order") && rc.order.empty()) {
+    std::fprintf(stderr, "%s: --order '': give the channels in poll order, e.g. gx,mx,gy,my,gz,mz (or drop --order)\n", me);
+    return 2;
+  }
   if (!rc.order.empty()) {
     if (const char* why = fw::parse_poll_order(rc.order, rc.cfg.seq)) {
       std::fprintf(stderr, "%s: --order '%s': %s\n", me, rc.order.c_str(), why);
@@ -394,85 +441,137 @@ int run_main(RunCli& rc) {
       std::fprintf(stderr, "%s: cannot read --calib-blob '%s'\n", me, rc.calib_blob.c_str());
       return 2;
     }
+    if (rc.cfg.calib_blob.size() > fw::kCalibBlobMaxFile) {  // a blob is 300 bytes, a flash sector 4 KiB
+      std::fprintf(stderr, "%s: --calib-blob '%s' is larger than %zu bytes: not a calibration blob\n", me,
+                   rc.calib_blob.c_str(), fw::kCalibBlobMaxFile);
+      return 2;
+    }
     rc.cfg.use_calib_blob = true;
   }
-  if (const char* why = validate(rc.cfg.sc)) {
-    std::fprintf(stderr, "%s: %s\n", me, why);
+  if (const char* why = check_run_config(rc.cfg)) {
+    const bool dir = fw::validate(rc.cfg.dir, 60) == why;
+    std::fprintf(stderr, "%s: %s%s\n", me, why,
+                 dir ? " (--survey-settle-s, --survey-average-s, --dynamics-period-s, --ss-window-s)" : "");
     return 2;
   }
-  if (const char* why = fw::validate(rc.cfg.dir, 60)) {
-    std::fprintf(stderr, "%s: %s (--survey-settle-s, --survey-average-s, --dynamics-period-s, --ss-window-s)\n", me,
-                 why);
+  return 0;
+}
+
+/// Every file a run writes by name, opened before the run (after every check).
+struct RunFiles {
+  OutFile samples, frames, raw, truth, blob, can, surveys, dynamics, plot_dat;
+  std::string plot_dat_name;
+  struct Entry {
+    const char* option;
+    const std::string* name;
+    OutFile* file;
+  };
+  std::vector<Entry> all(const RunCli& rc) {
+    return {{"--samples", &rc.samples, &samples},       {"--frames-out", &rc.frames_out, &frames},
+            {"--raw-out", &rc.raw_out, &raw},           {"--truth", &rc.truth, &truth},
+            {"--write-calib-blob", &rc.write_calib_blob, &blob}, {"--can-log", &rc.can_log, &can},
+            {"--surveys-out", &rc.surveys_out, &surveys}, {"--dynamics-out", &rc.dynamics_out, &dynamics},
+            {"--plot", &plot_dat_name, &plot_dat}};
+  }
+  /// The path check and the opening: 0, or 2 (reported; nothing created).
+  int open(const RunCli& rc, const char* me) {
+    plot_dat_name = rc.plot.empty() ? "" : rc.plot + ".dat";
+    PathCheck paths;
+    paths.input("--scenario", rc.scenario_file);
+    paths.input("--calib-blob", rc.calib_blob);
+    for (const Entry& e : all(rc)) paths.output(e.option, *e.name);
+    if (!rc.plot.empty()) {
+      paths.output("--plot", rc.plot);
+      paths.output("--plot", rc.plot + ".gp");
+    }
+    if (const std::string clash = paths.conflict(); !clash.empty()) {
+      std::fprintf(stderr, "%s: %s\n", me, clash.c_str());
+      return 2;
+    }
+    for (const Entry& e : all(rc)) {
+      std::string why;
+      if (!e.name->empty() && !e.file->open(*e.name, why)) {
+        std::fprintf(stderr, "%s: cannot create %s '%s': %s\n", me, e.option, e.name->c_str(), why.c_str());
+        for (const Entry& o : all(rc)) o.file->discard();
+        return 2;
+      }
+    }
+    return 0;
+  }
+  /// Commits every opened file: "" or the first failure.
+  std::string commit(const RunCli& rc) {
+    std::vector<OutFile*> files;
+    std::vector<std::string> options, names;
+    for (const Entry& e : all(rc)) {
+      files.push_back(e.file);
+      options.emplace_back(e.option);
+      names.push_back(*e.name);
+    }
+    return commit_all(files, options, names);
+  }
+};
+
+/// The gnuplot script of --plot, written and run once the data file is complete.
+int draw_plot(const RunCli& rc, const std::string& plot_dat, const char* me) {
+  const std::string gp = rc.plot + ".gp";
+  OutFile g;
+  std::string why;
+  if (!g.open(gp, why)) {
+    std::fprintf(stderr, "%s: cannot create %s: %s\n", me, gp.c_str(), why.c_str());
     return 2;
   }
-  FileHandle samples, frames, truth, raw, surveys, dynamics;
-  if (!rc.surveys_out.empty() && !surveys.open_out(rc.surveys_out)) {
-    std::fprintf(stderr, "%s: cannot create --surveys-out '%s'\n", me, rc.surveys_out.c_str());
+  std::fprintf(g.get(),
+               "set terminal pngcairo size 1000,700 noenhanced\nset output '%s'\nset multiplot layout 2,1 title "
+               "'%s, method %s'\nset grid\nw(x) = x > 180 ? x - 360 : x\nset ylabel 'toolface (deg, +-180)'\nplot '%s' using 1:(w($3)) with lines title "
+               "'true', '' using 1:(w($2)) with points pt 7 ps 0.4 title 'measured'\nset xlabel 't (s)'\nset ylabel "
+               "'error (deg)'\nplot '%s' using 1:4 with lines title 'toolface', '' using 1:5 with lines title "
+               "'azimuth', '' using 1:6 with lines title 'inclination'\nunset multiplot\n",
+               rc.plot.c_str(), to_string(rc.cfg.sc.profile), rc.method.c_str(), plot_dat.c_str(), plot_dat.c_str());
+  if (!g.commit(why)) {
+    std::fprintf(stderr, "%s: cannot write %s: %s\n", me, gp.c_str(), why.c_str());
     return 2;
   }
-  if (!rc.dynamics_out.empty() && !dynamics.open_out(rc.dynamics_out)) {
-    std::fprintf(stderr, "%s: cannot create --dynamics-out '%s'\n", me, rc.dynamics_out.c_str());
-    return 2;
+  if (!run_gnuplot(gp, false)) {
+    std::fprintf(stderr, "%s: gnuplot failed (install gnuplot-nox); data in %s\n", me, plot_dat.c_str());
+  } else {
+    std::printf("plot: %s\n", rc.plot.c_str());
   }
-  rc.cfg.surveys_out = surveys.f;
-  rc.cfg.dynamics_out = dynamics.f;
-  if (!rc.raw_out.empty() && !raw.open_out(rc.raw_out)) {
-    std::fprintf(stderr, "%s: cannot create --raw-out '%s'\n", me, rc.raw_out.c_str());
-    return 2;
-  }
-  if (!rc.samples.empty() && !samples.open_out(rc.samples)) {
-    std::fprintf(stderr, "%s: cannot create --samples '%s'\n", me, rc.samples.c_str());
-    return 2;
-  }
-  if (!rc.frames_out.empty() && !frames.open_out(rc.frames_out)) {
-    std::fprintf(stderr, "%s: cannot create --frames-out '%s'\n", me, rc.frames_out.c_str());
-    return 2;
-  }
+  return 0;
+}
+
+}  // namespace
+
+int run_main(RunCli& rc) {
+  const char* me = "mwd-sim run";
+  if (const int st = prepare_run(rc, me)) return st;
+  RunFiles files;
+  if (const int st = files.open(rc, me)) return st;
   const SensorModel sensors = make_sensor_model(rc.cfg.sc);
-  if (!rc.write_calib_blob.empty()) {
+  if (files.blob.is_open()) {
     std::uint8_t blob[fw::kCalibBlobSize];
     const std::size_t n = fw::serialize_calibration(sensors.lab, blob, sizeof blob);
-    std::FILE* bf = std::fopen(rc.write_calib_blob.c_str(), "wb");
-    if (!bf || std::fwrite(blob, 1, n, bf) != n) {
-      std::fprintf(stderr, "%s: cannot write --write-calib-blob '%s'\n", me, rc.write_calib_blob.c_str());
-      if (bf) static_cast<void>(std::fclose(bf));  // already failed: the error is reported
-      return 2;
-    }
-    if (std::fclose(bf) != 0) {
-      std::fprintf(stderr, "%s: cannot write --write-calib-blob '%s'\n", me, rc.write_calib_blob.c_str());
-      return 2;
-    }
+    static_cast<void>(std::fwrite(blob, 1, n, files.blob.get()));  // checked when committed
   }
-  rc.cfg.samples_out = samples.f;
-  rc.cfg.frames_out = frames.f;
-  rc.cfg.raw_out = raw.f;
+  rc.cfg.samples_out = files.samples.get();
+  rc.cfg.frames_out = files.frames.get();
+  rc.cfg.raw_out = files.raw.get();
+  rc.cfg.surveys_out = files.surveys.get();
+  rc.cfg.dynamics_out = files.dynamics.get();
+  rc.cfg.stop = stop_signal;
+  std::FILE* plot_data = files.plot_dat.get();
+  if (plot_data) std::fprintf(plot_data, "# t_s tf_deg tf_true_deg tf_err_deg azi_err_deg inc_err_deg\n");
   const bool table = rc.format == "table";
   if (table) write_table_header(stdout);
-  RunResult result;
-  std::FILE* plot_data = nullptr;
-  const std::string plot_dat = rc.plot + ".dat";
-  if (!rc.plot.empty()) {
-    plot_data = std::fopen(plot_dat.c_str(), "w");
-    if (!plot_data) {
-      std::fprintf(stderr, "%s: cannot create %s\n", me, plot_dat.c_str());
-      return 2;
-    }
-    std::fprintf(plot_data, "# t_s tf_deg tf_true_deg tf_err_deg azi_err_deg inc_err_deg\n");
-  }
-  FileHandle can_file;
-  if (!rc.can_log.empty() && !can_file.open_out(rc.can_log)) {
-    std::fprintf(stderr, "%s: cannot create --can-log '%s'\n", me, rc.can_log.c_str());
-    return 2;
-  }
   fw::SamplerCounters live{};
   std::unique_ptr<CanLogWriter> can_log;
-  if (can_file.f) {
+  if (files.can.is_open()) {
     rc.cfg.live_counters = &live;
-    can_log = std::make_unique<CanLogWriter>(can_file.f, static_cast<std::uint8_t>(rc.can_node), rc.can_iface, rc.cfg.sc,
-                                             rc.cfg.slot_s * rc.cfg.seq.count);
+    can_log = std::make_unique<CanLogWriter>(files.can.get(), static_cast<std::uint8_t>(rc.can_node), rc.can_iface,
+                                             rc.cfg.sc, rc.cfg.slot_s * rc.cfg.seq.count);
     rc.cfg.on_survey = [&](const fw::SurveyRecord& s) { can_log->on_survey(s); };
     rc.cfg.on_dynamics = [&](const fw::DynamicsRecord& d) { can_log->on_dynamics(d); };
   }
+  RunResult result;
   const char* why = run_scenario(rc.cfg, result, [&](const fw::FrameResult& r, const Truth& tr) {
     if (can_log) can_log->on_frame(r, live, !(r.flags & algo::kFlagUncalibrated));
     if (table) write_table_row(stdout, r);
@@ -481,50 +580,25 @@ int run_main(RunCli& rc) {
                    (r.tf_type == algo::ToolfaceType::kGravity ? tr.gtf_rad : tr.mtf_rad) * 57.29577951308232,
                    tf_error_deg(r, tr), azi_error_deg(r, tr), inc_error_deg(r, tr));
   });
-  if (plot_data && std::fclose(plot_data) != 0) {
-    std::fprintf(stderr, "%s: cannot write %s\n", me, plot_dat.c_str());
-    return 2;
-  }
-  if (why) {
+  if (why) {  // checked before the outputs were opened: not reached; the outputs stay as they were
     std::fprintf(stderr, "%s: %s\n", me, why);
     return 2;
   }
   if (!result.calibrated) std::fprintf(stderr, "%s: %s; running on identity calibration, frames flagged UNCALIBRATED\n", me, result.calib_status.c_str());
-  if (!rc.truth.empty()) {
-    if (!truth.open_out(rc.truth)) {
-      std::fprintf(stderr, "%s: cannot create --truth '%s'\n", me, rc.truth.c_str());
-      return 2;
-    }
-    write_truth_json(truth.f, rc.cfg, sensors);
-  }
-  if (rc.format == "summary") print_summary(stdout, rc, result);
-  if (!rc.plot.empty()) {
-    const std::string gp = rc.plot + ".gp";
-    if (std::FILE* g = std::fopen(gp.c_str(), "w")) {
-      std::fprintf(g,
-                   "set terminal pngcairo size 1000,700 noenhanced\nset output '%s'\nset multiplot layout 2,1 title "
-                   "'%s, method %s'\nset grid\nw(x) = x > 180 ? x - 360 : x\nset ylabel 'toolface (deg, +-180)'\nplot '%s' using 1:(w($3)) with lines title "
-                   "'true', '' using 1:(w($2)) with points pt 7 ps 0.4 title 'measured'\nset xlabel 't (s)'\nset ylabel "
-                   "'error (deg)'\nplot '%s' using 1:4 with lines title 'toolface', '' using 1:5 with lines title "
-                   "'azimuth', '' using 1:6 with lines title 'inclination'\nunset multiplot\n",
-                   rc.plot.c_str(), to_string(rc.cfg.sc.profile), rc.method.c_str(), plot_dat.c_str(), plot_dat.c_str());
-      if (std::fclose(g) != 0) {
-        std::fprintf(stderr, "%s: cannot write %s\n", me, gp.c_str());
-        return 2;
-      }
-      if (!run_gnuplot(gp, false)) {
-        std::fprintf(stderr, "%s: gnuplot failed (install gnuplot-nox); data in %s\n", me, plot_dat.c_str());
-      } else {
-        std::printf("plot: %s\n", rc.plot.c_str());
-      }
-    }
-  }
-  // The outputs' last buffered data is written here: a full disk must not pass for success.
-  if (!samples.close() || !frames.close() || !truth.close() || !raw.close() || !can_file.close() || !surveys.close() ||
-      !dynamics.close()) {
-    std::fprintf(stderr, "%s: cannot write an output file\n", me);
+  if (files.truth.is_open()) write_truth_json(files.truth.get(), rc.cfg, sensors);
+  // A stopped run keeps what it wrote; its truth would describe frames never run.
+  if (result.stopped_by != 0) files.truth.discard();
+  if (const std::string failed = files.commit(rc); !failed.empty()) {
+    std::fprintf(stderr, "%s: cannot write %s\n", me, failed.c_str());
     return 2;
   }
+  if (result.stopped_by != 0) {
+    std::fprintf(stderr, "%s: stopped by %s after %llu frames; the outputs hold them\n", me, stop_signal_name(),
+                 static_cast<unsigned long long>(result.err.frames));
+    return 128 + result.stopped_by;
+  }
+  if (rc.format == "summary") print_summary(stdout, rc, result);
+  if (!rc.plot.empty()) return draw_plot(rc, files.plot_dat_name, me);
   return 0;
 }
 

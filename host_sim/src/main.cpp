@@ -7,11 +7,14 @@
 #include <exception>
 #include <string>
 
+#include <stdio.h>  // fileno
+
 #include <CLI/CLI.hpp>
 
 #include "mwd/sim/calib_cli.hpp"
 #include "mwd/sim/cli.hpp"
 #include "mwd/sim/directional_out.hpp"
+#include "mwd/sim/out_file.hpp"
 #include "mwd/sim/replay.hpp"
 
 static int tool_main(int argc, char** argv) {
@@ -40,7 +43,8 @@ static int tool_main(int argc, char** argv) {
   mwd::sim::add_directional_options(replay, ro.dir);
   replay->footer(
       "Exit status: 0 all rows good; 3 done but some rows were bad (their frames flagged, warnings on stderr);\n"
-      "2 usage error or input that is not a sample log.");
+      "2 usage error, input that is not a sample log or a failed write (outputs left as they were);\n"
+      "130/143 stopped by SIGINT/SIGTERM (the output holds the frames so far).");
 
   mwd::sim::RunCli run_cli;
   CLI::App* run = mwd::sim::add_run_subcommand(app, run_cli);
@@ -74,28 +78,45 @@ static int tool_main(int argc, char** argv) {
       std::fprintf(stderr, "mwd-sim replay: %s\n", why);
       return 2;
     }
-    mwd::sim::FileHandle in, out, surveys, dynamics;
+    mwd::sim::PathCheck paths;
+    paths.input("--input", in_name);
+    paths.output("--output", out_name);
+    paths.output("--surveys-out", surveys_name);
+    paths.output("--dynamics-out", dynamics_name);
+    if (const std::string clash = paths.conflict(); !clash.empty()) {
+      std::fprintf(stderr, "mwd-sim replay: %s\n", clash.c_str());
+      return 2;
+    }
+    mwd::sim::FileHandle in;
     if (!in.open_in(in_name)) {
       std::fprintf(stderr, "mwd-sim replay: cannot open input '%s': %s\n", in_name.c_str(), std::strerror(errno));
       return 2;
     }
-    if (!out.open_out(out_name)) {
-      std::fprintf(stderr, "mwd-sim replay: cannot create output '%s'\n", out_name.c_str());
-      return 2;
+    mwd::sim::stop_closes_input(::fileno(in.f));
+    mwd::sim::OutFile out, surveys, dynamics;
+    const char* const opts[] = {"--output", "--surveys-out", "--dynamics-out"};
+    mwd::sim::OutFile* const files[] = {&out, &surveys, &dynamics};
+    const std::string* const names[] = {&out_name, &surveys_name, &dynamics_name};
+    for (std::size_t i = 0; i < 3; ++i) {
+      std::string why;
+      if (!names[i]->empty() && !files[i]->open(*names[i], why)) {
+        std::fprintf(stderr, "mwd-sim replay: cannot create %s '%s': %s\n", opts[i], names[i]->c_str(), why.c_str());
+        return 2;
+      }
     }
-    if (!surveys_name.empty() && !surveys.open_out(surveys_name)) {
-      std::fprintf(stderr, "mwd-sim replay: cannot create --surveys-out '%s'\n", surveys_name.c_str());
-      return 2;
-    }
-    if (!dynamics_name.empty() && !dynamics.open_out(dynamics_name)) {
-      std::fprintf(stderr, "mwd-sim replay: cannot create --dynamics-out '%s'\n", dynamics_name.c_str());
-      return 2;
-    }
-    ro.surveys_out = surveys.f;
-    ro.dynamics_out = dynamics.f;
-    const int rc = mwd::sim::run_replay(ro, in.f, out.f, stderr);
-    if (!out.close() || !surveys.close() || !dynamics.close()) {  // the last buffered frames are written here
-      std::fprintf(stderr, "mwd-sim replay: cannot write output '%s'\n", out_name.c_str());
+    ro.surveys_out = surveys.get();
+    ro.dynamics_out = dynamics.get();
+    ro.stop = mwd::sim::stop_signal;
+    bool wrote_header = false;
+    const int rc = mwd::sim::run_replay(ro, in.f, out.get(), stderr, &wrote_header);
+    // 2: a fatal input error; stopped before the header: nothing was written. Either leaves the
+    // outputs as they were.
+    if (rc == 2 || !wrote_header) return rc;
+    const std::string failed =
+        mwd::sim::commit_all({&out, &surveys, &dynamics}, {"--output", "--surveys-out", "--dynamics-out"},
+                             {out_name, surveys_name, dynamics_name});
+    if (!failed.empty()) {
+      std::fprintf(stderr, "mwd-sim replay: cannot write %s\n", failed.c_str());
       return 2;
     }
     return rc;
@@ -108,8 +129,9 @@ static int tool_main(int argc, char** argv) {
 
 // An exception escaping main would end the program without a word (std::terminate): report it.
 int main(int argc, char** argv) {
+  mwd::sim::install_stop_handlers();
   try {
-    return tool_main(argc, argv);
+    return mwd::sim::check_stdout("mwd-sim", tool_main(argc, argv));  // e.g. > /dev/full
   } catch (const std::exception& e) {
     std::fprintf(stderr, "mwd-sim: %s\n", e.what());
   } catch (...) {

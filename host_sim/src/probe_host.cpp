@@ -20,6 +20,7 @@
 #include "mwd/fw/calib_blob.hpp"
 #include "mwd/fw/probe.hpp"
 #include "mwd/fw/raw_log.hpp"
+#include "mwd/sim/out_file.hpp"
 
 namespace fw = mwd::fw;
 using mwd::probe_host::FileOut;
@@ -40,7 +41,20 @@ static int tool_main(int argc, char** argv) {
   app.add_option("--frames-out", frames_out, "Write the frames CSV here");
   app.add_option("--can-log", can_log, "Write the CAN frames (candump -L) here");
   app.add_option("--calib-blob", blob_path, "Calibration blob (default: the one in the images' code table)");
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {  // usage errors exit 2, as every tool's
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  mwd::sim::PathCheck paths;
+  paths.input("--raw", raw);
+  paths.input("--calib-blob", blob_path);
+  paths.output("--frames-out", frames_out);
+  paths.output("--can-log", can_log);
+  if (const std::string clash = paths.conflict(); !clash.empty()) {
+    std::fprintf(stderr, "mwd-probe-host: %s\n", clash.c_str());
+    return 2;
+  }
 
   fw::Method method{};
   if (!fw::method_from_name(method_name, method)) {
@@ -69,34 +83,42 @@ static int tool_main(int argc, char** argv) {
     if (in != stdin) static_cast<void>(std::fclose(in));  // read only
     return 2;
   }
+  mwd::sim::stop_closes_input(::fileno(in));
+  mwd::sim::OutFile frames_file, can_file;
+  std::string why;
   FileOut out;
-  if (!frames_out.empty() && !(out.frames_file = std::fopen(frames_out.c_str(), "w"))) {
-    std::fprintf(stderr, "mwd-probe-host: cannot create --frames-out '%s'\n", frames_out.c_str());
+  if (!frames_out.empty() && !frames_file.open(frames_out, why)) {
+    std::fprintf(stderr, "mwd-probe-host: cannot create --frames-out '%s': %s\n", frames_out.c_str(), why.c_str());
     return 2;
   }
-  if (!can_log.empty() && !(out.can_file = std::fopen(can_log.c_str(), "w"))) {
-    std::fprintf(stderr, "mwd-probe-host: cannot create --can-log '%s'\n", can_log.c_str());
+  if (!can_log.empty() && !can_file.open(can_log, why)) {
+    std::fprintf(stderr, "mwd-probe-host: cannot create --can-log '%s': %s\n", can_log.c_str(), why.c_str());
     return 2;
   }
+  out.frames_file = frames_file.get();
+  out.can_file = can_file.get();
   const int rc = board == "cortex-m0"
-                     ? run<mwd::board::cortex_m0::Scalar>(mwd::board::cortex_m0::kBoard, "cortex-m0", method, in, out, blob)
-                     : run<mwd::board::cortex_m4f::Scalar>(mwd::board::cortex_m4f::kBoard, "cortex-m4f", method, in, out,
-                                                           blob);
-  // The files' last buffered data is written by fclose: a failure there is a failed run.
-  if (out.frames_file && std::fclose(out.frames_file) != 0) out.write_failed = true;
-  if (out.can_file && std::fclose(out.can_file) != 0) out.write_failed = true;
+                     ? run<mwd::board::cortex_m0::Scalar>(mwd::board::cortex_m0::kBoard, "cortex-m0", method, in, out,
+                                                          blob, stdout, stderr, mwd::sim::stop_signal)
+                     : run<mwd::board::cortex_m4f::Scalar>(mwd::board::cortex_m4f::kBoard, "cortex-m4f", method, in,
+                                                           out, blob, stdout, stderr, mwd::sim::stop_signal);
   if (in != stdin) static_cast<void>(std::fclose(in));  // read only
-  if (out.write_failed) {
-    std::fprintf(stderr, "mwd-probe-host: cannot write --frames-out/--can-log\n");
-    return rc != 0 ? rc : 2;
+  if (rc == 2) return rc;  // not a raw-frame log: the outputs stay as they were
+  // The files' last buffered data is written here: a failure there is a failed run.
+  const std::string failed = mwd::sim::commit_all({&frames_file, &can_file}, {"--frames-out", "--can-log"},
+                                                  {frames_out, can_log});
+  if (out.write_failed || !failed.empty()) {
+    std::fprintf(stderr, "mwd-probe-host: cannot write %s\n", failed.empty() ? "--frames-out/--can-log" : failed.c_str());
+    return 2;
   }
   return rc;
 }
 
 // An exception escaping main would end the program without a word (std::terminate): report it.
 int main(int argc, char** argv) {
+  mwd::sim::install_stop_handlers();
   try {
-    return tool_main(argc, argv);
+    return mwd::sim::check_stdout("mwd-probe-host", tool_main(argc, argv));  // e.g. > /dev/full
   } catch (const std::exception& e) {
     std::fprintf(stderr, "mwd-probe-host: %s\n", e.what());
   } catch (...) {

@@ -1,7 +1,8 @@
 // mwd-probe-host's reading of a raw-frame log (fw/raw_log.hpp) and its processing loop, in a
 // header of their own so that the fuzzer (tests/fuzz/fuzz_raw_log.cpp) runs the very code the tool
-// runs. Exit codes of run(): 0 done, 2 not a raw-frame log (one line on `se` naming the line) or
-// a read error.
+// runs. Exit codes of run(): 0 done, 2 not a raw-frame log (one line on `se` naming the line; an
+// empty log or one without a frame row is none), or a read error; 128 + a signal number: stopped
+// by `stop` (the frames so far are written).
 #pragma once
 
 #include <cerrno>
@@ -83,7 +84,8 @@ inline bool parse_raw_row(const char* line, fw::RawFrame& r, std::string& why) {
 
 template <class T>
 int run(const fw::BoardConfig& board, const char* core, fw::Method method, std::FILE* in, FileOut& out,
-        const std::vector<std::uint8_t>& blob, std::FILE* so = stdout, std::FILE* se = stderr) {
+        const std::vector<std::uint8_t>& blob, std::FILE* so = stdout, std::FILE* se = stderr,
+        int (*stop)() = nullptr) {
   using namespace mwd::app;
   mwd::algo::Calibration<T> cal = mwd::algo::Calibration<T>::identity();
   mwd::algo::CalibrationIssue issue;
@@ -103,7 +105,8 @@ int run(const fw::BoardConfig& board, const char* core, fw::Method method, std::
   char line[1024];
   std::uint64_t lineno = 0, rows = 0;
   fw::SamplerCounters counters{};
-  while (std::fgets(line, sizeof line, in)) {
+  int stopped = 0;
+  while ((stopped = stop ? stop() : 0) == 0 && std::fgets(line, sizeof line, in)) {
     ++lineno;
     if (lineno == 1 && std::strncmp(line, "seq,", 4) == 0) continue;
     if (line[0] == '#' || line[0] == '\n') continue;
@@ -127,8 +130,19 @@ int run(const fw::BoardConfig& board, const char* core, fw::Method method, std::
     probe.process(r, counters, out);
     ++rows;
   }
+  if (stopped != 0 || (stop && (stopped = stop()) != 0)) {  // a read the signal interrupted is no read error
+    probe.finish(out);
+    std::fprintf(se, "mwd-probe-host: stopped by signal %d after %llu frames\n", stopped,
+                 static_cast<unsigned long long>(rows));
+    return 128 + stopped;
+  }
   if (std::ferror(in)) {
     std::fprintf(se, "mwd-probe-host: read error on the raw-frame log after line %llu\n",
+                 static_cast<unsigned long long>(lineno));
+    return 2;
+  }
+  if (rows == 0) {
+    std::fprintf(se, "mwd-probe-host: line %llu (the end): no frame row in the raw-frame log; nothing to run\n",
                  static_cast<unsigned long long>(lineno));
     return 2;
   }

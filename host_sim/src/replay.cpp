@@ -34,13 +34,18 @@ algo::FrameSamples<T> to_scalar(const algo::FrameSamples<double>& f) {
 }
 
 template <class T>
-int replay_typed(const ReplayOptions& opt, std::FILE* in, std::FILE* out, std::FILE* err) {
+int replay_typed(const ReplayOptions& opt, std::FILE* in, std::FILE* out, std::FILE* err, bool* wrote_header) {
   if (const char* why = fw::validate(opt.pipeline)) {
     std::fprintf(err, "mwd-sim replay: %s\n", why);
     return 2;
   }
-  FrameAssembler fa(in);
+  const auto stopped = [&opt] { return opt.stop ? opt.stop() : 0; };
+  FrameAssembler fa(in, opt.stop);
   if (!fa.start()) {
+    if (const int sig = stopped()) {
+      std::fprintf(err, "mwd-sim replay: stopped by signal %d before the input's header\n", sig);
+      return 128 + sig;
+    }
     if (std::ferror(in)) {
       std::fprintf(err, "mwd-sim replay: %s: read error\n", opt.input_name.c_str());
     } else {
@@ -65,6 +70,7 @@ int replay_typed(const ReplayOptions& opt, std::FILE* in, std::FILE* out, std::F
   } else {
     write_frames_header(out);
   }
+  if (wrote_header) *wrote_header = true;
   algo::FrameSamples<double> f;
   std::size_t warned = 0, frames = 0;
   constexpr std::size_t kMaxWarnings = 20;
@@ -77,7 +83,7 @@ int replay_typed(const ReplayOptions& opt, std::FILE* in, std::FILE* out, std::F
     ++frames;
     dir.on_result(r, pipe.last_solution(), sink);
   };
-  while (fa.next(f)) {
+  while (stopped() == 0 && fa.next(f)) {
     for (const auto& is : fa.issues()) {
       if (warned++ < kMaxWarnings)
         std::fprintf(err, "mwd-sim replay: %s: line %zu: %s (frame %u flagged)\n", opt.input_name.c_str(), is.line,
@@ -90,8 +96,11 @@ int replay_typed(const ReplayOptions& opt, std::FILE* in, std::FILE* out, std::F
   }
   pipe.finish(emit);
   if (opt.dir_result) opt.dir_result->counters = dir.counters();
+  if (const int sig = stopped()) {  // a read the signal interrupted is no read error
+    std::fprintf(err, "mwd-sim replay: stopped by signal %d after %zu frames\n", sig, frames);
+    return 128 + sig;
+  }
   if (std::ferror(in)) {
-    std::fflush(out);
     std::fprintf(err, "mwd-sim replay: %s: read error after %zu frames\n", opt.input_name.c_str(), frames);
     return 2;
   }
@@ -108,13 +117,13 @@ int replay_typed(const ReplayOptions& opt, std::FILE* in, std::FILE* out, std::F
 
 }  // namespace
 
-int run_replay(const ReplayOptions& opt, std::FILE* in, std::FILE* out, std::FILE* err) {
+int run_replay(const ReplayOptions& opt, std::FILE* in, std::FILE* out, std::FILE* err, bool* wrote_header) {
   switch (opt.scalar) {
-    case ScalarType::kFloat: return replay_typed<float>(opt, in, out, err);
-    case ScalarType::kFixed: return replay_typed<algo::Q32>(opt, in, out, err);
+    case ScalarType::kFloat: return replay_typed<float>(opt, in, out, err, wrote_header);
+    case ScalarType::kFixed: return replay_typed<algo::Q32>(opt, in, out, err, wrote_header);
     case ScalarType::kDouble: break;
   }
-  return replay_typed<double>(opt, in, out, err);
+  return replay_typed<double>(opt, in, out, err, wrote_header);
 }
 
 }  // namespace mwd::sim

@@ -124,6 +124,7 @@ const char* run_typed(const RunConfig& cfg, RunResult& out, const FrameObserver&
   fw::RawFrame raw;
   fw::CalibratedFrame<T> cf;
   for (std::uint64_t n = 0; n < cfg.frames; ++n) {
+    if (cfg.stop && (out.stopped_by = cfg.stop()) != 0) break;
     sampler.run_frame();
     if (cfg.live_counters) *cfg.live_counters = sampler.counters();
     while (ring.pop(raw)) {
@@ -194,15 +195,34 @@ double tf_error_deg(const fw::FrameResult& r, const Truth& t) {
   return wrap180(r.tf_deg - want * kR2D);
 }
 
-const char* run_scenario(const RunConfig& cfg, RunResult& out, const FrameObserver& observe) {
-  if (const char* why = validate(cfg.sc)) return why;
-  if (!(cfg.slot_s > 0) || cfg.slot_s > 1.0) return "--slot-s must be within 0..1 s";
-  if (cfg.frames == 0) return "--frames must be > 0";
+namespace {
+/// The configuration run_typed runs: the reference field from the scenario.
+RunConfig effective(const RunConfig& cfg) {
   RunConfig c = cfg;
   c.dynamics_period_s = cfg.dir.dynamics_period_s;
   c.pipe.ref.btotal_nT = cfg.sc.btotal_nT + cfg.ref_btotal_error_nT;
   c.pipe.ref.dip_deg = cfg.sc.dip_deg;
   c.pipe.ref.gtotal_g = cfg.sc.gtotal_g;
+  return c;
+}
+}  // namespace
+
+const char* check_run_config(const RunConfig& cfg) {
+  if (const char* why = validate(cfg.sc)) return why;
+  if (!(cfg.slot_s > 0) || cfg.slot_s > 1.0) return "--slot-s must be within 0..1 s";
+  if (cfg.frames == 0) return "--frames must be > 0";
+  const fw::BoardConfig& board = cfg.sc.ideal ? board::kHostBoardIdeal : board::kHostBoard;
+  if (std::llround(cfg.slot_s * 1e9) < board.conversion_ns)
+    return "--slot-s must be at least the ADC conversion time (20 us)";
+  fw::PipelineConfig pc = effective(cfg).pipe;
+  pc.expected_mask = cfg.seq.mask();
+  if (const char* why = fw::validate(pc)) return why;
+  return fw::validate(cfg.dir, 60);
+}
+
+const char* run_scenario(const RunConfig& cfg, RunResult& out, const FrameObserver& observe) {
+  if (const char* why = check_run_config(cfg)) return why;
+  const RunConfig c = effective(cfg);
   out = RunResult{};
   switch (cfg.scalar) {
     case ScalarType::kFloat: return run_typed<float>(c, out, observe);
@@ -322,6 +342,7 @@ void write_truth_json(std::FILE* out, const RunConfig& cfg, const SensorModel& s
       fw::Sampler<16> sampler(adc, clock, board, cfg.seq, slot_ns, ring);
       fw::RawFrame raw;
       for (std::uint64_t n = 0; n < cfg.frames; ++n) {
+        if (cfg.stop && cfg.stop() != 0) break;  // the caller drops the truth of a stopped run
         sampler.run_frame();
         while (ring.pop(raw)) {
         }

@@ -7,12 +7,13 @@
 
 namespace mwd::sim {
 
-bool LineReader::next(std::string& line, bool& too_long, bool& had_newline) {
+bool LineReader::next(std::string& line, bool& too_long, bool& had_newline, bool stop_when_long) {
   line.clear();
   too_long = false;
   had_newline = false;
   int c = 0;
   bool any = false;
+  std::size_t skipped = 0;
   while ((c = std::fgetc(f_)) != EOF) {
     any = true;
     if (c == '\n') {
@@ -23,6 +24,8 @@ bool LineReader::next(std::string& line, bool& too_long, bool& had_newline) {
       line.push_back(static_cast<char>(c));
     } else {
       too_long = true;
+      if (stop_when_long) break;
+      if (stop_ != nullptr && (++skipped & 0xFFFFu) == 0 && stop_() != 0) break;
     }
   }
   if (!any) return false;
@@ -103,15 +106,75 @@ bool plausible(algo::Channel c, double v) {
 
 }  // namespace
 
-void FrameAssembler::issue(std::size_t line, std::string what) {
-  ++bad_rows_;
-  issues_.push_back({line, std::move(what)});
+void FrameAssembler::issue(std::size_t line, std::string what, std::size_t count) {
+  bad_rows_ += count;
+  if (issues_.size() < kMaxIssues) issues_.push_back({line, std::move(what)});
+}
+
+bool FrameAssembler::take(Row& r) {
+  if (!pending_.empty()) {
+    r = std::move(pending_.front());
+    pending_.pop_front();
+    return true;
+  }
+  return !eof_ && read_row(r);
+}
+
+void FrameAssembler::hold(Row r) {
+  if (!r.ok) {
+    std::size_t run = 0;
+    for (auto it = pending_.rbegin(); it != pending_.rend() && !it->ok && run < kMaxHeldBadRun; ++it) ++run;
+    if (run == kMaxHeldBadRun) {
+      pending_.back().more += 1 + r.more;
+      return;
+    }
+  }
+  pending_.push_back(std::move(r));
+}
+
+bool FrameAssembler::lone_outlier(const Row& r) {
+  std::size_t i = 0;
+  for (;;) {
+    for (; i < pending_.size(); ++i) {
+      const Row& n = pending_[i];
+      if (n.ok) return std::fabs(n.t_s - last_t_) < std::fabs(n.t_s - r.t_s);
+    }
+    Row n;
+    if (eof_ || !read_row(n)) return false;  // the last row: nothing to tell a step from an outlier
+    hold(std::move(n));
+  }
+}
+
+/// Flags `f` for r's timestamp and moves the time base; false if r is an outlier (dropped).
+bool FrameAssembler::check_time(algo::FrameSamples<double>& f, const Row& r) {
+  const double d = r.t_s - last_t_;
+  if (have_base_ && std::fabs(d) > kJumpS) {
+    char s[64];
+    static_cast<void>(std::snprintf(s, sizeof s, "%+.6g s", d));  // fits: 13 characters at most
+    if (lone_outlier(r)) {
+      f.flags |= algo::kFlagTimeOrder;
+      issue(r.line, std::string("timestamp ") + s + " from its neighbours: a lone outlier, row dropped");
+      return false;
+    }
+    if (d < 0) {
+      f.flags |= algo::kFlagTimeOrder;
+      issue(r.line, std::string("timestamp steps back ") + s + " and the rows after it follow: the new time base");
+    }
+    last_t_ = r.t_s;
+  } else if (have_base_ && d < 0) {
+    f.flags |= algo::kFlagTimeOrder;
+    issue(r.line, "timestamp goes backwards");
+  } else {
+    last_t_ = r.t_s;
+    have_base_ = true;
+  }
+  return true;
 }
 
 bool FrameAssembler::read_row(Row& r) {
   std::string line;
   bool too_long = false, had_nl = false;
-  while (reader_.next(line, too_long, had_nl)) {
+  while ((stop_ == nullptr || stop_() == 0) && reader_.next(line, too_long, had_nl)) {
     r = Row{};
     r.line = reader_.line_no();
     if (too_long) {
@@ -169,8 +232,8 @@ bool FrameAssembler::start() {
   std::string line;
   bool too_long = false, had_nl = false;
   bool got_header = false;
-  while (reader_.next(line, too_long, had_nl)) {
-    if (too_long) {
+  while (reader_.next(line, too_long, had_nl, true)) {
+    if (too_long && !has_control_bytes(line)) {
       fatal_ = "line " + std::to_string(reader_.line_no()) + ": expected header 't_s,channel,value', got an overlong line";
       return false;
     }
@@ -198,7 +261,7 @@ bool FrameAssembler::start() {
   std::uint8_t seen = 0;
   Row r;
   while (read_row(r)) {
-    pending_.push_back(r);
+    hold(r);
     if (!r.ok || !r.has_channel) continue;
     if (seen & algo::bit(r.ch)) break;
     seen = static_cast<std::uint8_t>(seen | algo::bit(r.ch));
@@ -224,14 +287,10 @@ void FrameAssembler::add(algo::FrameSamples<double>& f, const Row& r) {
   if (!r.ok) {
     f.flags |= algo::kFlagBadInput;
     issue(r.line, r.what);
+    if (r.more > 0) issue(r.line, "and " + std::to_string(r.more) + " more bad lines after it", r.more);
     return;
   }
-  if (r.t_s < last_t_) {
-    f.flags |= algo::kFlagTimeOrder;
-    issue(r.line, "timestamp goes backwards");
-  } else {
-    last_t_ = r.t_s;
-  }
+  if (!check_time(f, r)) return;
   f.flags |= r.flags;
   f[r.ch] = r.value;
   f.t(r.ch) = std::llround(r.t_s * 1e9);
@@ -248,38 +307,26 @@ bool FrameAssembler::next(algo::FrameSamples<double>& out) {
   accel_sat_ = false;
   t_sat_ns_ = 0;
   bool any = false;
-  std::size_t pi = 0;
   Row r;
-  std::vector<Row> carry;
   std::uint8_t want = 0;
   for (auto c : order_) want = static_cast<std::uint8_t>(want | algo::bit(c));
-  for (;;) {
-    bool have = false;
-    if (pi < pending_.size()) {
-      r = pending_[pi++];
-      have = true;
-    } else {
-      have = !eof_ && read_row(r);
-    }
-    if (!have) break;
+  while (take(r)) {
+    // Boundaries follow the good rows: bad rows ahead of a frame's first good row belong to it
+    // (a frame of bad rows alone would shift every later seq).
     if (r.ok && r.has_channel) {
       // A row starts the next frame if its channel is the first of the poll order or already here.
-      const bool starts_next = any && ((r.ch == order_.front()) || out.has(r.ch));
-      if (starts_next) {
-        carry.push_back(r);
+      if (out.present != 0 && (r.ch == order_.front() || out.has(r.ch))) {
+        pending_.push_front(std::move(r));
         break;
       }
-    } else if (any && (out.present & want) == want) {
+    } else if ((out.present & want) == want) {
       // A bad row after a complete frame belongs to the next one: the good frame stays clean.
-      carry.push_back(r);
+      pending_.push_front(std::move(r));
       break;
     }
     add(out, r);
     any = true;
   }
-  // Keep unconsumed read-ahead rows for the next call.
-  for (; pi < pending_.size(); ++pi) carry.push_back(pending_[pi]);
-  pending_.swap(carry);
   if (!any) return false;
   if ((out.present & want) != want) out.flags |= algo::kFlagMissing;
   out.seq = seq_++;

@@ -11,7 +11,8 @@
 //     must raise its own flag;
 //   - every angle finite.
 // Exit status: 0 every check held, 1 a check failed (each failure on stderr), 2 usage error (or an
-// exception, reported on stderr).
+// exception, reported on stderr), 128 + the signal: stopped by SIGINT or SIGTERM (the end checks
+// not run).
 #include <malloc.h>
 #include <unistd.h>
 
@@ -32,6 +33,7 @@
 #include "mwd/algo/flags.hpp"
 #include "mwd/fw/text.hpp"
 #include "mwd/sim/cli.hpp"
+#include "mwd/sim/out_file.hpp"
 #include "mwd/sim/run.hpp"
 
 // ---- allocation counter (this binary only) ----
@@ -139,7 +141,8 @@ int soak_main(int argc, char** argv) {
       "Scenario: the run defaults (sine torsion 30 deg at 2 Hz, inc 45, azi 120, 1 ms slots, variant 1), sensor\n"
       "noise on, no residual calibration errors (their QC flags would have no single cause). Faults, one\n"
       "window each at 1/7 .. 6/7 of the run: stuck gy, drop mx, saturate gz, spike my, late gx, brownout.\n"
-      "Exit status: 0 all checks held; 1 a check failed (listed on stderr); 2 usage error.");
+      "Exit status: 0 all checks held; 1 a check failed (listed on stderr); 2 usage error;\n"
+      "130/143 stopped by SIGINT/SIGTERM (within a frame; the end checks not run).");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -298,6 +301,7 @@ int soak_main(int argc, char** argv) {
   allocs_mark = g_allocs.load();
   heap_mark = heap_in_use_B();
   sim::RunResult res;
+  cfg.stop = sim::stop_signal;
   if (const char* why = sim::run_scenario(cfg, res, observe)) {
     std::fprintf(stderr, "mwd-soak: %s\n", why);
     return 2;
@@ -305,6 +309,12 @@ int soak_main(int argc, char** argv) {
   loop_allocs = g_allocs.load() - allocs_mark;
   const std::size_t heap_end = heap_in_use_B();
   report(true);
+  if (res.stopped_by != 0) {  // the end checks need the whole run
+    std::fprintf(stderr, "mwd-soak: stopped by %s after %llu of %llu frames; %zu checks failed so far, the end checks not run\n",
+                 sim::stop_signal_name(), static_cast<unsigned long long>(seen), static_cast<unsigned long long>(o.frames),
+                 failures.size());
+    return 128 + res.stopped_by;
+  }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
 
   // ---- the checks at the end ----
@@ -359,8 +369,9 @@ int soak_main(int argc, char** argv) {
 
 // An exception escaping main would end the program without a word (std::terminate): report it.
 int main(int argc, char** argv) {
+  mwd::sim::install_stop_handlers();
   try {
-    return soak_main(argc, argv);
+    return mwd::sim::check_stdout("mwd-soak", soak_main(argc, argv));  // e.g. > /dev/full
   } catch (const std::exception& e) {
     std::fprintf(stderr, "mwd-soak: %s\n", e.what());
   } catch (...) {

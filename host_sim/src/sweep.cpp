@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "mwd/sim/cli.hpp"
+#include "mwd/sim/out_file.hpp"
 
 namespace mwd::sim {
 
@@ -28,6 +29,7 @@ struct PointResult {
   Point p;
   ErrorStats e;
   bool ok = false;
+  bool stopped = false;  ///< not run, or ended early, by a stop signal: left out of the tables
   std::string error;
 };
 
@@ -47,15 +49,20 @@ bool parse_shard(const std::string& s, int& k, int& n) {
 void write_plot(const std::string& dir, const std::string& name, const std::string& title, const std::string& xlabel,
                 const std::string& data, const std::string& series_note) {
   const std::string gp = dir + "/" + name + ".gp";
-  std::FILE* f = std::fopen(gp.c_str(), "w");
-  if (!f) return;
+  OutFile out;
+  std::string why;
+  if (!out.open(gp, why)) {
+    std::fprintf(stderr, "mwd-sim sweep: cannot create %s: %s\n", gp.c_str(), why.c_str());
+    return;
+  }
+  std::FILE* f = out.get();
   std::fprintf(f,
                "set terminal pngcairo size 900,560 noenhanced\nset output '%s/%s.png'\nset title '%s'\n"
                "set xlabel '%s'\nset ylabel 'RMS error (deg)'\nset grid\nset key outside right\n"
                "%s\n",
                dir.c_str(), name.c_str(), title.c_str(), xlabel.c_str(), data.c_str());
-  if (std::fclose(f) != 0) {
-    std::fprintf(stderr, "mwd-sim sweep: cannot write %s\n", gp.c_str());
+  if (!out.commit(why)) {
+    std::fprintf(stderr, "mwd-sim sweep: cannot write %s: %s\n", gp.c_str(), why.c_str());
     return;
   }
   (void)series_note;
@@ -122,6 +129,35 @@ int sweep_main(SweepCli& sc) {
   std::vector<std::size_t> mine;
   for (std::size_t i = 0; i < grid.size(); ++i)
     if (static_cast<int>(i % static_cast<std::size_t>(shard_n)) == shard_k - 1) mine.push_back(i);
+  auto config_of = [&](const Point& p) {
+    RunConfig cfg;
+    cfg.sc.profile = profile;
+    cfg.sc.freq_hz = p.freq_hz;
+    cfg.sc.amp_deg = p.amp_deg;
+    cfg.sc.inc_deg = p.inc_deg;
+    cfg.sc.phi0_deg = p.phase_deg;
+    cfg.sc.azi_deg = sc.azi_deg;
+    cfg.sc.dip_deg = sc.dip_deg;
+    cfg.sc.btotal_nT = sc.btotal_nT;
+    cfg.sc.rps = sc.rps;
+    cfg.sc.ideal = sc.ideal;
+    cfg.sc.seed = sc.seed;
+    cfg.slot_s = p.slot_s;
+    cfg.frames = sc.frames;
+    if (p.variant >= 1 && p.variant <= 4) cfg.seq = fw::kTable1[p.variant - 1];
+    (void)fw::method_from_name(p.method, cfg.pipe.method);
+    return cfg;
+  };
+  // Every point is checked before the output directory is made: a refused sweep writes nothing.
+  for (std::size_t i : mine) {
+    const Point& p = grid[i];
+    const char* why = p.variant < 1 || p.variant > 4 ? "--variants must be within 1..4" : check_run_config(config_of(p));
+    if (why) {
+      std::fprintf(stderr, "%s: %s (point: method %s, variant %d, slot %g s, %g Hz, %g deg, inc %g, phase %g)\n", me,
+                   why, p.method.c_str(), p.variant, p.slot_s, p.freq_hz, p.amp_deg, p.inc_deg, p.phase_deg);
+      return 2;
+    }
+  }
   if (mkdir(sc.out_dir.c_str(), 0755) != 0 && errno != EEXIST) {
     std::fprintf(stderr, "%s: cannot create --out-dir '%s'\n", me, sc.out_dir.c_str());
     return 2;
@@ -134,29 +170,17 @@ int sweep_main(SweepCli& sc) {
   auto worker = [&] {
     for (;;) {
       const std::size_t j = next.fetch_add(1);
-      if (j >= mine.size()) return;
+      if (j >= mine.size() || stop_requested()) return;
       const Point& p = grid[mine[j]];
-      RunConfig cfg;
-      cfg.sc.profile = profile;
-      cfg.sc.freq_hz = p.freq_hz;
-      cfg.sc.amp_deg = p.amp_deg;
-      cfg.sc.inc_deg = p.inc_deg;
-      cfg.sc.phi0_deg = p.phase_deg;
-      cfg.sc.azi_deg = sc.azi_deg;
-      cfg.sc.dip_deg = sc.dip_deg;
-      cfg.sc.btotal_nT = sc.btotal_nT;
-      cfg.sc.rps = sc.rps;
-      cfg.sc.ideal = sc.ideal;
-      cfg.sc.seed = sc.seed;
-      cfg.slot_s = p.slot_s;
-      cfg.frames = sc.frames;
-      cfg.seq = fw::kTable1[p.variant - 1];
-      (void)fw::method_from_name(p.method, cfg.pipe.method);
+      RunConfig cfg = config_of(p);
+      cfg.stop = stop_signal;
       RunResult rr;
       PointResult& pr = results[j];
       pr.p = p;
       if (const char* why = run_scenario(cfg, rr)) {
         pr.error = why;
+      } else if (rr.stopped_by != 0) {
+        pr.stopped = true;
       } else {
         pr.ok = true;
         pr.e = rr.err;
@@ -180,11 +204,16 @@ int sweep_main(SweepCli& sc) {
 
   const std::string suffix = shard_n > 1 ? "_" + std::to_string(shard_k) + "of" + std::to_string(shard_n) : "";
   const std::string csv_path = sc.out_dir + "/sweep" + suffix + ".csv";
-  std::FILE* csv = std::fopen(csv_path.c_str(), "w");
-  if (!csv) {
-    std::fprintf(stderr, "%s: cannot write %s\n", me, csv_path.c_str());
+  OutFile csv_file, json_file;
+  const std::string json_path = sc.out_dir + "/sweep" + suffix + ".json";
+  std::string why;
+  if (!csv_file.open(csv_path, why) || !json_file.open(json_path, why)) {
+    std::fprintf(stderr, "%s: cannot create %s: %s\n", me, csv_file.is_open() ? json_path.c_str() : csv_path.c_str(),
+                 why.c_str());
     return 2;
   }
+  std::FILE* csv = csv_file.get();
+  std::size_t written = 0;
   std::fprintf(csv,
                "method,variant,slot_s,freq_hz,amp_deg,inc_deg,phase_deg,profile,frames,inc_rms_deg,inc_max_deg,"
                "azi_rms_deg,azi_max_deg,tf_rms_deg,tf_max_deg,excluded,non_finite\n");
@@ -192,6 +221,7 @@ int sweep_main(SweepCli& sc) {
   int failures = 0;
   for (const PointResult& r : results) {
     if (!r.ok) {
+      if (r.stopped || (r.error.empty() && stop_requested())) continue;  // stopped: not a failed point
       ++failures;
       std::fprintf(stderr, "%s: point failed: %s\n", me, r.error.c_str());
       continue;
@@ -208,20 +238,20 @@ int sweep_main(SweepCli& sc) {
                   {"azi", {{"rms_deg", r.e.azi.rms()}, {"max_deg", r.e.azi.max_abs}}},
                   {"tf", {{"rms_deg", r.e.tf.rms()}, {"max_deg", r.e.tf.max_abs}}},
                   {"excluded", r.e.excluded}, {"non_finite", r.e.non_finite}});
+    ++written;
   }
-  if (std::fclose(csv) != 0) {
-    std::fprintf(stderr, "%s: cannot write %s\n", me, csv_path.c_str());
+  const std::string t = js.dump(1);
+  std::fputs(t.c_str(), json_file.get());
+  std::fputc('\n', json_file.get());
+  const std::string failed = commit_all({&csv_file, &json_file}, {"sweep CSV", "sweep JSON"}, {csv_path, json_path});
+  if (!failed.empty()) {
+    std::fprintf(stderr, "%s: cannot write %s\n", me, failed.c_str());
     return 2;
   }
-  const std::string json_path = sc.out_dir + "/sweep" + suffix + ".json";
-  if (std::FILE* jf = std::fopen(json_path.c_str(), "w")) {
-    const std::string t = js.dump(1);
-    std::fputs(t.c_str(), jf);
-    std::fputc('\n', jf);
-    if (std::ferror(jf) != 0 || std::fclose(jf) != 0) {
-      std::fprintf(stderr, "%s: cannot write %s\n", me, json_path.c_str());
-      return 2;
-    }
+  if (stop_requested()) {
+    std::fprintf(stderr, "%s: stopped by %s: %zu of %zu runs finished, written to %s, %s\n", me, stop_signal_name(),
+                 written, results.size(), csv_path.c_str(), json_path.c_str());
+    return stop_exit_status();
   }
   std::printf("%s: %zu runs (shard %d/%d of %zu) -> %s, %s\n", me, results.size(), shard_k, shard_n, grid.size(),
               csv_path.c_str(), json_path.c_str());

@@ -1,8 +1,11 @@
 // mwd-decode-bench: decoder throughput on a generated candump file (Google Benchmark).
 // Writes N frames of the probe's traffic (default 2 000 000; --frames=N before the benchmark
 // flags) to a temporary file once, then decodes it with the same code as `mwd-decode --candump`
-// (line reader → candump parser → id lookup, length/CRC/counter checks → every signal to its
-// physical value), single-threaded. Reports frames/s as the "frames_per_second" counter.
+// (line reader → candump parser → bus clock → id lookup, length/CRC/counter checks → every signal
+// to its physical value), single-threaded. BM_DecodeCandumpFile stops there; BM_Format/<format>
+// also formats every frame (and the survey / dynamics records) as `mwd-decode --format <format>`
+// does, into memory (a 64 KB buffer emptied when full, as mwd-decode's before each write).
+// Reports frames/s as the "frames_per_second" counter.
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
@@ -11,11 +14,14 @@
 #include <exception>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "mwd/fw/can/schedule.hpp"
 #include "mwd/surface/candump.hpp"
 #include "mwd/surface/decode.hpp"
+#include "mwd/surface/output.hpp"
 #include "mwd/surface/reader.hpp"
+#include "mwd/surface/survey.hpp"
 
 namespace {
 
@@ -23,6 +29,28 @@ using namespace mwd;
 
 std::size_t g_frames = 2000000;
 std::string g_path;
+
+/// A survey record (the six MWD_SurveyRec* of node 3, SurveyNumber `number`) after rec's time, so
+/// the WITS format has records to write; returns the frames written.
+std::size_t write_survey_record(std::FILE* f, surface::CandumpRecord& rec, std::uint32_t number) {
+  using fw::can::Msg;
+  char line[128];
+  std::size_t n = 0;
+  for (const Msg m : {Msg::kSurveyRecAngles, Msg::kSurveyRecToolface, Msg::kSurveyRecField,
+                      Msg::kSurveyRecSpread, Msg::kSurveyRecTime, Msg::kSurveyRecQc}) {
+    const fw::can::MessageDef& d = fw::can::def(m);
+    std::vector<double> phys(d.nsig, 0.0);
+    phys[2] = number;  // SurveyNumber: the first signal after the E2E pair
+    rec.frame = fw::can::pack(m, 3, static_cast<std::uint8_t>(number & 15u), phys.data(), phys.size());
+    rec.t_us += 1;
+    const std::size_t len = surface::format_candump_line(rec, line, sizeof line);
+    line[len] = '\n';
+    if (std::fwrite(line, 1, len + 1, f) != len + 1)
+      throw std::runtime_error("cannot write the benchmark log");
+    ++n;
+  }
+  return n;
+}
 
 void make_log() {
   char tmpl[] = "/tmp/mwd_decode_bench_XXXXXX";
@@ -55,9 +83,11 @@ void make_log() {
       rec.t_us = 1700000000000000LL + t_ns / 1000 + static_cast<std::int64_t>(n % 1000);
       const std::size_t len = surface::format_candump_line(rec, line, sizeof line);
       line[len] = '\n';
-      if (std::fwrite(line, 1, len + 1, f) != len + 1) throw std::runtime_error("cannot write the benchmark log");
+      if (std::fwrite(line, 1, len + 1, f) != len + 1)
+        throw std::runtime_error("cannot write the benchmark log");
       ++n;
     }
+    if (r.seq % 1000 == 0) n += write_survey_record(f, rec, static_cast<std::uint32_t>(r.seq / 1000));
   }
   if (std::fclose(f) != 0) throw std::runtime_error("cannot write the benchmark log");
 }
@@ -65,21 +95,27 @@ void make_log() {
 void BM_DecodeCandumpFile(benchmark::State& state) {
   std::uint64_t frames = 0;
   double sink = 0;
-  for (auto _ : state) {  // NOLINT(clang-analyzer-deadcode.DeadStores): Google Benchmark's loop variable is unused by design
+  for (auto _ : state) {  // NOLINT(clang-analyzer-deadcode.DeadStores): Google Benchmark's loop variable is
+                          // unused by design
     std::FILE* f = std::fopen(g_path.c_str(), "rb");
     surface::LineReader reader(f);
     surface::Decoder dec;
     surface::CandumpRecord rec;
+    surface::TimeJudge clock;
     std::string_view line;
     bool too_long = false;
+    auto decode = [&](const surface::CandumpRecord& r, bool time_jump) {
+      const surface::Decoded d = dec.decode(r, time_jump);
+      if (d.has_signals)
+        for (std::uint8_t i = 0; i < d.msg->nsig; ++i) sink += fw::can::unpack(*d.msg, i, r.frame);
+      ++frames;
+    };
     while (reader.next(line, too_long)) {
       const char* why = nullptr;
       if (surface::parse_candump_line(line, rec, why) != surface::LineKind::kFrame) continue;
-      const surface::Decoded d = dec.decode(rec);
-      if (d.has_signals)
-        for (std::uint8_t i = 0; i < d.msg->nsig; ++i) sink += fw::can::unpack(*d.msg, i, rec.frame);
-      ++frames;
+      clock.feed(rec, decode);
     }
+    clock.finish(decode);
     static_cast<void>(std::fclose(f));  // read only
     if (dec.stats().by_status[0] != dec.stats().frames) state.SkipWithError("frames not ok");
   }
@@ -88,6 +124,86 @@ void BM_DecodeCandumpFile(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_DecodeCandumpFile)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+
+enum Format : std::int64_t { kNone, kTable, kCsv, kJsonl, kWits };
+
+/// One frame to text as mwd-decode's Session does for --format f.
+struct Formatter {
+  Format f;
+  surface::Decoder dec;
+  surface::SurveyAssembler surveys;
+  surface::DynamicsAssembler dynamics;
+  surface::LiveTable table;
+  std::string out, rec;
+  std::uint64_t bytes = 0;
+
+  void frame(const surface::CandumpRecord& r, bool time_jump) {
+    const surface::Decoded d = dec.decode(r, time_jump);
+    if (f == kJsonl) surface::append_jsonl(out, r, d);
+    if (f == kCsv) surface::append_csv(out, r, d);
+    if (f == kTable) table.feed(r, d);
+    surface::SurveyRecord sv;
+    if (surveys.feed(r, d, sv)) {
+      if (f == kJsonl) surface::append_survey_jsonl(out, r, sv);
+      if (f == kCsv) surface::append_survey_csv(out, r, sv);
+      if (f == kTable) table.feed(sv);
+      if (f == kWits) {
+        rec.clear();
+        surface::append_wits07(rec, sv);
+        out += rec;
+      }
+    }
+    surface::DynamicsRecord dy;
+    if (dynamics.feed(r, d, dy)) {
+      if (f == kJsonl) surface::append_dynamics_jsonl(out, r, dy);
+      if (f == kCsv) surface::append_dynamics_csv(out, r, dy);
+      if (f == kTable) table.feed(dy);
+    }
+    if (out.size() > (1u << 16)) drain();
+  }
+  void drain() {
+    bytes += out.size();
+    benchmark::DoNotOptimize(out.data());
+    out.clear();
+  }
+};
+
+void BM_Format(benchmark::State& state, Format format) {
+  std::uint64_t frames = 0, bytes = 0;
+  for (auto _ : state) {  // NOLINT(clang-analyzer-deadcode.DeadStores): Google Benchmark's loop variable is
+                          // unused by design
+    std::FILE* f = std::fopen(g_path.c_str(), "rb");
+    surface::LineReader reader(f);
+    Formatter fm{format, {}, {}, {}, {}, {}, {}, 0};
+    if (fm.f == kCsv) surface::append_csv_header(fm.out);
+    surface::TimeJudge clock;
+    surface::CandumpRecord rec;
+    std::string_view line;
+    bool too_long = false;
+    auto decode = [&](const surface::CandumpRecord& r, bool time_jump) { fm.frame(r, time_jump); };
+    while (reader.next(line, too_long)) {
+      const char* why = nullptr;
+      if (surface::parse_candump_line(line, rec, why) != surface::LineKind::kFrame) continue;
+      clock.feed(rec, decode);
+      ++frames;
+    }
+    clock.finish(decode);
+    if (fm.f == kTable) fm.table.render(fm.out, fm.dec.stats());
+    fm.drain();
+    bytes += fm.bytes;
+    static_cast<void>(std::fclose(f));  // read only
+    if (fm.dec.stats().by_status[0] != fm.dec.stats().frames) state.SkipWithError("frames not ok");
+  }
+  state.counters["frames_per_second"] =
+      benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
+  state.counters["output_bytes_per_frame"] =
+      benchmark::Counter(frames ? static_cast<double>(bytes) / static_cast<double>(frames) : 0.0);
+}
+BENCHMARK_CAPTURE(BM_Format, none, kNone)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK_CAPTURE(BM_Format, table, kTable)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK_CAPTURE(BM_Format, csv, kCsv)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK_CAPTURE(BM_Format, jsonl, kJsonl)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK_CAPTURE(BM_Format, wits, kWits)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 }  // namespace
 

@@ -1,5 +1,6 @@
 #include "mwd/surface/candump.hpp"
 
+#include <array>
 #include <cstdio>
 #include <cstring>
 
@@ -7,20 +8,39 @@ namespace mwd::surface {
 
 namespace {
 
+/// Hex digit values by character (-1: not a hex digit): a table, the parser's hottest lookup.
+constexpr auto kHexVal = [] {
+  std::array<std::int8_t, 256> t{};
+  for (auto& v : t) v = -1;
+  for (int c = '0'; c <= '9'; ++c) t[static_cast<std::size_t>(c)] = static_cast<std::int8_t>(c - '0');
+  for (int c = 'A'; c <= 'F'; ++c) t[static_cast<std::size_t>(c)] = static_cast<std::int8_t>(c - 'A' + 10);
+  for (int c = 'a'; c <= 'f'; ++c) t[static_cast<std::size_t>(c)] = static_cast<std::int8_t>(c - 'a' + 10);
+  return t;
+}();
+
 int hexval(char c) {
-  if (c >= '0' && c <= '9') return c - '0';
-  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-  return -1;
+  return kHexVal[static_cast<unsigned char>(c)];
 }
 
 bool is_digit(char c) {
   return c >= '0' && c <= '9';
 }
 
+/// CAN_ERR_FLAG (linux/can.h): candump -L prints an error frame's id with it, as 8 hex digits.
+constexpr std::uint32_t kErrFlag = 0x20000000u;
+
+LineKind parse_line(std::string_view line, CandumpRecord& out, const char*& why);
+
 }  // namespace
 
 LineKind parse_candump_line(std::string_view line, CandumpRecord& out, const char*& why) {
+  const LineKind k = parse_line(line, out, why);
+  return k == LineKind::kFrame && out.error ? LineKind::kErrorFrame : k;
+}
+
+namespace {
+
+LineKind parse_line(std::string_view line, CandumpRecord& out, const char*& why) {
   while (!line.empty() && (line.back() == '\r' || line.back() == ' ' || line.back() == '\t'))
     line.remove_suffix(1);
   std::size_t p = 0;
@@ -83,7 +103,12 @@ LineKind parse_candump_line(std::string_view line, CandumpRecord& out, const cha
     if (id > fw::can::kStdIdMask) return why = "11-bit id above 0x7FF", LineKind::kMalformed;
     out.frame.extended = false;
   } else if (nid == 8) {
-    if (id > fw::can::kExtIdMask) return why = "29-bit id above 0x1FFFFFFF", LineKind::kMalformed;
+    if ((id & ~fw::can::kExtIdMask) == kErrFlag) {
+      out.error = true;
+      id &= fw::can::kExtIdMask;
+    } else if (id > fw::can::kExtIdMask) {
+      return why = "29-bit id above 0x1FFFFFFF", LineKind::kMalformed;
+    }
     out.frame.extended = true;
   } else {
     return why = "CAN id must have 3 or 8 hex digits", LineKind::kMalformed;
@@ -135,6 +160,8 @@ LineKind parse_candump_line(std::string_view line, CandumpRecord& out, const cha
   out.frame.dlc = n;
   return LineKind::kFrame;
 }
+
+}  // namespace
 
 std::size_t format_candump_line(const CandumpRecord& r, char* buf, std::size_t cap) {
   static const char* hx = "0123456789ABCDEF";

@@ -2,7 +2,7 @@
 
 namespace mwd::surface {
 
-Decoded Decoder::decode(const CandumpRecord& r) {
+Decoded Decoder::decode(const CandumpRecord& r, bool time_jump) {
   namespace can = fw::can;
   Decoded d;
   ++stats_.frames;
@@ -19,6 +19,7 @@ Decoded Decoder::decode(const CandumpRecord& r) {
   Stream& s = streams_[static_cast<std::size_t>(d.msg->msg) * 16u + d.node];
   const std::uint8_t c = can::e2e_counter(r.frame);
   if (!s.seen) {
+    if (time_jump) return done(Status::kTimeJump);
     s.seen = true;
     s.last_t_us = r.t_us;
     s.last_counter = c;
@@ -26,6 +27,10 @@ Decoded Decoder::decode(const CandumpRecord& r) {
   }
   if (r.t_us < s.last_t_us) return done(Status::kStale);
   const auto diff = static_cast<std::uint8_t>((c - s.last_counter) & 0x0Fu);
+  if (time_jump) {  // its content is intact: the counter moves on, the stream's time does not
+    s.last_counter = c;
+    return done(Status::kTimeJump);
+  }
   if (diff == 0) return done(Status::kRepeat);
   s.last_t_us = r.t_us;
   s.last_counter = c;

@@ -1,9 +1,11 @@
 // mwd-decode: the surface decoder of the probe's CAN bus.
-//   mwd-decode --candump FILE|-  [--format jsonl|csv|wits|table|none] [--stats] [--wits-tcp PORT]
-//                                [--surveys-out FILE] [--dynamics-out FILE]
+//   mwd-decode --candump FILE|-  [--format jsonl|csv|wits|table|none] [--output FILE|-] [--stats]
+//                                [--wits-tcp PORT] [--surveys-out FILE] [--dynamics-out FILE]
 //   mwd-decode --can IFACE       [...]
 //   mwd-decode --write-dbc FILE  (the DBC from the protocol table)
-// Exit status: 0 done (bad frames and lines are reported, not fatal), 2 usage or I/O error.
+// Exit status: 0 done (bad frames and lines are reported, not fatal; also when ended by SIGINT or
+// SIGTERM), 2 usage or I/O error. Output files are written beside their target and renamed over
+// it when the run is done (atomic_file.hpp): a refused or failed run leaves them as they were.
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <linux/can.h>
@@ -24,9 +26,11 @@
 #include <cstring>
 #include <exception>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
+#include "mwd/surface/atomic_file.hpp"
 #include "mwd/surface/candump.hpp"
 #include "mwd/surface/dbc.hpp"
 #include "mwd/surface/decode.hpp"
@@ -43,6 +47,18 @@ void on_signal(int /*signum*/) {
   g_stop = 1;
 }
 
+/// SIGINT and SIGTERM set g_stop. Without SA_RESTART: a blocking call (poll, read, accept) returns
+/// EINTR, and every wait of the tool is a poll() with a timeout that looks at g_stop.
+bool install_signal_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;
+  return ::sigaction(SIGINT, &sa, nullptr) == 0 && ::sigaction(SIGTERM, &sa, nullptr) == 0;
+}
+
+constexpr int kPollMs = 100;  ///< how often a wait looks at g_stop
+
 const char* kMe = "mwd-decode";
 
 /// One-client WITS server on 127.0.0.1:port.
@@ -58,6 +74,7 @@ class WitsServer {
     if (client_ >= 0) ::close(client_);
     if (listen_ >= 0) ::close(listen_);
   }
+  /// Listens and waits for the first client; true also when a stop ends the wait (no client then).
   bool open(int port) {
     listen_ = ::socket(AF_INET, SOCK_STREAM, 0);
     if (listen_ < 0) return false;
@@ -70,10 +87,20 @@ class WitsServer {
     if (::bind(listen_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 || ::listen(listen_, 1) != 0)
       return false;
     std::fprintf(stderr, "%s: WITS server listening on 127.0.0.1:%d, waiting for a client\n", kMe, port);
-    client_ = ::accept(listen_, nullptr, nullptr);  // the stream starts when the client is there
-    if (client_ >= 0) std::fprintf(stderr, "%s: WITS client connected\n", kMe);
     ::fcntl(listen_, F_SETFL, O_NONBLOCK);
-    return client_ >= 0;
+    while (!g_stop) {  // the stream starts when the client is there
+      pollfd p{listen_, POLLIN, 0};
+      const int pr = ::poll(&p, 1, kPollMs);
+      if (pr < 0 && errno != EINTR) return false;
+      if (pr <= 0) continue;
+      client_ = ::accept(listen_, nullptr, nullptr);
+      if (client_ >= 0) {
+        std::fprintf(stderr, "%s: WITS client connected\n", kMe);
+        return true;
+      }
+      if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR && errno != ECONNABORTED) return false;
+    }
+    return true;
   }
   void send(const std::string& s) {
     if (client_ < 0) {
@@ -99,46 +126,48 @@ class WitsServer {
 enum class Fmt { kNone, kJsonl, kCsv, kWits, kTable };
 
 /// A --surveys-out / --dynamics-out CSV file. Created only when the run has started (options
-/// checked, input and WITS server open), so a refused run writes no file.
+/// checked, input and WITS server open), so a refused run writes no file; renamed over its target
+/// by commit() when the run is done.
 class RecordFile {
  public:
-  RecordFile() = default;
-  RecordFile(const RecordFile&) = delete;
-  RecordFile& operator=(const RecordFile&) = delete;
-  RecordFile(RecordFile&&) = delete;
-  RecordFile& operator=(RecordFile&&) = delete;
-  ~RecordFile() {
-    if (f_) static_cast<void>(std::fclose(f_));  // only on an early error return: close() reports
-  }
   bool wanted() const { return !path_.empty(); }
   void set_path(const std::string& p) { path_ = p; }
   /// Creates the file with its header; false (reported) if it cannot be.
   bool open(const char* header) {
-    f_ = std::fopen(path_.c_str(), "wb");
-    if (!f_ || std::fputs(header, f_) < 0) {
-      std::fprintf(stderr, "%s: cannot write '%s': %s\n", kMe, path_.c_str(), std::strerror(errno));
+    std::string err;
+    if (!file_.open(path_, err) || std::fputs(header, file_.get()) < 0) {
+      std::fprintf(stderr, "%s: %s\n", kMe,
+                   err.empty() ? ("cannot write '" + path_ + "'").c_str() : err.c_str());
+      file_.discard();
       return false;
     }
     return true;
   }
   void write(const std::string& row) {
-    if (f_ && std::fwrite(row.data(), 1, row.size(), f_) != row.size()) failed_ = true;
+    if (file_.get() && std::fwrite(row.data(), 1, row.size(), file_.get()) != row.size()) failed_ = true;
   }
   void flush() {
-    if (f_ && std::fflush(f_) != 0) failed_ = true;
+    if (file_.get() && std::fflush(file_.get()) != 0) failed_ = true;
   }
-  /// Closes the file; false (reported) if a write failed.
-  bool close() {
-    if (!f_) return true;
-    const bool ok = std::fclose(f_) == 0 && !failed_;
-    f_ = nullptr;
-    if (!ok) std::fprintf(stderr, "%s: cannot write '%s'\n", kMe, path_.c_str());
-    return ok;
+  /// Closes the file and renames it over its target; false (reported) if a write failed.
+  bool commit() {
+    std::string err;
+    if (failed_) {
+      file_.discard();
+      std::fprintf(stderr, "%s: cannot write '%s'\n", kMe, path_.c_str());
+      return false;
+    }
+    if (!file_.commit(err)) {
+      std::fprintf(stderr, "%s: %s\n", kMe, err.c_str());
+      return false;
+    }
+    return true;
   }
+  void discard() { file_.discard(); }
 
  private:
   std::string path_;
-  std::FILE* f_ = nullptr;
+  AtomicFile file_;
   bool failed_ = false;
 };
 
@@ -149,12 +178,14 @@ struct Session {
   DynamicsAssembler dynamics;
   LiveTable table;
   WitsServer* wits_server = nullptr;
+  TimeJudge clock;
+  std::FILE* output = stdout;  ///< --output (stdout or its temporary file)
   RecordFile surveys_out, dynamics_out;
   std::string out, rec, row;
   std::uint64_t diagnostics = 0, max_diagnostics = 20;
   std::chrono::steady_clock::time_point last_render{};
 
-  bool write_failed = false;  ///< a write to stdout failed (reported once, at the end)
+  bool write_failed = false;  ///< a write to the output failed (reported once, at the end)
 
   RecordStats record_stats() const {
     return {surveys.complete(), surveys.dropped(), dynamics.complete(), dynamics.dropped()};
@@ -162,16 +193,25 @@ struct Session {
 
   void flush() {
     if (!out.empty()) {
-      if (std::fwrite(out.data(), 1, out.size(), stdout) != out.size()) write_failed = true;
+      if (std::fwrite(out.data(), 1, out.size(), output) != out.size()) write_failed = true;
       out.clear();
     }
-    if (std::fflush(stdout) != 0) write_failed = true;
+    if (std::fflush(output) != 0) write_failed = true;
     surveys_out.flush();
     dynamics_out.flush();
   }
 
+  /// A frame as read: through the bus clock (at most one frame late) to decode().
   void frame(const CandumpRecord& r) {
-    const Decoded d = dec.decode(r);
+    clock.feed(r, [this](const CandumpRecord& x, bool time_jump) { decode(x, time_jump); });
+  }
+  /// The end of the input, or a pause of a live bus: the frame the bus clock holds, if any.
+  void settle() {
+    clock.finish([this](const CandumpRecord& x, bool time_jump) { decode(x, time_jump); });
+  }
+
+  void decode(const CandumpRecord& r, bool time_jump) {
+    const Decoded d = dec.decode(r, time_jump);
     switch (fmt) {
       case Fmt::kJsonl:
         append_jsonl(out, r, d);
@@ -198,7 +238,7 @@ struct Session {
         flush();
       }
     }
-    if (out.size() > (1u << 16)) flush();
+    if (out.size() > (1u << 20)) flush();  // large writes: the fewest system calls
   }
 
   /// A complete survey record, closed by frame r.
@@ -271,29 +311,33 @@ struct Session {
   }
 };
 
-/// Opens the --candump input (stdin for "-"); nullptr (reported) if it cannot be read.
-std::FILE* open_candump(const std::string& path) {
-  std::FILE* f = path == "-" ? stdin : std::fopen(path.c_str(), "rb");
-  if (!f) {
-    std::fprintf(stderr, "%s: cannot open --candump '%s': %s\n", kMe, path.c_str(), std::strerror(errno));
-    return nullptr;
-  }
+/// Opens the --candump input (stdin for "-"); -1 (reported) if it cannot be read. A FIFO is opened
+/// without blocking (open would wait for a writer, deaf to a signal) and stays non-blocking: the
+/// reader waits in poll().
+int open_candump(const std::string& path) {
+  const int fd = path == "-" ? 0 : ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
   struct stat st {};
-  if (::fstat(::fileno(f), &st) == 0 && S_ISDIR(st.st_mode)) {  // fopen takes a directory
-    std::fprintf(stderr, "%s: cannot open --candump '%s': %s\n", kMe, path.c_str(), std::strerror(EISDIR));
-    static_cast<void>(std::fclose(f));  // read only
-    return nullptr;
+  const int e = fd < 0 ? errno : ::fstat(fd, &st) != 0 ? errno : S_ISDIR(st.st_mode) ? EISDIR : 0;
+  if (e != 0) {
+    std::fprintf(stderr, "%s: cannot open --candump '%s': %s\n", kMe, path.c_str(), std::strerror(e));
+    if (fd > 0) ::close(fd);
+    return -1;
   }
-  return f;
+  if (fd > 0 && !S_ISFIFO(st.st_mode)) ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
+  return fd;
 }
 
-int run_candump(Session& s, std::FILE* f, const std::string& path) {
-  LineReader reader(f);
+int run_candump(Session& s, int fd, const std::string& path) {
+  LineReader reader(fd, &g_stop);
+  // Waiting for input: what is decoded goes out (a frame the bus clock holds stays held: a pipe
+  // that is empty for a moment says nothing about the next frame's time).
+  reader.on_idle([](void* session) { static_cast<Session*>(session)->flush(); }, &s);
   std::string_view line;
   bool too_long = false;
   CandumpRecord r;
   std::uint64_t n = 0;
-  while (!g_stop && reader.next(line, too_long)) {
+  // The reader ends at a stop before it reads more: the lines already read are decoded.
+  while (reader.next(line, too_long)) {
     ++n;
     ++s.dec.stats().lines;
     if (too_long) {
@@ -304,13 +348,14 @@ int run_candump(Session& s, std::FILE* f, const std::string& path) {
     const LineKind k = parse_candump_line(line, r, why);
     if (k == LineKind::kFrame) {
       s.frame(r);
+    } else if (k == LineKind::kErrorFrame) {
+      ++s.dec.stats().error_frames;
     } else if (k == LineKind::kMalformed) {
       s.malformed(n, why);
     }
   }
-  const bool read_error = std::ferror(f) != 0;
-  if (f != stdin) static_cast<void>(std::fclose(f));  // read only: nothing is lost if closing fails
-  if (read_error) {
+  if (fd > 0) ::close(fd);  // read only: nothing is lost if closing fails
+  if (reader.error()) {
     std::fprintf(stderr, "%s: read error on --candump '%s' after line %llu\n", kMe, path.c_str(),
                  static_cast<unsigned long long>(n));
     return 2;
@@ -361,8 +406,9 @@ int run_socketcan(Session& s, int fd, const std::string& iface) {
   static_cast<void>(std::snprintf(r.iface, sizeof r.iface, "%s", iface.c_str()));
   while (!g_stop) {
     pollfd p{fd, POLLIN, 0};
-    const int pr = ::poll(&p, 1, 200);
+    const int pr = ::poll(&p, 1, kPollMs);
     if (pr < 0 && errno != EINTR) break;
+    if (pr == 0) s.settle();  // a pause of the bus: nothing contradicts a held frame
     for (;;) {
       can_frame cf{};
       const ssize_t n = ::read(fd, &cf, sizeof cf);
@@ -374,10 +420,13 @@ int run_socketcan(Session& s, int fd, const std::string& iface) {
       r.frame.extended = (cf.can_id & CAN_EFF_FLAG) != 0;
       r.frame.id = cf.can_id & (r.frame.extended ? CAN_EFF_MASK : CAN_SFF_MASK);
       r.rtr = (cf.can_id & CAN_RTR_FLAG) != 0;
-      if (cf.can_id & CAN_ERR_FLAG) continue;
+      ++s.dec.stats().lines;
+      if (cf.can_id & CAN_ERR_FLAG) {
+        ++s.dec.stats().error_frames;
+        continue;
+      }
       r.frame.dlc = cf.can_dlc > 8 ? 8 : cf.can_dlc;
       std::memcpy(r.frame.data.data(), cf.data, r.frame.dlc);
-      ++s.dec.stats().lines;
       s.frame(r);
     }
     s.flush();
@@ -391,20 +440,67 @@ void print_stats(const DecodeStats& st, const RecordStats& rs) {
   const auto& b = st.by_status;
   std::fprintf(
       stderr,
-      "%s stats: lines %llu, frames %llu, malformed lines %llu\n"
-      "  ok %llu, crc %llu, length %llu, counter gap %llu, repeat %llu, stale %llu, unknown id %llu\n"
+      "%s stats: lines %llu, frames %llu, malformed lines %llu, error frames %llu\n"
+      "  ok %llu, crc %llu, length %llu, counter gap %llu, repeat %llu, stale %llu, time jump %llu, unknown "
+      "id "
+      "%llu\n"
       "  lost (by counter) %llu, duplicated %llu, corrupt %llu, unknown %llu\n"
       "  survey records %llu, incomplete dropped %llu; dynamics records %llu, incomplete dropped %llu\n",
-      kMe, u(st.lines), u(st.frames), u(st.malformed), u(b[0]), u(b[1]), u(b[4]), u(b[2]), u(b[3]), u(b[6]),
-      u(b[5]), u(st.lost), u(b[3]), u(b[1] + b[4]), u(b[5]), u(rs.surveys), u(rs.surveys_dropped),
-      u(rs.dynamics), u(rs.dynamics_dropped));
+      kMe, u(st.lines), u(st.frames), u(st.malformed), u(st.error_frames), u(b[0]), u(b[1]), u(b[4]), u(b[2]),
+      u(b[3]), u(b[6]), u(b[7]), u(b[5]), u(st.lost), u(b[3]), u(b[1] + b[4]), u(b[5]), u(rs.surveys),
+      u(rs.surveys_dropped), u(rs.dynamics), u(rs.dynamics_dropped));
+}
+
+/// --write-dbc: the DBC, written atomically.
+int write_dbc_file(const std::string& path) {
+  AtomicFile f;
+  std::string err;
+  const std::string t = write_dbc();
+  if (!f.open(path, err) || std::fwrite(t.data(), 1, t.size(), f.get()) != t.size() || !f.commit(err)) {
+    std::fprintf(stderr, "%s: %s\n", kMe,
+                 err.empty() ? ("cannot write '" + path + "'").c_str() : err.c_str());
+    return 2;
+  }
+  return 0;
+}
+
+struct Named {
+  const char* option;
+  std::string path;
+};
+
+/// Refuses (reported, false) an output that is the --candump input, or two outputs on one file.
+bool outputs_distinct(const std::string& candump, const std::vector<Named>& outs) {
+  for (std::size_t i = 0; i < outs.size(); ++i) {
+    if (outs[i].path.empty()) continue;
+    if (!candump.empty() && same_file(outs[i].path, 1, candump, 0)) {
+      std::fprintf(stderr, "%s: %s '%s' is also the --candump input (it would be overwritten)\n", kMe,
+                   outs[i].option, outs[i].path.c_str());
+      return false;
+    }
+    for (std::size_t j = i + 1; j < outs.size(); ++j) {
+      if (outs[j].path.empty() || !same_file(outs[i].path, 1, outs[j].path, 1)) continue;
+      std::fprintf(stderr, "%s: %s '%s' is also the %s file\n", kMe, outs[i].option, outs[i].path.c_str(),
+                   outs[j].option);
+      return false;
+    }
+  }
+  return true;
+}
+
+Fmt parse_format(const std::string& f) {
+  return f == "jsonl"   ? Fmt::kJsonl
+         : f == "csv"   ? Fmt::kCsv
+         : f == "wits"  ? Fmt::kWits
+         : f == "table" ? Fmt::kTable
+                        : Fmt::kNone;
 }
 
 }  // namespace
 
 static int tool_main(int argc, char** argv) {
   CLI::App app{"mwd-decode: decode the MWD probe's CAN bus (docs/can-protocol.md)"};
-  std::string candump, iface, format, write_dbc_path, surveys_path, dynamics_path;
+  std::string candump, iface, format, write_dbc_path, output_path, surveys_path, dynamics_path;
   int wits_port = 0;
   bool stats = false;
   unsigned max_diag = 20;
@@ -412,9 +508,13 @@ static int tool_main(int argc, char** argv) {
   auto* in_can = app.add_option("--can", iface, "Read a SocketCAN interface (e.g. can0, vcan0)");
   in_file->excludes(in_can);
   app.add_option("--format", format,
-                 "Output: jsonl|csv|wits|table|none (default: table on a terminal, else jsonl)")
+                 "Output: jsonl|csv|wits|table|none (default: wits with --wits-tcp, else table on a "
+                 "terminal, else jsonl)")
       ->check(CLI::IsMember({"jsonl", "csv", "wits", "table", "none"}));
-  app.add_option("--wits-tcp", wits_port, "Serve the WITS stream to one TCP client on 127.0.0.1:PORT")
+  app.add_option("--output", output_path, "Write the output here instead of stdout (- = stdout)");
+  app.add_option("--wits-tcp", wits_port,
+                 "Serve the WITS stream to one TCP client on 127.0.0.1:PORT (needs --format wits, the "
+                 "default with this option)")
       ->check(CLI::Range(1, 65535));
   app.add_flag("--stats", stats,
                "Print a summary of ok/lost/duplicated/corrupt/unknown frames to stderr at the end");
@@ -425,71 +525,47 @@ static int tool_main(int argc, char** argv) {
   app.add_option("--dynamics-out", dynamics_path,
                  "Write the dynamics records as CSV here (the columns of mwd-sim run --dynamics-out)");
   app.add_option("--write-dbc", write_dbc_path, "Write the protocol's DBC file here and exit");
-  app.footer("Exit status: 0 done (bad frames are reported with their status), 2 usage or I/O error.");
+  app.footer(
+      "Exit status: 0 done (bad frames are reported with their status; also when ended by SIGINT or "
+      "SIGTERM, with the output so far), 2 usage or I/O error (no output file touched).");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
-  if (!write_dbc_path.empty()) {
-    std::FILE* f = std::fopen(write_dbc_path.c_str(), "wb");
-    const std::string t = write_dbc();
-    if (!f || std::fwrite(t.data(), 1, t.size(), f) != t.size()) {
-      std::fprintf(stderr, "%s: cannot write '%s'\n", kMe, write_dbc_path.c_str());
-      if (f) static_cast<void>(std::fclose(f));  // already failed: the error is reported
-      return 2;
-    }
-    if (std::fclose(f) != 0) {  // the last buffered bytes are written here
-      std::fprintf(stderr, "%s: cannot write '%s'\n", kMe, write_dbc_path.c_str());
-      return 2;
-    }
-    return 0;
-  }
+  if (!write_dbc_path.empty()) return write_dbc_file(write_dbc_path);
   if (candump.empty() && iface.empty()) {
     std::fprintf(stderr, "%s: give --candump FILE|- or --can IFACE (see --help)\n", kMe);
     return 2;
   }
-  if (!surveys_path.empty() && (surveys_path == dynamics_path || surveys_path == candump)) {
-    std::fprintf(stderr, "%s: --surveys-out '%s' is also the %s\n", kMe, surveys_path.c_str(),
-                 surveys_path == candump ? "--candump input" : "--dynamics-out file");
+  const std::string out_path = output_path.empty() ? "-" : output_path;
+  if (!outputs_distinct(candump, {{"--output", output_path == "-" ? "" : output_path},
+                                  {"--surveys-out", surveys_path},
+                                  {"--dynamics-out", dynamics_path}}))
     return 2;
-  }
-  if (!dynamics_path.empty() && dynamics_path == candump) {
-    std::fprintf(stderr, "%s: --dynamics-out '%s' is also the --candump input\n", kMe, dynamics_path.c_str());
-    return 2;
-  }
   Session s;
   s.surveys_out.set_path(surveys_path);
   s.dynamics_out.set_path(dynamics_path);
   s.max_diagnostics = max_diag;
-  if (format.empty()) format = (wits_port ? "wits" : (::isatty(1) ? "table" : "jsonl"));
-  s.fmt = format == "jsonl"   ? Fmt::kJsonl
-          : format == "csv"   ? Fmt::kCsv
-          : format == "wits"  ? Fmt::kWits
-          : format == "table" ? Fmt::kTable
-                              : Fmt::kNone;
+  if (format.empty()) format = (wits_port ? "wits" : (out_path == "-" && ::isatty(1) ? "table" : "jsonl"));
+  s.fmt = parse_format(format);
   if (wits_port && s.fmt != Fmt::kWits) {
-    std::fprintf(stderr, "%s: --wits-tcp needs --format wits\n", kMe);
+    std::fprintf(stderr,
+                 "%s: --wits-tcp needs --format wits (the TCP client gets the WITS records): give --format "
+                 "wits or leave --format out\n",
+                 kMe);
     return 2;
   }
-  if (std::signal(SIGINT, on_signal) == SIG_ERR || std::signal(SIGTERM, on_signal) == SIG_ERR) {
+  if (!install_signal_handlers()) {
     std::fprintf(stderr, "%s: cannot install the SIGINT/SIGTERM handlers\n", kMe);
     return 2;
   }
-  // The input first, then the WITS client, then the record files: a run refused on any of them
+  // The input first, then the WITS client, then the output files: a run refused on any of them
   // has written nothing.
-  std::FILE* in = nullptr;
-  int fd = -1;
-  if (!candump.empty()) {
-    in = open_candump(candump);
-    if (!in) return 2;
-  } else {
-    fd = open_socketcan(iface);
-    if (fd < 0) return 2;
-  }
+  const int in = !candump.empty() ? open_candump(candump) : open_socketcan(iface);
+  if (in < 0) return 2;
   auto close_input = [&] {
-    if (in && in != stdin) static_cast<void>(std::fclose(in));  // read only: nothing is lost if it fails
-    if (fd >= 0) ::close(fd);
+    if (in > 0) ::close(in);  // read only: nothing is lost if it fails
   };
   WitsServer server;
   if (wits_port) {
@@ -501,25 +577,38 @@ static int tool_main(int argc, char** argv) {
     }
     s.wits_server = &server;
   }
-  if (!s.start()) {
+  AtomicFile output;
+  std::string err;
+  if (!output.open(out_path, err)) {
+    std::fprintf(stderr, "%s: %s\n", kMe, err.c_str());
     close_input();
     return 2;
   }
+  s.output = output.get();
+  if (!s.start()) {
+    close_input();
+    return 2;  // the files opened so far are discarded by their destructors
+  }
   if (s.fmt == Fmt::kCsv) append_csv_header(s.out);
-  const int rc = in ? run_candump(s, in, candump) : run_socketcan(s, fd, iface);
+  const int rc = !candump.empty() ? run_candump(s, in, candump) : run_socketcan(s, in, iface);
+  s.settle();
   s.surveys.finish();  // a record still open at the end is incomplete
   s.dynamics.finish();
   if (s.fmt == Fmt::kTable) s.table.render(s.out, s.dec.stats(), s.record_stats());
   s.flush();
-  const bool surveys_ok = s.surveys_out.close();  // each reports its own error
-  const bool dynamics_ok = s.dynamics_out.close();
   if (stats) print_stats(s.dec.stats(), s.record_stats());
-  if (s.write_failed) {
-    std::fprintf(stderr, "%s: cannot write the output (stdout)\n", kMe);
+  if (rc != 0 || s.write_failed) {  // not done: every output file stays as it was
+    if (s.write_failed) std::fprintf(stderr, "%s: cannot write the output (%s)\n", kMe, out_path.c_str());
+    s.surveys_out.discard();
+    s.dynamics_out.discard();
+    output.discard();
     return rc != 0 ? rc : 2;
   }
-  if (!surveys_ok || !dynamics_ok) return rc != 0 ? rc : 2;
-  return rc;
+  bool ok = output.commit(err);
+  if (!ok) std::fprintf(stderr, "%s: %s\n", kMe, err.c_str());
+  ok = s.surveys_out.commit() && ok;  // each reports its own error
+  ok = s.dynamics_out.commit() && ok;
+  return ok ? 0 : 2;
 }
 
 // An exception escaping main would end the program without a word (std::terminate): report it.

@@ -1,6 +1,11 @@
 #include "mwd/surface/output.hpp"
 
+#include <algorithm>
+#include <cfloat>
+#include <charconv>
+#include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <string_view>
 
@@ -12,69 +17,264 @@ namespace can = fw::can;
 
 namespace {
 
-void append_t(std::string& out, std::int64_t t_us) {
-  char b[40];
-  // Negative times (a dynamics t_s of a log older than the simulator's epoch): sign, then |t|.
+/// "%llu" of v into b (at least 20 chars); returns the end.
+char* put_u64(char* b, unsigned long long v) {
+  return std::to_chars(b, b + 20, v).ptr;
+}
+
+/// "%s%llu.%06llu" of the seconds and microseconds of t_us into b (room for 28 chars); negative
+/// times (a dynamics t_s of a log older than the simulator's epoch): sign, then |t|.
+char* put_t(char* o, std::int64_t t_us) {
   const bool neg = t_us < 0;
   const auto a =
       neg ? static_cast<unsigned long long>(-(t_us + 1)) + 1u : static_cast<unsigned long long>(t_us);
-  const int n = std::snprintf(b, sizeof b, "%s%llu.%06llu", neg ? "-" : "", a / 1000000u, a % 1000000u);
-  if (n > 0) out.append(b, static_cast<std::size_t>(n));
+  if (neg) *o++ = '-';
+  o = put_u64(o, a / 1000000u);
+  *o++ = '.';
+  auto frac = static_cast<unsigned>(a % 1000000u);
+  for (int k = 5; k >= 0; --k) {
+    o[k] = static_cast<char>('0' + frac % 10u);
+    frac /= 10u;
+  }
+  return o + 6;
 }
 
-void append_id(std::string& out, const can::Frame& f) {
-  char b[16];
-  const int n = std::snprintf(b, sizeof b, f.extended ? "%08X" : "%03X", static_cast<unsigned>(f.id));
-  if (n > 0) out.append(b, static_cast<std::size_t>(n));
+/// "%08X" (29-bit id) or "%03X" (11-bit id) into o.
+char* put_id(char* o, const can::Frame& f) {
+  static constexpr char kHex[] = "0123456789ABCDEF";
+  const unsigned n = f.extended ? 8u : 3u;
+  for (unsigned k = 0; k < n; ++k) o[k] = kHex[(f.id >> (4u * (n - 1u - k))) & 0xFu];
+  return o + n;
+}
+
+void append_t(std::string& out, std::int64_t t_us) {
+  char b[32];
+  out.append(b, static_cast<std::size_t>(put_t(b, t_us) - b));
+}
+
+void append_uint(std::string& out, unsigned v) {
+  char b[20];
+  out.append(b, static_cast<std::size_t>(put_u64(b, v) - b));
+}
+
+/// Lays out the significant digits dig[0..nd) (nd >= 1, dig[0] != '0') of a value d.ddd·10^e as
+/// %g does: fixed for -4 <= e < 10, else d.ddde±XX; trailing zeros dropped. Returns the end.
+char* layout_g(const char* dig, int nd, int e, char* o) {
+  while (nd > 1 && dig[nd - 1] == '0') --nd;
+  if (e < -4 || e >= 10) {
+    *o++ = dig[0];
+    if (nd > 1) *o++ = '.';
+    for (int i = 1; i < nd; ++i) *o++ = dig[i];
+    *o++ = 'e';
+    *o++ = e < 0 ? '-' : '+';
+    int ae = e < 0 ? -e : e;
+    if (ae >= 100) {
+      *o++ = static_cast<char>('0' + ae / 100);
+      ae %= 100;
+    }
+    *o++ = static_cast<char>('0' + ae / 10);
+    *o++ = static_cast<char>('0' + ae % 10);
+  } else if (e >= 0) {  // the integer part (e + 1 digits), then the rest
+    for (int i = 0; i <= e; ++i) *o++ = i < nd ? dig[i] : '0';
+    if (nd > e + 1) *o++ = '.';
+    for (int i = e + 1; i < nd; ++i) *o++ = dig[i];
+  } else {  // 0.000ddd
+    *o++ = '0';
+    *o++ = '.';
+    for (int i = 0; i < -e - 1; ++i) *o++ = '0';
+    for (int i = 0; i < nd; ++i) *o++ = dig[i];
+  }
+  return o;
+}
+
+#ifdef __SIZEOF_INT128__
+__extension__ typedef unsigned __int128 U128;  // GCC/Clang on 64-bit targets
+
+/// %.10g of a (1e-5 <= a < 1e10, not an integer) in exact integer arithmetic: a = m·2^-s, and
+/// m·10^k >> s is a·10^k cut to an integer, the remainder tells its rounding. 0 on an exact tie
+/// (printf's rounding of ties is the library's business) and outside the range: the caller asks
+/// the library.
+std::size_t g10_exact(double a, char* o) {
+  static constexpr std::uint64_t kPow10[] = {
+      1u,           10u,           100u,           1000u,           10000u,
+      100000u,      1000000u,      10000000u,      100000000u,      1000000000u,
+      10000000000u, 100000000000u, 1000000000000u, 10000000000000u, 100000000000000u};
+  if (!(a >= 1e-5 && a < 1e10)) return 0;
+  std::uint64_t bits = 0;
+  std::memcpy(&bits, &a, sizeof bits);
+  const auto bexp = static_cast<int>((bits >> 52) & 0x7FFu);  // normal: a >= 1e-5
+  const std::uint64_t m = (bits & ((std::uint64_t{1} << 52) - 1u)) | (std::uint64_t{1} << 52);
+  const int s = 1075 - bexp;            // a = m·2^-s; 18 < s < 71 in the range
+  int e = (bexp - 1023) * 1233 / 4096;  // about log10(2)·(binary exponent); corrected below
+  U128 n = 0;
+  std::uint64_t p = 0;
+  for (int tries = 0;; ++tries) {  // e: the decimal exponent, the guess corrected by at most one
+    const int k = 9 - e;
+    if (tries == 3 || k < 0 || k > 14) return 0;
+    n = static_cast<U128>(m) * kPow10[k];
+    p = static_cast<std::uint64_t>(n >> s);
+    if (p >= 10000000000u) {
+      ++e;
+    } else if (p < 1000000000u) {
+      --e;
+    } else {
+      break;
+    }
+  }
+  const U128 rem = n & ((static_cast<U128>(1) << s) - 1u), half = static_cast<U128>(1) << (s - 1);
+  if (rem == half) return 0;
+  if (rem > half) ++p;
+  if (p == 10000000000u) {  // rounded up into the next decade
+    p = 1000000000u;
+    ++e;
+  }
+  static constexpr char k2[] =
+      "0001020304050607080910111213141516171819202122232425262728293031323334353637383940414243444546474849"
+      "5051525354555657585960616263646566676869707172737475767778798081828384858687888990919293949596979899";
+  char dig[10];
+  for (int i = 8; i >= 0; i -= 2) {  // two digits at a time
+    const auto d = static_cast<std::size_t>(p % 100u) * 2u;
+    p /= 100u;
+    dig[i] = k2[d];
+    dig[i + 1] = k2[d + 1];
+  }
+  return static_cast<std::size_t>(layout_g(dig, 10, e, o) - o);
+}
+#else
+std::size_t g10_exact(double, char*) {
+  return 0;
+}
+#endif
+
+/// %.10g of v into b (room for 40 chars), byte for byte; returns the length.
+std::size_t g10(double v, char* b) {
+  if (std::isnan(v) || std::isinf(v)) {
+    const int n = std::snprintf(b, 40, "%.10g", v);  // printf's own spelling (nan, -inf, ...)
+    return n > 0 ? static_cast<std::size_t>(n) : 0;
+  }
+  char* o = b;
+  if (std::signbit(v)) *o++ = '-';
+  const double a = std::fabs(v);
+  if (a < 1e10 && a == std::trunc(a))  // an integer of at most 10 digits (and 0): itself
+    return static_cast<std::size_t>(put_u64(o, static_cast<unsigned long long>(a)) - b);
+  const std::size_t n = g10_exact(a, o);
+  if (n) return static_cast<std::size_t>(o - b) + n;
+  // The standard's %.10g (C++17 [charconv.to.chars]: as printf with precision 10).
+  return static_cast<std::size_t>(std::to_chars(b, b + 40, v, std::chars_format::general, 10).ptr - b);
 }
 
 void append_value(std::string& out, double v) {
   char b[40];
-  out.append(b, format_value(v, b, sizeof b));
+  out.append(b, g10(v, b));
 }
+
+/// Text built in a local buffer and appended to `out` in large pieces (a string append per item
+/// would cost more than the formatting).
+class LineBuf {
+ public:
+  // b_ (below) is written before it is read:
+  // cppcheck-suppress uninitMemberVar
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-member-init)
+  explicit LineBuf(std::string& out) : out_(out) {}
+  LineBuf(const LineBuf&) = delete;
+  LineBuf& operator=(const LineBuf&) = delete;
+  LineBuf(LineBuf&&) = delete;
+  LineBuf& operator=(LineBuf&&) = delete;
+  ~LineBuf() { flush(); }
+  void put(char c) {
+    room(1);
+    *p_++ = c;
+  }
+  void put(std::string_view s) {
+    room(s.size());
+    if (s.size() > kCap) {
+      out_.append(s);
+      return;
+    }
+    std::memcpy(p_, s.data(), s.size());
+    p_ += s.size();
+  }
+  void value(double v) {
+    room(40);
+    p_ += g10(v, p_);
+  }
+  void t(std::int64_t t_us) {
+    room(32);
+    p_ = put_t(p_, t_us);
+  }
+  void id(const can::Frame& f) {
+    room(8);
+    p_ = put_id(p_, f);
+  }
+  void uint(unsigned v) {
+    room(20);
+    p_ = put_u64(p_, v);
+  }
+  /// The text since mark() (for a prefix repeated on each row).
+  std::size_t mark() const { return static_cast<std::size_t>(p_ - b_); }
+  std::string_view since(std::size_t m) const { return {b_ + m, static_cast<std::size_t>(p_ - b_) - m}; }
+  void flush() {
+    out_.append(b_, static_cast<std::size_t>(p_ - b_));
+    p_ = b_;
+  }
+
+ private:
+  static constexpr std::size_t kCap = 2048;
+  void room(std::size_t n) {
+    if (static_cast<std::size_t>(b_ + kCap - p_) < n) flush();
+  }
+  char b_[kCap];  // not zeroed: written before it is read (zeroing 2 KB a line would cost more than the line)
+  char* p_ = b_;
+  std::string& out_;
+};
 
 }  // namespace
 
 std::size_t format_value(double v, char* buf, std::size_t cap) {
-  const int n = std::snprintf(buf, cap, "%.10g", v);
-  if (n <= 0) return 0;
-  return static_cast<std::size_t>(n) < cap ? static_cast<std::size_t>(n) : cap - 1;
+  if (cap == 0) return 0;
+  char b[40];
+  std::size_t n = g10(v, b);
+  if (n >= cap) n = cap - 1;
+  std::memcpy(buf, b, n);
+  buf[n] = '\0';
+  return n;
 }
 
 void append_jsonl(std::string& out, const CandumpRecord& r, const Decoded& d) {
-  out += "{\"t_s\":";
-  append_t(out, r.t_us);
-  out += ",\"iface\":\"";
-  out += r.iface;
-  out += "\",\"id\":\"";
-  append_id(out, r.frame);
-  out += "\",\"node\":";
+  LineBuf o(out);
+  o.put("{\"t_s\":");
+  o.t(r.t_us);
+  o.put(",\"iface\":\"");
+  o.put(r.iface);
+  o.put("\",\"id\":\"");
+  o.id(r.frame);
+  o.put("\",\"node\":");
   if (d.msg) {
-    out += std::to_string(d.node);
-    out += ",\"message\":\"";
-    out += d.msg->name;
-    out += '"';
+    o.uint(d.node);
+    o.put(",\"message\":\"");
+    o.put(d.msg->name);
+    o.put('"');
   } else {
-    out += "null,\"message\":null";
+    o.put("null,\"message\":null");
   }
-  out += ",\"signals\":{";
+  o.put(",\"signals\":{");
   if (d.msg && d.has_signals) {
     const std::int32_t mux = can::mux_value(*d.msg, r.frame);
     bool first = true;
     for (std::uint8_t i = 0; i < d.msg->nsig; ++i) {
       const can::SignalDef& s = d.msg->sig[i];
       if (!can::signal_active(s, mux)) continue;
-      if (!first) out += ',';
+      if (!first) o.put(',');
       first = false;
-      out += '"';
-      out += s.name;
-      out += "\":";
-      append_value(out, can::unpack(*d.msg, i, r.frame));
+      o.put('"');
+      o.put(s.name);
+      o.put("\":");
+      o.value(can::unpack(*d.msg, i, r.frame));
     }
   }
-  out += "},\"status\":\"";
-  out += to_string(d.status);
-  out += "\"}\n";
+  o.put("},\"status\":\"");
+  o.put(to_string(d.status));
+  o.put("\"}\n");
 }
 
 void append_csv_header(std::string& out) {
@@ -82,41 +282,48 @@ void append_csv_header(std::string& out) {
 }
 
 void append_csv(std::string& out, const CandumpRecord& r, const Decoded& d) {
-  auto prefix = [&] {
-    append_t(out, r.t_us);
-    out += ',';
-    out += r.iface;
-    out += ',';
-    append_id(out, r.frame);
-    out += ',';
-    if (d.msg) {
-      out += std::to_string(d.node);
-      out += ',';
-      out += d.msg->name;
-    } else {
-      out += ',';
-    }
-    out += ',';
-    out += to_string(d.status);
-    out += ',';
+  // The row prefix, the same on each row of the frame: formatted once, then copied. Bounded:
+  // time 28, iface 16, id 8, node 3, message name and status (checked), 6 commas.
+  char pre[160];
+  char* p = put_t(pre, r.t_us);
+  auto put = [&p, &pre](const char* t) {
+    for (; *t && p < pre + sizeof pre - 1; ++t) *p++ = *t;
   };
+  *p++ = ',';
+  put(r.iface);
+  *p++ = ',';
+  p = put_id(p, r.frame);
+  *p++ = ',';
+  if (d.msg) {
+    p = put_u64(p, d.node);
+    *p++ = ',';
+    put(d.msg->name);
+  } else {
+    *p++ = ',';
+  }
+  put(",");
+  put(to_string(d.status));
+  put(",");
+  const auto npre = static_cast<std::size_t>(p - pre);
+  const std::string_view prefix(pre, npre);
+  LineBuf o(out);
   bool any = false;
   if (d.msg && d.has_signals) {
     const std::int32_t mux = can::mux_value(*d.msg, r.frame);
     for (std::uint8_t i = 0; i < d.msg->nsig; ++i) {
       const can::SignalDef& s = d.msg->sig[i];
       if (!can::signal_active(s, mux)) continue;
-      prefix();
-      out += s.name;
-      out += ',';
-      append_value(out, can::unpack(*d.msg, i, r.frame));
-      out += '\n';
+      o.put(prefix);
+      o.put(s.name);
+      o.put(',');
+      o.value(can::unpack(*d.msg, i, r.frame));
+      o.put('\n');
       any = true;
     }
   }
   if (!any) {
-    prefix();
-    out += ",\n";
+    o.put(prefix);
+    o.put(",\n");
   }
 }
 
@@ -227,7 +434,7 @@ void jsonl_record(std::string& out, const CandumpRecord& r, const char* kind, st
   out += "\",\"record\":\"";
   out += kind;
   out += "\",\"node\":";
-  out += std::to_string(node);
+  append_uint(out, node);
   for (const Field& f : fields) {
     out += ",\"";
     out += f.name;
@@ -247,7 +454,7 @@ void csv_record(std::string& out, const CandumpRecord& r, const char* message, s
     out += ',';
     out += r.iface;
     out += ",,";
-    out += std::to_string(node);
+    append_uint(out, node);
     out += ',';
     out += message;
     out += ",ok,";

@@ -74,6 +74,13 @@ bool usable(const Decoded& d) {
   return d.msg && d.has_signals && (d.status == Status::kOk || d.status == Status::kCounterGap);
 }
 
+/// A survey message with a wrong timestamp only (a time jump) still brings its content: only the
+/// closing MWD_SurveyRecQc's time is used (the record's time).
+bool usable_for_survey(const Decoded& d) {
+  return usable(d) ||
+         (d.msg && d.has_signals && d.status == Status::kTimeJump && d.msg->msg != can::Msg::kSurveyRecQc);
+}
+
 double val(const Decoded& d, const CandumpRecord& r, int i) {
   return can::unpack(*d.msg, static_cast<std::size_t>(i), r.frame);
 }
@@ -90,7 +97,7 @@ std::uint32_t sqc_flag(const can::SignalDef& s) {
 }
 
 bool SurveyAssembler::feed(const CandumpRecord& r, const Decoded& d, SurveyRecord& out) {
-  if (!usable(d)) return false;
+  if (!usable_for_survey(d)) return false;
   const auto m = static_cast<unsigned>(d.msg->msg);
   const auto first = static_cast<unsigned>(can::Msg::kSurveyRecAngles);
   if (m < first || m > static_cast<unsigned>(can::Msg::kSurveyRecQc)) return false;

@@ -230,6 +230,38 @@ TEST(Calib, RefusedInputExits3WithTheReasonAndLeavesTheOutputUntouched) {
   EXPECT_EQ(temp_files_left(), 0u);
 }
 
+// A coefficient that takes a polynomial out of its plausible range somewhere in the calibrated
+// temperatures (here a magnetometer scale c3 of 1e5) is refused, JSON and blob alike, naming the
+// coefficient and the temperature; every calibration shipped in the repository still passes.
+TEST(Calib, ImplausiblePolynomialIsRefusedNamingTheCoefficientAndTheTemperature) {
+  const std::string json = read_file(kExample);
+  const std::string row = "[1.00158, -2.4e-5, 1.1e-7, 0.0]";
+  ASSERT_NE(json.find(row), std::string::npos);
+  std::string absurd = json;
+  absurd.replace(absurd.find(row), row.size(), "[1.00158, -2.4e-5, 1.1e-7, 1e5]");
+  mwd::algo::Calibration<double> c = read_json(kExample);
+  c.mag.scale[0].c[3] = 1e5;
+  std::string blob(mwd::fw::kCalibBlobSize, '\0');
+  ASSERT_EQ(mwd::fw::serialize_calibration(c, reinterpret_cast<std::uint8_t*>(blob.data()), blob.size()),
+            mwd::fw::kCalibBlobSize);
+  const std::string why = "mag.scale[0][3]: scale leaves [0.5, 2] at -20.0 C";
+  const RunResult j = calib("--json-in " + write_file("absurd.json", absurd));
+  EXPECT_EQ(j.exit_code, 3) << j.err;
+  EXPECT_NE(j.err.find(why), std::string::npos) << j.err;
+  const RunResult b = calib("--blob-in " + write_file("absurd.bin", blob));
+  EXPECT_EQ(b.exit_code, 3) << b.err;
+  EXPECT_NE(b.err.find("calibration blob refused: bad value (" + why + ")"), std::string::npos) << b.err;
+  // The probe refuses it at boot too and runs uncalibrated.
+  const RunResult r = run(kSim + " run --frames 2 --calib-blob " + write_file("absurd.bin", blob));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE((r.out + r.err).find(why), std::string::npos) << r.out << r.err;
+  for (const std::string& shipped : {kExample, std::string(MWD_SOURCE_DIR) + "/tests/fuzz/corpus/calib_json/example.json"}) {
+    const RunResult ok = calib("--json-in " + shipped);
+    EXPECT_EQ(ok.exit_code, 0) << shipped << ": " << ok.err;
+    EXPECT_EQ(ok.out.rfind("ok\n", 0), 0u) << shipped << ": " << ok.out;
+  }
+}
+
 TEST(Calib, UsageErrorsExit2AndWriteNothing) {
   const std::string B = example_blob(), out = path("never_written");
   const std::vector<std::pair<std::string, std::string>> cases = {

@@ -7,6 +7,7 @@
 // the file or the line, and what was good before the garbage is still in the output.
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -35,6 +36,7 @@ struct Proc {
   bool timed_out = false;
   int signal = 0;     ///< the signal that ended it, 0 if it exited
   int code = -1;      ///< exit code if it exited
+  long maxrss_kb = 0;  ///< its peak resident memory
   std::string out, err;
 };
 
@@ -63,8 +65,9 @@ Proc run_tool(const std::vector<std::string>& argv, int timeout_s = 10) {
   Proc p;
   int st = 0;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(timeout_s);
+  struct rusage ru {};
   for (;;) {
-    const pid_t r = waitpid(pid, &st, WNOHANG);
+    const pid_t r = wait4(pid, &st, WNOHANG, &ru);
     if (r == pid) break;
     if (std::chrono::steady_clock::now() > deadline) {
       kill(pid, SIGKILL);
@@ -74,6 +77,7 @@ Proc run_tool(const std::vector<std::string>& argv, int timeout_s = 10) {
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
+  p.maxrss_kb = ru.ru_maxrss;
   if (!p.timed_out) {
     if (WIFEXITED(st)) p.code = WEXITSTATUS(st);
     if (WIFSIGNALED(st)) p.signal = WTERMSIG(st);
@@ -264,10 +268,10 @@ std::string sample_log() {
 }
 constexpr std::size_t kRowsPerFrame = 8;
 
-Proc replay(const std::string& file, const std::vector<std::string>& extra = {}) {
+Proc replay(const std::string& file, const std::vector<std::string>& extra = {}, int timeout_s = 10) {
   std::vector<std::string> a = {kSim, "replay", "--method", "none", "--input", file};
   a.insert(a.end(), extra.begin(), extra.end());
-  return run_tool(a);
+  return run_tool(a, timeout_s);
 }
 
 /// Frame rows of a frames CSV (without the header).
@@ -358,7 +362,7 @@ void replay_refused(const std::string& name, const std::string& text, const std:
 
 TEST(GarbageReplay, InputsThatAreNotSampleLogsAreRefusedWithTheLine) {
   replay_refused("random", random_bytes(64 * kKiB, 3), "line 1: expected header 't_s,channel,value', got");
-  replay_refused("zeros", std::string(64 * kKiB, '\0'), "line 1: expected header 't_s,channel,value', got an overlong line");
+  replay_refused("zeros", std::string(64 * kKiB, '\0'), "line 1: expected header 't_s,channel,value', got binary data");
   replay_refused("huge_first_line", huge_line(), "line 1: expected header 't_s,channel,value', got an overlong line");
   replay_refused("empty", "", "line 0: no header 't_s,channel,value' (empty input?)");
   replay_refused("header_only", "t_s,channel,value\n", "line 1: no valid sample rows after the header");
@@ -369,7 +373,8 @@ TEST(GarbageReplay, GoodFramesBeforeGarbageAreKept) {
   const std::string rest = sample_log().substr(first_lines(sample_log(), 1 + 10 * kRowsPerFrame).size());
   replay_keeps_good_prefix("then_random", random_bytes(20000, 4), "", 10, "line 82: ");
   replay_keeps_good_prefix("then_zeros", std::string(10000, '\0'), "", 10, "line 82: line longer than 4096 bytes");
-  replay_keeps_good_prefix("then_huge_line", huge_line() + "\n", rest, 30, "line 82: line longer than 4096 bytes");
+  // Bad lines between frames 9 and 10 flag frame 10 (no frame of their own): the other 29 unchanged.
+  replay_keeps_good_prefix("then_huge_line", huge_line() + "\n", rest, 29, "line 82: line longer than 4096 bytes");
   replay_keeps_good_prefix("then_huge_line_at_eof", huge_line(), "", 10, "line 82: line longer than 4096 bytes");
   // The frames after the 10th with every 97th byte flipped.
   replay_keeps_good_prefix("then_flipped", flipped(rest, 5, 97), "", 10, "line ");
@@ -380,7 +385,7 @@ TEST(GarbageReplay, GoodFramesBeforeGarbageAreKept) {
   const std::string numbers =
       "nan,gx,0.1\n0.5,gy,inf\n0.5,gz,1e999\n1e300,mx,1\n-9.3e9,my,1\n0.5,mz,-nan\n"
       "0.5,mz,99999999999999999999999999\n0.5,vsup,24,99999999999\n";
-  replay_keeps_good_prefix("numbers", numbers, rest, 30, "line 82: t_s is not a finite number: 'nan'");
+  replay_keeps_good_prefix("numbers", numbers, rest, 29, "line 82: t_s is not a finite number: 'nan'");
   const Proc p = replay(write_file("numbers_all.csv", first_lines(sample_log(), 81) + numbers + rest));
   const std::vector<std::string> want = {
       "line 82: t_s is not a finite number", "line 83: value is not a finite number",
@@ -402,6 +407,145 @@ TEST(GarbageReplay, MissingFileAndDirectoryAreRefused) {
   EXPECT_NE(d.err.find("mwd-sim replay: cannot open input '" + directory() + "': Is a directory"), std::string::npos)
       << d.err;
   EXPECT_TRUE(d.out.empty());
+}
+
+// A never-ending binary input (no newline ever) is refused from its first bytes, not read forever.
+TEST(GarbageReplay, DevZeroIsRefusedAtOnce) {
+  const Proc p = replay("/dev/zero");
+  expect_exit(p, {2}, "/dev/zero");
+  EXPECT_NE(p.err.find("mwd-sim replay: /dev/zero: line 1: expected header 't_s,channel,value', got binary data"),
+            std::string::npos)
+      << p.err;
+  EXPECT_TRUE(rows_of(p.out).empty());
+}
+
+// A frame that never closes: 2 M bad rows after the first frame are counted, not kept (they took
+// 598 MB when they were kept). The frame after them is flagged, the good ones around stay.
+TEST(GarbageReplay, FrameThatNeverClosesKeepsMemoryBounded) {
+  constexpr std::size_t kBad = 2000000;
+  std::string text = first_lines(sample_log(), 1 + kRowsPerFrame);
+  text.reserve(text.size() + kBad * 10 + 4096);
+  for (std::size_t i = 0; i < kBad; ++i) text += "0.01,zz,1\n";
+  text += sample_log().substr(first_lines(sample_log(), 1 + kRowsPerFrame).size());
+  const Proc p = replay(write_file("endless_frame.csv", text), {}, 60);
+  expect_exit(p, {3}, "2 M bad rows");
+  EXPECT_NE(p.err.find("30 frames written; 2000000 bad lines, their frames flagged"), std::string::npos) << p.err;
+#if defined(__SANITIZE_ADDRESS__)
+  constexpr long kMaxKb = 400 * 1024;  // ASan keeps freed blocks in quarantine (256 MB)
+#else
+  constexpr long kMaxKb = 64L * 1024;
+#endif
+  EXPECT_LT(p.maxrss_kb, kMaxKb) << "peak memory " << p.maxrss_kb << " kB";
+  const auto rows = rows_of(p.out);
+  ASSERT_EQ(rows.size(), 30u);
+  EXPECT_NE(rows[1].find("BAD_INPUT"), std::string::npos) << rows[1];
+  EXPECT_EQ(rows[0].find("BAD_INPUT"), std::string::npos) << rows[0];
+  EXPECT_EQ(rows[2].find("BAD_INPUT"), std::string::npos) << rows[2];
+}
+
+namespace {
+
+/// The flag names of each frame of a frames CSV, WARMUP left out (an outlier that restarts the
+/// dynamic correction may leave its neighbours in warm-up: that spoils no frame).
+std::vector<std::string> flags_but_warmup(const std::string& csv) {
+  std::vector<std::string> v;
+  for (const auto& r : rows_of(csv)) {
+    const std::vector<std::string> f = split_csv_line(r);
+    std::string names = f.size() > 10 ? f[10] : "";
+    for (const std::string w : {"WARMUP|", "|WARMUP", "WARMUP"}) {
+      const std::size_t at = names.find(w);
+      if (at != std::string::npos) names.erase(at, w.size());
+    }
+    v.push_back(names);
+  }
+  return v;
+}
+
+/// Line `line` of text with its t_s moved by dt seconds.
+std::string with_t_shifted(const std::string& text, std::size_t line, double dt) {
+  const std::size_t b = first_lines(text, line).size(), e = text.find('\n', b);
+  const std::string row = text.substr(b, e - b);
+  char t[48];
+  static_cast<void>(std::snprintf(t, sizeof t, "%.9f", std::strtod(row.c_str(), nullptr) + dt));  // fits
+  return text.substr(0, b) + t + row.substr(row.find(',')) + text.substr(e);
+}
+
+}  // namespace
+
+// One row of a 500-frame log moved 1000 s ahead (or back) costs its own frame (and, where the
+// correction restarts, WARMUP on its neighbours), not the rest of the log.
+TEST(GarbageReplay, OneTimestampOutlierCostsOnlyItsFrame) {
+  const std::string path = temp_dir() + "/outlier_base.csv";
+  const RunResult w = run(kSim + " run --frames 500 --format none --samples " + path);
+  ASSERT_EQ(w.exit_code, 0) << w.err;
+  const std::string base = read_file(path);
+  const Proc clean = run_tool({kSim, "replay", "--input", path});
+  expect_exit(clean, {0}, "clean");
+  const auto want = flags_but_warmup(clean.out);
+  ASSERT_EQ(want.size(), 500u);
+  for (const double dt : {1000.0, -1000.0}) {
+    for (const std::size_t row : {0u, 4u}) {  // the frame's first row, one in its middle
+      const std::size_t line = 1 + 250 * kRowsPerFrame + row;
+      const std::string name = "outlier_" + std::to_string(static_cast<int>(dt)) + "_" + std::to_string(row) + ".csv";
+      const Proc p = run_tool({kSim, "replay", "--input", write_file(name, with_t_shifted(base, line, dt))});
+      expect_exit(p, {3}, name);
+      EXPECT_NE(p.err.find("line " + std::to_string(line + 1) + ": timestamp "), std::string::npos) << p.err;
+      const auto got = flags_but_warmup(p.out);
+      ASSERT_EQ(got.size(), 500u) << name;
+      std::size_t spoiled = 0;
+      for (std::size_t k = 0; k < got.size(); ++k) spoiled += got[k] != want[k];
+      EXPECT_GE(spoiled, 1u) << name << ": the outlier's frame is not flagged";
+      EXPECT_LE(spoiled, 2u) << name;
+      EXPECT_NE(got[250].find("TIME_ORDER"), std::string::npos) << name << ": " << got[250];
+    }
+  }
+}
+
+// A bad line right after a complete frame: no frame of its own; every seq and every other row
+// as in the clean log, the next frame flagged BAD_INPUT.
+TEST(GarbageReplay, BadLineAfterCompleteFrameKeepsEverySeq) {
+  const std::string good = sample_log();
+  const std::string head = first_lines(good, 1 + 10 * kRowsPerFrame);
+  const Proc c = replay(write_file("seq_clean.csv", good));
+  expect_exit(c, {0}, "clean");
+  for (const char* bad : {"zz\n", "0.5,gw,1\n", "\n\x01\x02\n"}) {
+    const Proc p = replay(write_file("seq_bad.csv", head + bad + good.substr(head.size())));
+    expect_exit(p, {3}, bad);
+    const auto a = rows_of(c.out), b = rows_of(p.out);
+    ASSERT_EQ(b.size(), a.size()) << bad;
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      if (k == 10) {
+        EXPECT_EQ(split_csv_line(b[k])[9], "10") << b[k];
+        EXPECT_NE(b[k].find("BAD_INPUT"), std::string::npos) << b[k];
+        EXPECT_EQ(split_csv_line(b[k])[0], split_csv_line(a[k])[0]) << "t_s of frame 10";
+      } else {
+        EXPECT_EQ(b[k], a[k]) << bad << " frame " << k;
+      }
+    }
+  }
+}
+
+// ---- mwd-sim run: scenario and calibration blob files ------------------------------------------
+
+// Inputs with no end read with a bound: refused with the reason, exit 2, nothing run.
+TEST(GarbageRun, EndlessScenarioAndCalibBlobAreRefused) {
+  const std::string out = temp_dir() + "/endless_frames.csv";
+  const Proc s = run_tool({kSim, "run", "--frames", "5", "--scenario", "/dev/zero", "--frames-out", out}, 20);
+  expect_exit(s, {2}, "--scenario /dev/zero");
+  EXPECT_NE(s.err.find("larger than 1 MiB"), std::string::npos) << s.err;
+  EXPECT_LT(s.maxrss_kb, 400L * 1024) << "peak memory " << s.maxrss_kb << " kB";
+  const Proc b = run_tool({kSim, "run", "--frames", "5", "--calib-blob", "/dev/zero", "--frames-out", out}, 20);
+  expect_exit(b, {2}, "--calib-blob /dev/zero");
+  EXPECT_NE(b.err.find("--calib-blob '/dev/zero' is larger than 4096 bytes: not a calibration blob"), std::string::npos)
+      << b.err;
+  // A blob file up to a flash sector is read (and this one refused at boot: the run goes on).
+  const Proc z = run_tool({kSim, "run", "--frames", "5", "--format", "none", "--calib-blob",
+                           write_file("zeros_4096.bin", std::string(4096, '\0'))});
+  expect_exit(z, {0}, "4096 zero bytes");
+  EXPECT_NE(z.err.find("refused"), std::string::npos) << z.err;
+  const Proc l = run_tool({kSim, "run", "--frames", "5", "--format", "none", "--calib-blob",
+                           write_file("zeros_4097.bin", std::string(4097, '\0'))});
+  expect_exit(l, {2}, "4097 bytes");
 }
 
 // ---- mwd-probe-host ------------------------------------------------------------------------------
@@ -461,8 +605,8 @@ TEST(GarbageProbeHost, GarbageRawLogsAreRefusedWithTheLine) {
 
 TEST(GarbageProbeHost, EmptyMissingAndDirectory) {
   const Proc e = probe_host(write_file("empty.raw", ""));
-  expect_exit(e, {0}, "empty");
-  EXPECT_NE(e.out.find("frames cortex-m4f none 0"), std::string::npos) << e.out;
+  expect_exit(e, {2}, "empty");  // no frames: nothing to run (docs/fault-catalogue.md)
+  EXPECT_NE(e.err.find("no frame row in the raw-frame log"), std::string::npos) << e.err;
   const std::string missing = temp_dir() + "/no/such/raw.csv";
   const Proc m = probe_host(missing);
   expect_exit(m, {2}, "nonexistent");

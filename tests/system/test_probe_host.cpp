@@ -147,7 +147,7 @@ TEST(ProbeHost, UsageAndInputErrorsExitWithStatus2) {
   const Table& t = table();
   RunResult r = run(kProbeHost + " --method bogus --raw " + t.raw);
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("unknown --method 'bogus' (one of none|seed|resample|track|auto)"), std::string::npos)
+  EXPECT_NE(r.err.find("unknown --method 'bogus' (one of none|seed|resample|track|smooth|auto)"), std::string::npos)
       << r.err;
   r = run(kProbeHost + " --raw /nonexistent/raw.csv");
   EXPECT_EQ(r.exit_code, 2);
@@ -162,7 +162,9 @@ TEST(ProbeHost, UsageAndInputErrorsExitWithStatus2) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("cannot create --can-log"), std::string::npos) << r.err;
   r = run(kProbeHost + " --board cortex-m3 --raw " + t.raw);
-  EXPECT_NE(r.exit_code, 0);
+  EXPECT_EQ(r.exit_code, 2) << r.err;  // a usage error, as every tool's (CLI11's own code was 105)
+  r = run(kProbeHost + " --bogus --raw " + t.raw);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
 }
 
 TEST(ProbeHost, MalformedRawRowsAreRefusedWithTheLineAndTheField) {

@@ -455,10 +455,11 @@ TEST(CalibrationChecks, RefusesBadValues) {
   Calibration<double> c = ok;
   c.accel.misalignment(0, 0) = -1;
   EXPECT_TRUE(check_calibration(c).ok());
-  // The magnitude bound is inclusive, and the same in every scalar.
+  // The magnitude bound is inclusive, and the same in every scalar (on numbers without a tighter
+  // range: the supply and a reference temperature far from the calibrated range).
   c = ok;
-  c.mag.bias[1].c[0] = 1e6;
-  c.mag.bias[2].c[0] = -1e6;
+  c.vsup_nominal_v = 1e6;
+  c.temp_ref_c = -1e6;
   EXPECT_TRUE(check_calibration(c).ok());
   EXPECT_TRUE(check_calibration(c.cast<float>()).ok());
   EXPECT_TRUE(check_calibration(c.cast<mwd::algo::Q32>()).ok());
@@ -600,6 +601,79 @@ TEST(CalibBlob, HeaderErrorsWithCorrectCrc) {
   b[150] ^= 0x01;
   EXPECT_EQ(deserialize_calibration(b.data(), b.size(), out), BlobStatus::kBadCrc);
   EXPECT_TRUE(same(out, before));
+}
+
+// Every bias and scale polynomial is evaluated over [temp_min_c, temp_max_c] (66 temperatures, the
+// ends included) and the misalignment's elements are bounded: an absurd coefficient is refused,
+// named with the temperature where its polynomial leaves the range; in every scalar.
+template <class T>
+void expect_range_refusal(const Calibration<double>& c, const char* text) {
+  const CalibrationIssue is = check_calibration(c.cast<T>());
+  ASSERT_FALSE(is.ok()) << text;
+  char buf[128];
+  mwd::fw::format_issue(is, buf, sizeof buf);
+  EXPECT_STREQ(buf, text);
+}
+
+TEST(CalibrationChecks, PolynomialsAreCheckedOverTheTemperatureRange) {
+  struct Case {
+    void (*mutate)(Calibration<double>&);
+    const char* text;
+  };
+  // temp_min_c −20, temp_max_c 175, temp_ref_c 25: the samples are −20, −17, ..., 175 °C.
+  const Case cases[] = {
+      // The issue's case: a magnetometer scale c3 of 1e5 is out at once (−9e9 at −20 °C).
+      {[](Calibration<double>& c) { c.mag.scale[0].c[3] = 1e5; }, "mag.scale[0][3]: scale leaves [0.5, 2] at -20.0 C"},
+      // 1 + 1e-6·dt³ passes 2 beyond dt = 100: first at 127 °C.
+      {[](Calibration<double>& c) { c.accel.scale[2].c[3] = 1e-6; },
+       "accel.scale[2][3]: scale leaves [0.5, 2] at 127.0 C"},
+      {[](Calibration<double>& c) { c.mag.scale[1].c[1] = -0.02; }, "mag.scale[1][1]: scale leaves [0.5, 2] at 52.0 C"},
+      {[](Calibration<double>& c) { c.accel.bias[0].c[1] = 0.01; }, "accel.bias_g[0][1]: bias leaves +-1 g at 127.0 C"},
+      {[](Calibration<double>& c) { c.accel.bias[1].c[0] = 1.5; }, "accel.bias_g[1][0]: bias leaves +-1 g at -20.0 C"},
+      {[](Calibration<double>& c) { c.mag.bias[2].c[2] = 5.0; }, "mag.bias_nT[2][2]: bias leaves +-1e5 nT at 169.0 C"},
+      {[](Calibration<double>& c) { c.mag.misalignment(0, 2) = 0.2; },
+       "mag.misalignment[0][2]: off-diagonal element beyond +-0.1 (a misalignment is a small rotation)"},
+      {[](Calibration<double>& c) {
+         c.accel.misalignment(0, 0) = 0.75;
+         c.accel.misalignment(1, 1) = 1.2;
+       },
+       "accel.misalignment[0][0]: diagonal element must be within +-[0.8, 1.25]"},
+  };
+  const Calibration<double> good = Calibration<double>::identity();
+  for (const Case& k : cases) {
+    Calibration<double> c = good;
+    k.mutate(c);
+    expect_range_refusal<double>(c, k.text);
+    expect_range_refusal<float>(c, k.text);
+    expect_range_refusal<mwd::algo::Q32>(c, k.text);
+    const std::vector<std::uint8_t> b = blob_of(c);  // the probe's boot refuses it too
+    Calibration<double> out;
+    EXPECT_EQ(deserialize_calibration(b.data(), b.size(), out), BlobStatus::kBadValue) << k.text;
+  }
+  // Only the calibrated range counts: the same cubic on a range where it stays within passes.
+  Calibration<double> c = good;
+  c.accel.scale[2].c[3] = 1e-6;
+  c.temp_max_c = 120;
+  EXPECT_TRUE(check_calibration(c).ok());
+  // Calibrations of every probe a stand produces pass, in every scalar; so do the range's edges.
+  std::mt19937_64 rng(17);
+  for (int n = 0; n < 200; ++n) {
+    const Calibration<double> r = random_calibration(rng);
+    ASSERT_TRUE(check_calibration(r).ok()) << n;
+    ASSERT_TRUE(check_calibration(r.cast<float>()).ok()) << n;
+    ASSERT_TRUE(check_calibration(r.cast<mwd::algo::Q32>()).ok()) << n;
+  }
+  c = Calibration<double>::identity();
+  c.accel.scale[0].c = {1.25, 0.0101, 0, 0};  // 0.80 at −20 °C, 2.76 at 175: out from 100 °C (2.0075)
+  EXPECT_STREQ(check_calibration(c).what, "scale leaves [0.5, 2]");
+  EXPECT_EQ(check_calibration(c).col, 1);
+  EXPECT_EQ(check_calibration(c).temp_tenths, 1000);
+  c.accel.scale[0].c = {1.25, 0.0025, 0, 0};  // 1.1375 .. 1.625
+  c.mag.bias[0].c = {0, 0, 0, 0.9999e5 / (150.0 * 150.0 * 150.0)};  // 99990 nT at 175 °C
+  c.accel.misalignment(1, 0) = -0.1;
+  EXPECT_TRUE(check_calibration(c).ok()) << check_calibration(c).key;
+  c.mag.bias[0].c[3] = 1.0001e5 / (150.0 * 150.0 * 150.0);  // the end is a sample: 100010 nT there
+  expect_range_refusal<double>(c, "mag.bias_nT[0][3]: bias leaves +-1e5 nT at 175.0 C");
 }
 
 // A refused value is named (deserialize_calibration's issue, format_issue's text): what the boot

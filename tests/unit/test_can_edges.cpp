@@ -238,7 +238,7 @@ TEST(SurfaceCandumpEdges, RemoteAndFdFramesAndTheirErrors) {
       {"(1.000000) can0 123##G00", "CAN FD flags missing"},
       {"(1.000000) can0 123##10G", "bad hex byte in CAN FD data"},
       {"(1.000000) can0 123##1" + std::string(130, 'A'), "CAN FD data longer than 64 bytes"},
-      {"(1.000000) can0 20000000#00", "29-bit id above 0x1FFFFFFF"},
+      {"(1.000000) can0 40000000#00", "29-bit id above 0x1FFFFFFF"},
       {"(1.000000) can0 123456789#00", "CAN id longer than 8 hex digits"},
       {"(1.000000) can0123456789abcdef 123#00", "interface name longer than 16"},
       {"(1.000000) ca\"n0 123#00", "bad character in interface name"},

@@ -417,3 +417,49 @@ TEST(SurveyDecode, OutputFormats) {
   EXPECT_NE(o.find("dynamics records: 1 complete, 0 dropped"), std::string::npos) << o;
   EXPECT_NE(o.find("node  0  STATIC   flow ON"), std::string::npos) << o;
 }
+
+TEST(SurveyDecode, ATimeJumpCostsOnlyItsFrameNotTheRecord) {
+  // Frames through the bus clock, as mwd-decode runs them; one frame of a record 1e8 s ahead.
+  struct ClockRig : Rig {
+    TimeJudge clock;
+    void feed_at(const can::Frame& f, std::int64_t t) {
+      CandumpRecord r;
+      r.frame = f;
+      r.t_us = t;
+      clock.feed(r, [this](const CandumpRecord& x, bool jump) { take(x, jump); });
+    }
+    void take(const CandumpRecord& r, bool jump) {
+      const Decoded d = dec.decode(r, jump);
+      SurveyRecord s;
+      if (surveys.feed(r, d, s)) sv.push_back(s);
+    }
+    void end() {
+      clock.finish([this](const CandumpRecord& x, bool jump) { take(x, jump); });
+    }
+  };
+  constexpr std::int64_t kAhead = 100000000LL * 1000000LL;
+  for (const std::size_t moved : {std::size_t{0}, std::size_t{5}}) {  // Angles, then the closing Qc
+    ClockRig g;
+    std::int64_t t = 1700000010000000LL;
+    for (std::uint16_t k = 0; k < 24; ++k) {
+      SurveyIn in;
+      in.number = static_cast<std::uint16_t>(k + 1);
+      const auto f = survey_frames(0, static_cast<std::uint8_t>(k & 15u), in);
+      for (std::size_t i = 0; i < f.size(); ++i) {
+        t += 700;
+        g.feed_at(f[i], k == 3 && i == moved ? t + kAhead : t);
+      }
+      t += 2000000;  // 2 s between records
+    }
+    g.end();
+    const auto& st = g.dec.stats();
+    EXPECT_EQ(st.by_status[static_cast<std::size_t>(Status::kTimeJump)], 1u) << moved;
+    EXPECT_EQ(st.by_status[static_cast<std::size_t>(Status::kStale)], 0u) << moved;
+    EXPECT_EQ(st.by_status[static_cast<std::size_t>(Status::kOk)], 24u * 6u - 1u) << moved;
+    // An Angles frame with a wrong time still brings its angles (the record's time is the Qc's);
+    // a Qc with a wrong time would give the record that time: that record is dropped.
+    EXPECT_EQ(g.sv.size(), moved == 0 ? 24u : 23u) << moved;
+    EXPECT_EQ(g.surveys.dropped(), moved == 0 ? 0u : 1u) << moved;
+    for (const SurveyRecord& s : g.sv) EXPECT_LT(s.t_us, 1700000100000000LL) << s.survey;
+  }
+}

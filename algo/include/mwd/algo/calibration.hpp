@@ -228,6 +228,8 @@ struct CalibrationIssue {
   int row = -1;
   int col = -1;
   const char* what = nullptr;
+  std::int32_t temp_tenths = 0;  ///< where a polynomial leaves its range, in 0.1 °C (when at_temp)
+  bool at_temp = false;
   bool ok() const { return key == nullptr; }
 };
 
@@ -236,6 +238,29 @@ struct CalibrationIssue {
 /// within it is held exactly enough by every scalar: Q31.32 ends at ±2.1e9, so a finite float
 /// beyond that would sit at the fixed-point probe's rail.
 inline constexpr double kCalibMaxAbs = 1e6;
+
+/// Plausible values of a calibration over its temperature range [temp_min_c, temp_max_c] (docs/
+/// input-handling.md): every scale polynomial within [0.5, 2] (the nominal scale is 1), every
+/// accelerometer bias within ±1 g and magnetometer bias within ±1e5 nT (beyond, the bias is larger
+/// than gravity or twice the earth's field: no working sensor), every misalignment element off the
+/// diagonal within ±0.1 (5.7°) and on it within ±[0.8, 1.25]. The polynomials are evaluated at
+/// kCalibTempSamples evenly spaced temperatures, both ends included.
+inline constexpr double kCalibScaleMin = 0.5;
+inline constexpr double kCalibScaleMax = 2.0;
+inline constexpr double kCalibAccelBiasMaxG = 1.0;
+inline constexpr double kCalibMagBiasMaxNT = 1e5;
+inline constexpr double kCalibMisalignOffMax = 0.1;
+inline constexpr double kCalibMisalignDiagMin = 0.8;
+inline constexpr double kCalibMisalignDiagMax = 1.25;
+/// The Cortex-M0 image checks at fewer temperatures (MWD_CALIB_TEMP_SAMPLES, board.cmake): in soft
+/// double 66 of them cost ~2 M instructions at every boot, past the watchdog's first window. The
+/// host tools that write a blob check at all 66, so a blob they wrote passes on the probe too.
+#if defined(MWD_CALIB_TEMP_SAMPLES)
+inline constexpr int kCalibTempSamples = MWD_CALIB_TEMP_SAMPLES;
+#else
+inline constexpr int kCalibTempSamples = 66;
+#endif
+static_assert(kCalibTempSamples >= 2, "both ends of the temperature range are checked");
 
 /// det3 of a float matrix in double arithmetic, every product, difference and sum rounded to float:
 /// det3<float>'s value, bit for bit, without float arithmetic. A product of two floats is exact in
@@ -324,13 +349,69 @@ CalibrationIssue check_triad_values(const TriadCal<T>& t, const char* scale_key,
   const V d = abs_(A::det(t.misalignment));
   if (!(d >= A::of(k<T>(0.8)) && d <= A::of(k<T>(1.25))))
     return {mis_key, -1, -1, "|determinant| must be within [0.8, 1.25]"};
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      const V m = abs_(A::of(t.misalignment(i, j)));
+      if (i != j && !(m <= A::of(k<T>(kCalibMisalignOffMax))))
+        return {mis_key, i, j, "off-diagonal element beyond +-0.1 (a misalignment is a small rotation)"};
+      if (i == j && !(m >= A::of(k<T>(kCalibMisalignDiagMin)) && m <= A::of(k<T>(kCalibMisalignDiagMax))))
+        return {mis_key, i, j, "diagonal element must be within +-[0.8, 1.25]"};
+    }
+  }
+  return {};
+}
+
+/// The first of n evenly spaced temperatures in [lo, hi] (both ends included) where the polynomial
+/// p(temp − ref) leaves [vmin, vmax], as an issue naming the culprit coefficient: c0 if it alone is
+/// outside, else the one of c1..c3 whose term is the largest there; ok() if it stays within. T's
+/// check arithmetic throughout (a fixed-point rail is outside).
+template <class T>
+CalibrationIssue check_poly_range(const TempPoly<T>& p, T ref, T lo, T hi, T vmin, T vmax, const char* key, int row,
+                                  const char* what) {
+  using A = CheckArith<T>;
+  using V = typename A::V;
+  const V c[4] = {A::of(p.c[0]), A::of(p.c[1]), A::of(p.c[2]), A::of(p.c[3])};
+  const V step = (A::of(hi) - A::of(lo)) * A::of(k<T>(1.0 / (kCalibTempSamples - 1)));
+  const V min = A::of(vmin), max = A::of(vmax);
+  for (int n = 0; n < kCalibTempSamples; ++n) {
+    const V temp = n == kCalibTempSamples - 1 ? A::of(hi) : A::of(lo) + step * static_cast<V>(n);
+    const V x = temp - A::of(ref);
+    const V v = ((c[3] * x + c[2]) * x + c[1]) * x + c[0];
+    if (v >= min && v <= max) continue;
+    const V terms[4] = {abs_(c[0]), abs_(c[1] * x), abs_(c[2] * x * x), abs_(c[3] * x * x * x)};
+    int big = c[0] >= min && c[0] <= max ? 1 : 0;
+    for (int j = big + 1; big > 0 && j < 4; ++j)
+      if (terms[j] > terms[big]) big = j;
+    CalibrationIssue r{key, row, big, what};
+    const V tenths = temp * static_cast<V>(10);  // |temp| ≤ 1e6: fits in 32 bits; rounded to nearest
+    const V half = A::of(k<T>(0.5));
+    r.temp_tenths = static_cast<std::int32_t>(static_cast<int>(tenths + (tenths < static_cast<V>(0) ? -half : half)));
+    r.at_temp = true;
+    return r;
+  }
+  return {};
+}
+
+/// Every bias and scale polynomial of a triad within its plausible range over [lo, hi].
+template <class T>
+CalibrationIssue check_triad_ranges(const TriadCal<T>& t, T ref, T lo, T hi, T bias_max, const char* bias_key,
+                                    const char* scale_key, const char* bias_what) {
+  for (int i = 0; i < 3; ++i) {
+    const auto a = static_cast<std::size_t>(i);
+    CalibrationIssue r = check_poly_range(t.scale[a], ref, lo, hi, k<T>(kCalibScaleMin), k<T>(kCalibScaleMax),
+                                          scale_key, i, "scale leaves [0.5, 2]");
+    if (!r.ok()) return r;
+    r = check_poly_range(t.bias[a], ref, lo, hi, -bias_max, bias_max, bias_key, i, bias_what);
+    if (!r.ok()) return r;
+  }
   return {};
 }
 }  // namespace detail
 
 /// The checks a calibration must pass before the probe uses it (a blob failing them is kBadValue):
 /// every number finite and within ±kCalibMaxAbs; every scale c0 within [0.5, 2];
-/// |det(misalignment)| within [0.8, 1.25]; temp_min_c < temp_max_c; vsup_nominal_v > 0.
+/// |det(misalignment)| within [0.8, 1.25]; temp_min_c < temp_max_c; vsup_nominal_v > 0; then the
+/// plausible ranges above (kCalibScaleMin ...), the polynomials over [temp_min_c, temp_max_c].
 template <class T>
 CalibrationIssue check_calibration(const Calibration<T>& c) {
   if (const char* w = detail::calib_number_issue(c.temp_ref_c)) return {"temp_ref_c", -1, -1, w};
@@ -347,7 +428,13 @@ CalibrationIssue check_calibration(const Calibration<T>& c) {
   if (!(A::of(c.vsup_nominal_v) > A::of(T(0)))) return {"vsup_nominal_v", -1, -1, "must be > 0"};
   r = detail::check_triad_values(c.accel, "accel.scale", "accel.misalignment");
   if (!r.ok()) return r;
-  return detail::check_triad_values(c.mag, "mag.scale", "mag.misalignment");
+  r = detail::check_triad_values(c.mag, "mag.scale", "mag.misalignment");
+  if (!r.ok()) return r;
+  r = detail::check_triad_ranges(c.accel, c.temp_ref_c, c.temp_min_c, c.temp_max_c, k<T>(kCalibAccelBiasMaxG),
+                                 "accel.bias_g", "accel.scale", "bias leaves +-1 g");
+  if (!r.ok()) return r;
+  return detail::check_triad_ranges(c.mag, c.temp_ref_c, c.temp_min_c, c.temp_max_c, k<T>(kCalibMagBiasMaxNT),
+                                    "mag.bias_nT", "mag.scale", "bias leaves +-1e5 nT");
 }
 
 }  // namespace mwd::algo

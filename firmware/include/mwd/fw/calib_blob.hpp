@@ -41,6 +41,8 @@ inline constexpr std::size_t kCalibBlobHeaderSize = 8;
 inline constexpr std::size_t kCalibBlobPayloadSize = 4 + 3 * 4 + 4 + 4 + 2 * (12 + 12 + 9) * 4;
 inline constexpr std::size_t kCalibBlobSize = kCalibBlobHeaderSize + kCalibBlobPayloadSize + 4;
 static_assert(kCalibBlobPayloadSize == 288 && kCalibBlobSize == 300, "blob layout changed: update the docs");
+/// The largest blob file a host tool reads: a flash sector's dump (the blob, then the sector's rest).
+inline constexpr std::size_t kCalibBlobMaxFile = 4096;
 
 enum class BlobStatus : std::uint8_t { kOk, kTooShort, kBadMagic, kBadVersion, kBadLength, kBadCrc, kBadValue };
 
@@ -207,8 +209,9 @@ BlobStatus deserialize_calibration(const std::uint8_t* buf, std::size_t len, alg
   return BlobStatus::kOk;
 }
 
-/// "key[row][col]: what" of an issue (the indices when ≥ 0; 0..99), into buf (terminated and cut
-/// to fit when n ≥ 1; nothing written when n is 0). No library formatting: the MCU images use it too.
+/// "key[row][col]: what[ at T C]" of an issue (the indices when ≥ 0; 0..99; the temperature, with one
+/// decimal, when the issue has one), into buf (terminated and cut to fit when n ≥ 1; nothing written
+/// when n is 0). No library formatting: the MCU images use it too.
 inline void format_issue(const algo::CalibrationIssue& i, char* buf, std::size_t n) {
   if (buf == nullptr || n == 0) return;
   std::size_t at = 0;
@@ -229,6 +232,24 @@ inline void format_issue(const algo::CalibrationIssue& i, char* buf, std::size_t
   if (!i.ok()) {
     put(": ");
     put(i.what);
+  }
+  if (!i.ok() && i.at_temp) {
+    const bool minus = i.temp_tenths < 0;
+    std::uint32_t tenths = minus ? 0u - static_cast<std::uint32_t>(i.temp_tenths) : static_cast<std::uint32_t>(i.temp_tenths);
+    char d[16];
+    std::size_t k = sizeof d;
+    d[--k] = '\0';
+    d[--k] = static_cast<char>('0' + tenths % 10);
+    d[--k] = '.';
+    tenths /= 10;
+    do {
+      d[--k] = static_cast<char>('0' + tenths % 10);
+      tenths /= 10;
+    } while (tenths != 0 && k > 1);  // at most 10 digits: d holds them
+    if (minus) d[--k] = '-';
+    put(" at ");
+    put(d + k);
+    put(" C");
   }
   buf[at] = '\0';  // at < n: put stops at n − 1
 }

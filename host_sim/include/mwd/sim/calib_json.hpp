@@ -12,13 +12,17 @@
 // the value checks of algo::check_calibration (the ones a blob fails as kBadValue).
 #pragma once
 
+#include <cstddef>
 #include <string>
 
 #include "mwd/algo/calibration.hpp"
 
 namespace mwd::sim {
 
-/// Parses a calibration file. On success returns true and sets `out`; on failure returns false,
+/// The largest calibration file read (a real one is 2 kB): what readers cap their input at.
+inline constexpr std::size_t kMaxCalibJsonBytes = std::size_t{1} << 20;
+
+/// Parses a calibration file (refused beyond kMaxCalibJsonBytes). On success returns true and sets `out`; on failure returns false,
 /// leaves `out` untouched and sets `error` to "<key path>: <what is wrong>". Never throws.
 bool calibration_from_json(const std::string& text, algo::Calibration<double>& out, std::string& error);
 

@@ -45,6 +45,9 @@ struct RunConfig {
   std::FILE* dynamics_out = nullptr;  ///< dynamics CSV
   std::function<void(const fw::SurveyRecord&)> on_survey;      ///< e.g. the CAN log
   std::function<void(const fw::DynamicsRecord&)> on_dynamics;
+  /// If set: checked per frame; a non-zero value (a signal number) ends the run after the frame in
+  /// hand (RunResult::stopped_by).
+  int (*stop)() = nullptr;
 };
 
 /// Frames excluded from error statistics: the solution is undefined or the data is known bad.
@@ -78,10 +81,14 @@ struct RunResult {
   bool calibrated = true;
   DirectionalResult dir;  ///< every survey and dynamics record, and the survey counters
   std::vector<VibPeriod> vib_truth;  ///< the vibration and shocks the model applied, per dynamics period
+  int stopped_by = 0;  ///< the signal that ended the run early (RunConfig::stop), or 0
 };
 
 /// Per-frame observer: the frame and the truth at its instant.
 using FrameObserver = std::function<void(const fw::FrameResult&, const Truth&)>;
+
+/// nullptr, or the reason run_scenario would refuse `cfg` (checked before any output is opened).
+const char* check_run_config(const RunConfig& cfg);
 
 /// Runs the scenario. Returns nullptr and fills `out`, or the reason the config is unusable.
 const char* run_scenario(const RunConfig& cfg, RunResult& out, const FrameObserver& observe = {});

@@ -3,8 +3,10 @@
 //   (1700000000.123456) can0 123#            (no data)
 //   (1700000000.123456) can0 123#R           (remote frame, optional DLC digit: 123#R8)
 //   (1700000000.123456) can0 123##1DEADBEEF  (CAN FD: flags nibble, up to 64 bytes)
-// An id of 3 hex digits is an 11-bit id, of 8 hex digits a 29-bit id. Data bytes are hex pairs,
-// optionally separated by '.'. Strict: anything else is malformed, with a reason. Never reads
+//   (1700000000.123456) can0 20000080#0000000000000000  (error frame: CAN_ERR_FLAG, bit 29, set)
+// An id of 3 hex digits is an 11-bit id, of 8 hex digits a 29-bit id; 8 digits with bit 29 set
+// (0x20000000..0x3FFFFFFF) are an error frame, as candump prints them (id = the error class bits). Data bytes
+// are hex pairs, optionally separated by '.'. Strict: anything else is malformed, with a reason. Never reads
 // past the line it is given; no allocation.
 #pragma once
 
@@ -22,9 +24,10 @@ struct CandumpRecord {
   bool rtr = false;       ///< remote frame (no data)
   bool fd = false;        ///< CAN FD frame (only its length is kept: fd_len)
   std::uint8_t fd_len = 0;
+  bool error = false;  ///< CAN error frame (frame.id: the error class bits, data: the details)
 };
 
-enum class LineKind : std::uint8_t { kFrame, kBlank, kMalformed };
+enum class LineKind : std::uint8_t { kFrame, kBlank, kMalformed, kErrorFrame };
 
 /// Parses one line (without its '\n'; a trailing '\r' is allowed). On kMalformed, `why` says why.
 LineKind parse_candump_line(std::string_view line, CandumpRecord& out, const char*& why);

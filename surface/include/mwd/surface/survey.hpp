@@ -9,11 +9,12 @@
 //
 // Only frames whose content is intact and new count: status ok or counter gap (the gap is about
 // frames lost before this one, which the record they belonged to misses). crc, length, repeat and
-// stale frames are ignored, so the record they belonged to is incomplete. An incomplete record is
-// dropped and counted: a survey closed by its Qc with a message missing, one interrupted by a
-// frame of another number (or a second copy of a message it has), one still open at the end of
-// the input (finish()); a dynamics message without its partner (MWD_DynamicsVib must follow its
-// MWD_Dynamics within kDynamicsPairMaxUs). State: a fixed record per node, no heap.
+// stale frames are ignored, so the record they belonged to is incomplete; a time-jump frame counts
+// for a survey record (its content is intact, its time unused) unless it is the closing one. An
+// incomplete record is dropped and counted: a survey closed by its Qc with a message missing, one interrupted
+// by a frame of another number (or a second copy of a message it has), one still open at the end of the input
+// (finish()); a dynamics message without its partner (MWD_DynamicsVib must follow its MWD_Dynamics within
+// kDynamicsPairMaxUs). State: a fixed record per node, no heap.
 #pragma once
 
 #include <array>
