@@ -431,7 +431,7 @@ TEST(GarbageReplay, FrameThatNeverClosesKeepsMemoryBounded) {
   expect_exit(p, {3}, "2 M bad rows");
   EXPECT_NE(p.err.find("30 frames written; 2000000 bad lines, their frames flagged"), std::string::npos) << p.err;
 #if defined(__SANITIZE_ADDRESS__)
-  constexpr long kMaxKb = 400 * 1024;  // ASan keeps freed blocks in quarantine (256 MB)
+  constexpr long kMaxKb = 800L * 1024;  // ASan: its quarantine (256 MB) and shadow; 522 MB measured
 #else
   constexpr long kMaxKb = 64L * 1024;
 #endif
