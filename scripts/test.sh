@@ -11,7 +11,8 @@ bash scripts/setup.sh
 cmake --preset host
 cmake --build --preset host
 ctest --preset host
-# The same suite under AddressSanitizer + UndefinedBehaviorSanitizer.
+# The same suite under AddressSanitizer + UndefinedBehaviorSanitizer, less the fuzzers (built with
+# ASan + UBSan already, run in the host step) and bench_dynamic_acceptance (6 min at -O0 + ASan).
 cmake --preset host-asan
 cmake --build --preset host-asan
 ctest --preset host-asan
