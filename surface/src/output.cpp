@@ -163,6 +163,43 @@ std::size_t g10(double v, char* b) {
   return static_cast<std::size_t>(std::to_chars(b, b + 40, v, std::chars_format::general, 10).ptr - b);
 }
 
+/// %.10g of signal s's physical value from its raw bits, straight from the integer when the
+/// factor is 1, 0.1, 0.01, 0.001 or 0.0001 and the offset 0 (most of the table): the decimal of
+/// raw with k fraction digits, trailing zeros dropped. That is what g10 prints for raw·factor in
+/// double: |raw| < 2^32 has at most 10 significant digits, and the product is within an ulp of
+/// the decimal, far inside %.10g's rounding; 1e-4 ≤ |value| < 1e10 keeps %g's fixed notation.
+/// Other scalings go through the double (g10). Returns the length written to b (room for 40).
+std::size_t signal_g10(const can::SignalDef& s, std::uint64_t bits, char* b) {
+  int k = -1;
+  if (s.offset == 0.0 && s.len <= 32) {
+    if (s.factor == 1.0) k = 0;
+    else if (s.factor == 0.1) k = 1;
+    else if (s.factor == 0.01) k = 2;
+    else if (s.factor == 0.001) k = 3;
+    else if (s.factor == 0.0001) k = 4;
+  }
+  if (k < 0) return g10(can::from_raw(s, bits), b);
+  const std::int64_t raw = s.is_signed ? can::sign_extend(bits, s.len) : static_cast<std::int64_t>(bits);
+  char* o = b;
+  if (raw < 0) *o++ = '-';
+  const auto a = static_cast<std::uint64_t>(raw < 0 ? -raw : raw);
+  if (k == 0) return static_cast<std::size_t>(put_u64(o, a) - b);
+  static constexpr std::uint64_t kDiv[] = {1, 10, 100, 1000, 10000};
+  o = put_u64(o, a / kDiv[k]);
+  auto frac = static_cast<unsigned>(a % kDiv[k]);
+  if (frac == 0) return static_cast<std::size_t>(o - b);
+  while (frac % 10u == 0) {  // trailing zeros dropped, as %g does
+    frac /= 10u;
+    --k;
+  }
+  *o++ = '.';
+  for (int i = k - 1; i >= 0; --i) {
+    o[i] = static_cast<char>('0' + frac % 10u);
+    frac /= 10u;
+  }
+  return static_cast<std::size_t>(o + k - b);
+}
+
 void append_value(std::string& out, double v) {
   char b[40];
   out.append(b, g10(v, b));
@@ -198,6 +235,10 @@ class LineBuf {
     room(40);
     p_ += g10(v, p_);
   }
+  void signal(const can::SignalDef& s, std::uint64_t bits) {
+    room(40);
+    p_ += signal_g10(s, bits, p_);
+  }
   void t(std::int64_t t_us) {
     room(32);
     p_ = put_t(p_, t_us);
@@ -229,6 +270,16 @@ class LineBuf {
 };
 
 }  // namespace
+
+std::size_t format_signal(const can::SignalDef& s, std::uint64_t bits, char* buf, std::size_t cap) {
+  if (cap == 0) return 0;
+  char b[40];
+  std::size_t n = signal_g10(s, bits, b);
+  if (n >= cap) n = cap - 1;
+  std::memcpy(buf, b, n);
+  buf[n] = '\0';
+  return n;
+}
 
 std::size_t format_value(double v, char* buf, std::size_t cap) {
   if (cap == 0) return 0;
@@ -269,7 +320,7 @@ void append_jsonl(std::string& out, const CandumpRecord& r, const Decoded& d) {
       o.put('"');
       o.put(s.name);
       o.put("\":");
-      o.value(can::unpack(*d.msg, i, r.frame));
+      o.signal(s, can::get_bits(r.frame, s.start, s.len));
     }
   }
   o.put("},\"status\":\"");
@@ -316,7 +367,7 @@ void append_csv(std::string& out, const CandumpRecord& r, const Decoded& d) {
       o.put(prefix);
       o.put(s.name);
       o.put(',');
-      o.value(can::unpack(*d.msg, i, r.frame));
+      o.signal(s, can::get_bits(r.frame, s.start, s.len));
       o.put('\n');
       any = true;
     }

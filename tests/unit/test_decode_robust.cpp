@@ -132,6 +132,33 @@ TEST(DecodeFormat, FormatValueEqualsPrintfG10ByteForByte) {
   EXPECT_STREQ(small, "-123.");
 }
 
+TEST(DecodeFormat, SignalsFromTheirRawBitsEqualPrintfG10) {
+  // Every signal of the protocol over its whole raw range: the ends, the sign boundary, small
+  // values (leading fraction zeros), and random bit patterns of its length.
+  std::mt19937_64 rng(20261226);
+  std::size_t bad = 0, n = 0, direct = 0;
+  for (const can::MessageDef& m : can::kMessages) {
+    for (std::uint8_t i = 0; i < m.nsig; ++i) {
+      const can::SignalDef& s = m.sig[i];
+      const std::uint64_t mask = s.len >= 64 ? ~0ull : (1ull << s.len) - 1u;
+      std::vector<std::uint64_t> raws = {0, 1, 2, 5, 9, 10, 11, 99, 100, 101, 1000, 10000, 12345, mask,
+                                         mask - 1, mask >> 1, (mask >> 1) + 1};
+      for (int k = 0; k < 3000; ++k) raws.push_back(rng() & mask);
+      direct += s.offset == 0.0 && (s.factor == 1.0 || s.factor == 0.1 || s.factor == 0.01 ||
+                                    s.factor == 0.001 || s.factor == 0.0001);
+      for (const std::uint64_t r : raws) {
+        char b[48];
+        format_signal(s, r & mask, b, sizeof b);
+        ++n;
+        if (std::string(b) == printf_g10(can::from_raw(s, r & mask))) continue;
+        if (++bad <= 10) ADD_FAILURE() << s.name << " raw " << (r & mask) << ": " << b;
+      }
+    }
+  }
+  EXPECT_EQ(bad, 0u) << n << " values";
+  EXPECT_GT(direct, 50u);  // the integer path is the one taken for most of the table
+}
+
 TEST(DecodeFormat, JsonlAndCsvLinesEqualTheirPrintfReference) {
   // Random payloads of every message (mostly CRC failures: their signals are printed all the
   // same), unknown ids, 11-bit ids, negative and odd timestamps.

@@ -23,6 +23,9 @@ void append_csv(std::string& out, const CandumpRecord& r, const Decoded& d);
 
 /// A physical value as text ("%.10g": exact for every factor of the protocol).
 std::size_t format_value(double v, char* buf, std::size_t cap);
+/// Signal s's physical value from its raw bits, as format_value(from_raw(s, bits)) prints it
+/// (from the integer when the factor is a power of ten and the offset 0).
+std::size_t format_signal(const fw::can::SignalDef& s, std::uint64_t bits, char* buf, std::size_t cap);
 
 /// WITS level 0: one record 07 (survey/directional) per complete survey record (survey.hpp; the
 /// continuous stream gives none), framed "&&\r\n" … "!!\r\n", one item a line as 4-digit code +
