@@ -168,6 +168,15 @@ add_test(NAME fault_catalogue_rows_have_tests
   COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_fault_catalogue.py ${CMAKE_SOURCE_DIR})
 set_tests_properties(fault_catalogue_rows_have_tests PROPERTIES LABELS unit)
 
+# S11: the include rules between the layers (hal <- firmware <- boards <- applications, algo
+# sealed; the table in scripts/check_includes.py) over the source tree, and the check's self-test:
+# a fake tree with one violation of each rule, each reported, and a clean tree that passes.
+add_test(NAME include_rules
+  COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/check_includes.py ${CMAKE_SOURCE_DIR})
+add_test(NAME include_rules_selftest
+  COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/check_includes.py --self-test)
+set_tests_properties(include_rules include_rules_selftest PROPERTIES LABELS unit)
+
 # The accuracy acceptance of `auto` (README "Dynamic correction"): mwd-bench dynamic --quick (slots
 # 1 and 2 ms, every Table 1 variant, noise-free and noisy) exits 3 when a line fails.
 if(TARGET mwd-bench)

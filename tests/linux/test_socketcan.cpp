@@ -25,7 +25,7 @@
 
 namespace {
 
-using mwd::fw::can::Frame;
+using Frame = mwd::hal::CanFrame;
 using mwd::hal::BusState;
 using mwd::hal::Status;
 using mwd::hal::linux_hal::monotonic_ns;

@@ -57,7 +57,7 @@ BusState state_from_error_frame(std::uint32_t can_id, const std::uint8_t* data, 
   return s;
 }
 
-Status to_can(const fw::can::Frame& f, can_frame& out) {
+Status to_can(const CanFrame& f, can_frame& out) {
   std::memset(&out, 0, sizeof out);
   if (f.dlc > CAN_MAX_DLEN) return Status::kInvalid;
   if (f.extended) {
@@ -72,7 +72,7 @@ Status to_can(const fw::can::Frame& f, can_frame& out) {
   return Status::kOk;
 }
 
-bool from_can(const can_frame& in, fw::can::Frame& out) {
+bool from_can(const can_frame& in, CanFrame& out) {
   if (in.can_id & (CAN_ERR_FLAG | CAN_RTR_FLAG)) return false;
   out.extended = (in.can_id & CAN_EFF_FLAG) != 0;
   out.id = out.extended ? (in.can_id & CAN_EFF_MASK) : (in.can_id & CAN_SFF_MASK);
@@ -198,7 +198,7 @@ void SocketCan::try_recover() {
   if (open_socket() != Status::kOk) mark_down();
 }
 
-Status SocketCan::send(const fw::can::Frame& f) {
+Status SocketCan::send(const CanFrame& f) {
   can_frame cf;
   if (socketcan::to_can(f, cf) != Status::kOk) return Status::kInvalid;
   if (state_ == BusState::kDown) {
@@ -214,7 +214,7 @@ Status SocketCan::send(const fw::can::Frame& f) {
   return s;
 }
 
-Status SocketCan::receive(fw::can::Frame& f, std::int64_t timeout_ns) {
+Status SocketCan::receive(CanFrame& f, std::int64_t timeout_ns) {
   if (state_ == BusState::kDown) {
     try_recover();
     if (state_ == BusState::kDown || fd_ < 0) return Status::kIoError;

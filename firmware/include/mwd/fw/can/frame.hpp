@@ -1,4 +1,5 @@
-// A classic CAN 2.0B frame and the bit-level helpers every packer and unpacker shares.
+// The CAN frame as the firmware names it (the type is the HAL's, mwd/hal/can_frame.hpp: a CanBus
+// carries it) and the bit-level helpers every packer and unpacker shares.
 //
 // Signals are little-endian (Intel, DBC `@1`): a signal of `len` bits starting at bit `start` takes
 // bit (start % 8) of byte (start / 8) as its least significant bit and runs towards higher bit and
@@ -10,19 +11,14 @@
 #include <cstdint>
 
 #include "mwd/fw/crc.hpp"
+#include "mwd/hal/can_frame.hpp"
 
 namespace mwd::fw::can {
 
-inline constexpr std::uint32_t kExtIdMask = 0x1FFFFFFFu;  ///< 29-bit identifier
-inline constexpr std::uint32_t kStdIdMask = 0x7FFu;       ///< 11-bit identifier
-inline constexpr std::uint8_t kMaxDlc = 8;
-
-struct Frame {
-  std::uint32_t id = 0;  ///< without flag bits; 29-bit if `extended`, else 11-bit
-  bool extended = true;
-  std::uint8_t dlc = 0;  ///< data bytes, 0..8
-  std::array<std::uint8_t, kMaxDlc> data{};
-};
+using Frame = hal::CanFrame;
+inline constexpr std::uint32_t kExtIdMask = hal::kCanExtIdMask;  ///< 29-bit identifier
+inline constexpr std::uint32_t kStdIdMask = hal::kCanStdIdMask;  ///< 11-bit identifier
+inline constexpr std::uint8_t kMaxDlc = hal::kCanMaxDlc;
 
 /// The eight data bytes as one little-endian 64-bit word (bytes past `dlc` read as 0).
 constexpr std::uint64_t load_le(const Frame& f) {

@@ -12,9 +12,9 @@
 //              recovery_interval_ns it checks the interface and, when it is up again, reopens and
 //              rebinds the socket (new ifindex after a delete/re-create included).
 //   receive()  ppoll() for at most timeout_ns; error frames are consumed and update state(); RTR
-//              frames (no place in fw::can::Frame) are dropped and counted; kNoData on timeout.
+//              frames (no place in CanFrame) are dropped and counted; kNoData on timeout.
 //   state()    also runs the rate-limited recovery check when down.
-// Extended ids ↔ CAN_EFF_FLAG ↔ Frame::extended. send/receive/state do not allocate.
+// Extended ids ↔ CAN_EFF_FLAG ↔ CanFrame::extended. send/receive/state do not allocate.
 #pragma once
 
 #include <array>
@@ -53,8 +53,8 @@ class SocketCan final : public CanBus {
   Status open(const SocketCanConfig& cfg);
   void close();
 
-  Status send(const fw::can::Frame& f) override;
-  Status receive(fw::can::Frame& f, std::int64_t timeout_ns) override;
+  Status send(const CanFrame& f) override;
+  Status receive(CanFrame& f, std::int64_t timeout_ns) override;
   BusState state() override;
 
   const std::string& last_error() const { return error_; }
@@ -89,9 +89,9 @@ Status send_errno_status(int err, bool& down);
 BusState state_from_error_frame(std::uint32_t can_id, const std::uint8_t* data, std::uint8_t dlc,
                                 BusState current);
 /// Frame ↔ struct can_frame. to_can: kInvalid for an id beyond 11/29 bits or dlc > 8.
-Status to_can(const fw::can::Frame& f, can_frame& out);
+Status to_can(const CanFrame& f, can_frame& out);
 /// false for error or RTR frames (not data).
-bool from_can(const can_frame& in, fw::can::Frame& out);
+bool from_can(const can_frame& in, CanFrame& out);
 }  // namespace socketcan
 
 }  // namespace mwd::hal::linux_hal

@@ -14,7 +14,7 @@
 
 #include <cstdint>
 
-#include "mwd/fw/can/frame.hpp"
+#include "mwd/hal/can_frame.hpp"
 #include "mwd/hal/status.hpp"
 
 namespace mwd::hal {
@@ -39,8 +39,8 @@ constexpr const char* to_string(BusState s) {
 class CanBus {
  public:
   virtual ~CanBus() = default;
-  virtual Status send(const fw::can::Frame& f) = 0;
-  virtual Status receive(fw::can::Frame& f, std::int64_t timeout_ns) = 0;
+  virtual Status send(const CanFrame& f) = 0;
+  virtual Status receive(CanFrame& f, std::int64_t timeout_ns) = 0;
   virtual BusState state() = 0;
 };
 
