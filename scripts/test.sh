@@ -12,7 +12,8 @@ cmake --preset host
 cmake --build --preset host
 ctest --preset host
 # The same suite under AddressSanitizer + UndefinedBehaviorSanitizer, less the fuzzers (built with
-# ASan + UBSan already, run in the host step) and bench_dynamic_acceptance (6 min at -O0 + ASan).
+# ASan + UBSan already, run in the host step) and the two accuracy benches (bench_dynamic_acceptance
+# 6 min at -O0 + ASan; their code has unit tests there, and they run in the host step).
 cmake --preset host-asan
 cmake --build --preset host-asan
 ctest --preset host-asan

@@ -247,8 +247,11 @@ TEST(HostOutputs, FinishedRunsReplaceTheirOutputsEvenWithBadRows) {
   ASSERT_EQ(lstat((d + "/link.csv").c_str(), &st), 0);
   EXPECT_TRUE(S_ISLNK(st.st_mode));
   EXPECT_EQ(complete_rows(read_file(target), "t_s,"), 5u);
-  // Devices are written in place: two outputs on /dev/null are fine.
-  r = run(kSim + " run --frames 5 --format none --frames-out /dev/null --samples /dev/null");
+  // Devices are written in place: two outputs on one device are fine (/dev/zero: a character
+  // device that discards what is written, as /dev/null does).
+  ASSERT_EQ(stat("/dev/zero", &st), 0);
+  ASSERT_TRUE(S_ISCHR(st.st_mode));
+  r = run(kSim + " run --frames 5 --format none --frames-out /dev/zero --samples /dev/zero");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(temporaries(d).empty());
 }
