@@ -362,7 +362,7 @@ int dynamic_main(int argc, char** argv) {
         }
         if (c.noise && (ratio(a.inc.rms(), sim.inc.rms()) > 1.1 || ratio(a.azi.rms(), sim.azi.rms()) > 1.1)) {
           pass_slow_noise = false;
-          open_cases.push_back("slow noise inc/azi " + where);
+          fails.push_back("slow noise inc/azi " + where);
         }
         if (c.noise && ratio(a.tf.rms(), sim.tf.rms()) > 1.5) {
           pass_slow_tf = false;
@@ -391,9 +391,9 @@ int dynamic_main(int argc, char** argv) {
   std::printf("- with noise, RMS inc/tf/azi <= 1.1 x simultaneous sampling (slots <= 2 ms): %s\n", pass_noise ? "PASS" : "FAIL");
   std::printf("- static scenario changed by <= 0.01 deg (RMS, noise-free and noisy): %s\n", pass_static ? "PASS" : "FAIL");
   std::printf("- slow slots (5 and 10 ms, in range), noise-free, >= 98%% cut of RMS tf and azi: %s\n", pass_slow_cut ? "PASS" : "FAIL");
-  // Not yet met everywhere (docs/performance.md): printed, not part of the exit status.
-  std::printf("- (open) slow slots (5 and 10 ms, in range), with noise, RMS inc and azi <= 1.1 x simultaneous sampling: %s\n",
+  std::printf("- slow slots (5 and 10 ms, in range), with noise, RMS inc and azi <= 1.1 x simultaneous sampling: %s\n",
               pass_slow_noise ? "PASS" : "FAIL");
+  // Not yet met everywhere (docs/performance.md): printed, not part of the exit status.
   std::printf("- (open) slow slots, with noise, RMS tf <= 1.5 x simultaneous sampling: %s\n", pass_slow_tf ? "PASS" : "FAIL");
   for (std::size_t i = 0; i < open_cases.size() && i < 20; ++i) std::printf("  - open: %s\n", open_cases[i].c_str());
   std::printf("- no non-finite frame: %s\n", pass_nan ? "PASS" : "FAIL");
@@ -411,7 +411,7 @@ int dynamic_main(int argc, char** argv) {
     std::printf("\nall figures: %s (%zu cases x %d methods + simultaneous)\n", out_json.c_str(), cases.size(), kNumMethods);
   }
   // A failed acceptance line is a failed run (ctest bench_dynamic_acceptance relies on it).
-  return pass_cut && pass_inc && pass_noise && pass_static && pass_nan && pass_slow_cut ? 0 : 3;
+  return pass_cut && pass_inc && pass_noise && pass_static && pass_nan && pass_slow_cut && pass_slow_noise ? 0 : 3;
 }
 
 }  // namespace mwd::bench

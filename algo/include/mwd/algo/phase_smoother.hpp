@@ -16,13 +16,20 @@
 // the amplitudes a, Sr, Si (slow random walks). Time runs in units of kTau (10 ms) so that the
 // states' variances are of a similar size. Each transverse conversion is one scalar update,
 // iterated (kIterations) because a sinusoid's linearisation error grows with the innovation; gz
-// and mz do not depend on φ.
+// and mz do not depend on φ. NK = 6 (φ to its fifth derivative, white noise on the sixth): a
+// torsion is smooth, and the higher order pools conversions over more frames than NK = 4 (white
+// snap) does at the same tracking error (mwd-bench dynamic, slots of 10 ms, sine 45° at 2 Hz:
+// toolface 1.7× the simultaneous ADC's RMS with NK = 6, 4.0× with NK = 4, inclination 1.0× and
+// 1.17×); at 5 Hz and 5 ms both orders are near 2× (the torsion turns the tool by up to 35°
+// between two conversions); NK = 5 is between the two.
 //
-// Which q. The motion decides it: a steady rotation wants q near 0 (then the rate is pooled over
-// many frames), torsion at 5 Hz wants q ~1e-6 (mwd-bench dynamic). A bank of NB filters with q
-// a decade or two apart runs on the same conversions; each frame is smoothed by the filter whose
-// recent innovations are the most likely (an exponential mean of −log S − ν²/S over kScoreConv
-// conversions): a multiple-model estimator with a hard choice.
+// Which q. The motion decides it: a steady rotation or a slow torsion wants q near 0 (the rate is
+// then pooled over many frames), torsion at 5 Hz wants q ~1e-6. A bank of NB filters with q a
+// decade apart (1e-13 … 1e-6) runs on the same conversions; each frame is smoothed by the filter
+// whose recent innovations are the most likely (an exponential mean of −log S − ν²/S over
+// kScoreConv conversions): a multiple-model estimator with a hard choice. A filter whose q is
+// too large for the slot loses its track (it is then never the most likely); the bank's choice
+// is within 1.5× of the best single q except at sine 45° 2 Hz, 10 ms (1.7× against 1.2×).
 //
 // The smoother. After frame n + kAhead has been filtered, the RTS pass of the chosen filter runs
 // back from its newest conversion to frame n's and gives φ at each of frame n's conversions;
@@ -47,14 +54,14 @@ struct SmootherConfig {
   double sigma_g = 1e-4;            ///< accelerometer noise per conversion (g)
   double sigma_m = 30.0 / 50000.0;  ///< magnetometer noise per conversion (× reference B)
   /// The bank's spectral densities of the driving noise (rad²/τ^(2NK−1)), one per filter.
-  std::array<double, 3> q_kin = {1e-10, 1e-8, 1e-6};
+  std::array<double, 8> q_kin = {1e-13, 1e-12, 1e-11, 1e-10, 1e-9, 1e-8, 1e-7, 1e-6};
   double q_amp = 1e-10;  ///< amplitudes' random walk (per τ)
   /// The frame's toolface is the smoothed φ(t*) (both pairs turned together to it), not the
   /// gravity pair's own phase: it pools the neighbouring conversions (mwd-bench dynamic).
   bool pooled_toolface = true;
 };
 
-template <class T, int NK = 4, int NB = 3>
+template <class T, int NK = 6, int NB = 8>
 class PhaseSmoother {
  public:
   static constexpr int kAhead = 2;      ///< frames after the target: the latency, frames
@@ -156,7 +163,14 @@ class PhaseSmoother {
       fl.x(NK + 2) = my * c + mx * s;
       fl.p.setZero();
       fl.p(0, 0) = k<T>(0.04);
-      for (int i = 1; i < NK; ++i) fl.p(i, i) = k<T>(0.01);
+      // The derivatives' prior: each order a factor 64 (a frame of 8 τ, squared) below the last,
+      // so that each contributes alike over a frame. Flat priors on the high orders let the first
+      // updates slip a cycle (NK = 6 lost the track even at rest).
+      double pv = 0.01;
+      for (int i = 1; i < NK; ++i) {
+        fl.p(i, i) = k<T>(pv);
+        pv *= 1.0 / 64.0;
+      }
       for (int i = NK; i < kN; ++i) fl.p(i, i) = k<T>(0.0025);
       fl.q = static_cast<T>(cfg_.q_kin[static_cast<std::size_t>(b)]);
       fl.score = 0;
