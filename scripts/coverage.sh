@@ -130,6 +130,8 @@ if [ "$test_rc" -ne 0 ]; then
   exit "$test_rc"
 fi
 # The gate: gcovr's own check on the same data.
-gcovr --root "$root" --add-tracefile "$out/coverage.json" --fail-under-line "$min" --print-summary --txt /dev/null \
+# Its text report goes to a file of the build: gcovr replaces the file it is given (given /dev/null,
+# it deleted the device node and left a regular file in its place, for every later reader of it).
+gcovr --root "$root" --add-tracefile "$out/coverage.json" --fail-under-line "$min" --print-summary --txt "$out/coverage-gate.txt" \
   || { echo "coverage: total line coverage below ${min} %" >&2; exit 1; }
 echo "coverage: total line coverage >= ${min} %"
